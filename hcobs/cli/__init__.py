@@ -1,0 +1,72 @@
+"""The ``hcobs`` command line: a thin argparse layer over the library.
+
+Each module of this package that defines ``register(subparsers)`` contributes
+commands; it adds its sub-parsers and sets ``func`` (a callable taking the parsed
+arguments and returning an exit status). Modules import the heavy parts of the
+library inside ``func``, so ``hcobs --help`` stays fast.
+
+Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 an
+internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from .._validation import InputError
+
+__all__ = ["build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose usage errors are one line and exit 2."""
+
+    def error(self, message):  # pragma: no cover - exercised through main()
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = _Parser(
+        prog="hcobs",
+        description="Road profile and IRI estimation from a smartphone in an ordinary car.",
+    )
+    parser.add_argument("--version", action="version", version=f"hcobs {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    subparsers.required = True
+    modules = []
+    for info in pkgutil.iter_modules(__path__):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(module, "register"):
+            modules.append(module)
+    for module in sorted(modules, key=lambda m: (getattr(m, "ORDER", 100), m.__name__)):
+        module.register(subparsers)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status = args.func(args)
+    except InputError as exc:
+        print(f"hcobs {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        name = exc.filename if exc.filename is not None else ""
+        print(f"hcobs {args.command}: error: {exc.strerror}: {name}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # pragma: no cover - e.g. `hcobs ... | head`
+        return 0
+    return 0 if status is None else int(status)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""Helpers shared by the command modules: output destinations and formats."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from .._validation import InputError
+
+
+def parse_float_list(name: str, text: str) -> list[float]:
+    """Parse ``"10,30,50"`` into floats, or raise naming the option."""
+    from .._validation import check_finite
+
+    items = [item.strip() for item in text.split(",")]
+    if not items or any(not item for item in items):
+        raise InputError(f"{name} must be a comma-separated list of numbers, got {text!r}")
+    return [check_finite(name, item) for item in items]
+
+
+def emit(text: str, output: str | None) -> None:
+    """Print ``text`` to stdout, or write it atomically to ``output``."""
+    if output in (None, "-"):
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        return
+    from ..io import write_text_atomic
+
+    path = Path(output)
+    if path.is_dir():
+        raise InputError(f"-o/--output must be a file path, got the folder {output!r}")
+    write_text_atomic(path, text if text.endswith("\n") else text + "\n")
+
+
+def to_json(data) -> str:
+    """Serialise a report to JSON (stable key order, no NaN)."""
+    return json.dumps(data, indent=2, allow_nan=False)
