@@ -448,7 +448,7 @@ def modal_analysis(vehicle: HalfCar) -> ModalAnalysis:
     Examples
     --------
     >>> modes = modal_analysis(preset("table3"))
-    >>> [round(f, 2) for f in modes.natural_frequencies_hz]
+    >>> [round(float(f), 2) for f in modes.natural_frequencies_hz]
     [1.11, 1.46, 8.43, 10.02]
     >>> [m.label for m in modes.modes]
     ['bounce', 'pitch', 'rear axle hop', 'front axle hop']
