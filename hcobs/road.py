@@ -114,7 +114,7 @@ class Profile:
             i = int(np.argmax(steps <= 0))
             raise InputError(
                 "distance_m must be strictly increasing, got "
-                f"{x[i]!r} then {x[i + 1]!r} at samples {i} and {i + 1}"
+                f"{float(x[i])!r} then {float(x[i + 1])!r} at samples {i} and {i + 1}"
             )
         x = x.copy()
         y = y.copy()
