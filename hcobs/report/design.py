@@ -1,0 +1,214 @@
+"""Builders of the design report and the observability table (plain, JSON-ready data)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .._validation import InputError, check_positive
+from ..models import DEFAULT_DT_S, augmented
+from ..observability import observability
+from ..sensors import CHANNELS, DEFAULT_LOCATION_M, Channel, SensorSet, parse_sensors
+from ..vehicle import HalfCar, modal_analysis
+
+__all__ = [
+    "DEFAULT_HIGHPASS_HZ",
+    "DEFAULT_SPEEDS_KMH",
+    "design_report",
+    "observability_table",
+    "spatial_band",
+]
+
+#: Speeds of the paper's Table 7, km/h.
+DEFAULT_SPEEDS_KMH = (10.0, 30.0, 50.0, 70.0, 100.0, 130.0)
+
+#: Cut-off of the high-pass applied before integrating acc and gyro (paper, section 4), Hz.
+DEFAULT_HIGHPASS_HZ = 0.15
+
+
+def spatial_band(speed_kmh, *, dt_s: float = DEFAULT_DT_S,
+                 highpass_hz: float = DEFAULT_HIGHPASS_HZ) -> list[dict]:
+    """Band of spatial frequencies the estimate can hold at each speed (Table 7, Eq. 56).
+
+    ``lower = highpass_hz / V`` (the high-pass removes slower content) and
+    ``upper = (1 / (2 dt)) / V`` (the Nyquist frequency of the phone), in cycle/m,
+    with ``V`` in m/s.
+
+    Parameters
+    ----------
+    speed_kmh : sequence of float
+        Speeds, km/h; positive.
+    dt_s : float, keyword-only
+        Sampling interval, s (default 0.01, i.e. 100 Hz).
+    highpass_hz : float, keyword-only
+        High-pass cut-off, Hz (default 0.15).
+
+    Examples
+    --------
+    >>> row = spatial_band([30.0])[0]
+    >>> round(row["lower_cycles_per_m"], 4), round(row["upper_cycles_per_m"], 2)
+    (0.018, 6.0)
+    """
+    dt_s = check_positive("dt (s)", dt_s)
+    highpass_hz = check_positive("high-pass cut-off (Hz)", highpass_hz)
+    rows = []
+    for speed in speed_kmh:
+        v = check_positive("speed (km/h)", speed) / 3.6
+        rows.append({
+            "speed_kmh": float(speed),
+            "lower_cycles_per_m": highpass_hz / v,
+            "upper_cycles_per_m": 0.5 / dt_s / v,
+        })
+    return rows
+
+
+def _contains(basis: np.ndarray, vector: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether ``vector`` lies in the column span of ``basis`` (relative residual <= tol)."""
+    if basis.shape[1] == 0:
+        return False
+    coef = np.linalg.lstsq(basis, vector, rcond=None)[0]
+    return np.linalg.norm(basis @ coef - vector) <= tol * np.linalg.norm(vector)
+
+
+def _candidates(sensor_set: SensorSet, location_m: float) -> list[Channel]:
+    have = {(c.kind, c.location_m) for c in sensor_set}
+    out = []
+    for kind in CHANNELS:
+        channel = Channel(kind, location_m)
+        if (channel.kind, channel.location_m) not in have:
+            out.append(channel)
+    return out
+
+
+def _analyse(vehicle, channels, n_states, rtol):
+    return observability(augmented(vehicle, SensorSet(tuple(channels)), n_states=n_states),
+                         rtol=rtol)
+
+
+def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCATION_M,
+                  n_states: int = 12, speeds_kmh=DEFAULT_SPEEDS_KMH, dt_s: float = DEFAULT_DT_S,
+                  highpass_hz: float = DEFAULT_HIGHPASS_HZ, rtol: float = 1e-8) -> dict:
+    """The design report of a sensor set: vehicle, modes, observability, spatial band.
+
+    For each unobservable direction it lists the single added channels (at
+    ``location_m``) that would make it observable, and the smallest sets of added
+    channels that make the whole state observable.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``vehicle``, ``sensors``, ``model``, ``natural_frequencies_hz``
+        (4, ascending), ``modes`` (``label``, ``frequency_hz``, ``damped_frequency_hz``,
+        ``damping_ratio``), ``observability`` (``rank``, ``n_states``, ``observable``,
+        ``unobservable_directions`` with ``description``, ``components`` and
+        ``removed_by``, ``smallest_additions``, ``modes``, ``rtol``, ``method``),
+        ``spatial_band`` (``speed_kmh``, ``lower_cycles_per_m``, ``upper_cycles_per_m``)
+        and ``band_convention``.
+
+    Examples
+    --------
+    >>> from hcobs.vehicle import preset
+    >>> report = design_report(preset("table3"), "acc,gyro")
+    >>> report["observability"]["rank"], report["observability"]["smallest_additions"]
+    (9, [['disp@1.80', 'angle']])
+    """
+    sensor_set = parse_sensors(sensors, location_m=location_m)
+    modal = modal_analysis(vehicle)
+    result = _analyse(vehicle, sensor_set.channels, n_states, rtol)
+    candidates = _candidates(sensor_set, location_m)
+
+    directions = []
+    if not result.observable:
+        extended = {c: _analyse(vehicle, (*sensor_set.channels, c), n_states, rtol)
+                    for c in candidates}
+        for direction in result.directions:
+            removed_by = [c.label for c, res in extended.items()
+                          if not _contains(res.unobservable_basis, direction.vector)]
+            directions.append({
+                "description": direction.description,
+                "components": direction.components,
+                "removed_by": removed_by,
+            })
+    smallest: list[list[str]] = []
+    if not result.observable:
+        for size in range(1, len(candidates) + 1):
+            for combo in itertools.combinations(candidates, size):
+                if _analyse(vehicle, sensor_set.channels + combo, n_states, rtol).observable:
+                    smallest.append([c.label for c in combo])
+            if smallest:
+                break
+
+    return {
+        "vehicle": vehicle.to_dict(),
+        "sensors": list(sensor_set.labels),
+        "model": {"n_states": n_states, "states": list(result.state_names), "dt_s": dt_s},
+        "natural_frequencies_hz": [float(f) for f in modal.natural_frequencies_hz],
+        "modes": [
+            {"label": m.label, "frequency_hz": m.frequency_hz,
+             "damped_frequency_hz": m.damped_frequency_hz, "damping_ratio": m.damping_ratio}
+            for m in modal.modes
+        ],
+        "observability": {
+            "rank": result.rank,
+            "n_states": result.n_states,
+            "observable": result.observable,
+            "unobservable_directions": directions,
+            "smallest_additions": smallest,
+            "modes": [
+                {"eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+                 "multiplicity": m.multiplicity,
+                 "unobservable_dimension": m.unobservable_dimension,
+                 "degree": m.degree, "dominant_states": list(m.dominant_states)}
+                for m in result.modes if m.eigenvalue.imag >= 0  # one of each conjugate pair
+            ],
+            "rtol": result.rtol,
+            "method": result.method,
+        },
+        "spatial_band": spatial_band(speeds_kmh, dt_s=dt_s, highpass_hz=highpass_hz),
+        "band_convention": {
+            "lower": "high-pass cut-off / speed",
+            "upper": "Nyquist frequency of the phone / speed",
+            "highpass_hz": highpass_hz,
+            "sample_rate_hz": 1.0 / dt_s,
+        },
+    }
+
+
+def observability_table(vehicle: HalfCar, channels="acc,gyro,vel,disp,angle", *,
+                        location_m: float = DEFAULT_LOCATION_M, n_states: int = 12,
+                        rtol: float = 1e-8) -> dict:
+    """Table 2 of the paper, extended to every non-empty subset of ``channels``.
+
+    Returns
+    -------
+    dict
+        ``{"rows": [{"sensors", "location_m", "rank", "n_states", "observable"}], ...}``,
+        rows ordered by subset size, then by the order of ``channels``.
+
+    Examples
+    --------
+    >>> from hcobs.vehicle import preset
+    >>> rows = observability_table(preset("table3"), "disp,angle")["rows"]
+    >>> [(r["sensors"], r["rank"]) for r in rows]
+    [(['disp'], 10), (['angle'], 10), (['disp', 'angle'], 12)]
+    """
+    sensor_set = parse_sensors(channels, location_m=location_m)
+    if len(sensor_set) > 12:
+        raise InputError(f"channels must hold at most 12 channels, got {len(sensor_set)}")
+    rows = []
+    for size in range(1, len(sensor_set) + 1):
+        for combo in itertools.combinations(sensor_set.channels, size):
+            result = _analyse(vehicle, combo, n_states, rtol)
+            locations = {c.location_m for c in combo if c.location_m is not None}
+            rows.append({
+                "sensors": [c.kind if c.location_m in (None, location_m) else c.label
+                            for c in combo],
+                "location_m": location_m if not locations or locations == {location_m}
+                else sorted(locations),
+                "rank": result.rank,
+                "n_states": result.n_states,
+                "observable": result.observable,
+            })
+    return {"vehicle": vehicle.name, "n_states": n_states, "location_m": location_m,
+            "rtol": rtol, "rows": rows}
