@@ -236,7 +236,7 @@ def _read_text(path, lines):
     return data[:, 0], data[:, 1], stated
 
 
-def _read_erd(path, lines, *, channel: int, start_m):
+def _read_erd(path, lines, *, channel: int):
     name = Path(path).name
     if not lines or not lines[0].strip().upper().startswith("ERDFILEV2"):
         raise InputError(f"{name}: an ERD file must start with ERDFILEV2.00")
@@ -287,8 +287,6 @@ def _read_erd(path, lines, *, channel: int, start_m):
             f"{n_samp * n_chan} numbers, got {values.size}"
         )
     y = values.reshape(n_samp, n_chan)[:, channel]
-    if start_m is not None:
-        x0 = float(start_m)
     x = x0 + dx * np.arange(n_samp)
     return x, y, stated, keys.get("TITLE", "")
 
@@ -365,10 +363,16 @@ def read_profile(
     else:
         if isinstance(channel, bool) or not isinstance(channel, (int, np.integer)):
             raise InputError(f"channel must be an integer, got {channel!r}")
-        x, y, stated, _title = _read_erd(path, lines, channel=int(channel), start_m=start_m)
+        x, y, stated, _title = _read_erd(path, lines, channel=int(channel))
     kx, ky = _resolve_units(path, stated, {"distance": distance_unit, "elevation": elevation_unit})
+    if fmt == "erd" and start_m is not None:
+        from ._validation import check_finite
+
+        distance = check_finite("start_m", start_m) + (x - x[0]) * kx
+    else:
+        distance = x * kx
     try:
-        return Profile(x * kx, y * ky)
+        return Profile(distance, y * ky)
     except InputError as exc:
         raise InputError(f"{Path(path).name}: {exc}") from None
 
