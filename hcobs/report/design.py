@@ -29,20 +29,11 @@ DEFAULT_HIGHPASS_HZ = 0.15
 
 def spatial_band(speed_kmh, *, dt_s: float = DEFAULT_DT_S,
                  highpass_hz: float = DEFAULT_HIGHPASS_HZ) -> list[dict]:
-    """Band of spatial frequencies the estimate can hold at each speed (Table 7, Eq. 56).
+    """Table 7 rows for the design report: :func:`hcobs.road.estimable_band` at each speed.
 
     ``lower = highpass_hz / V`` (the high-pass removes slower content) and
     ``upper = (1 / (2 dt)) / V`` (the Nyquist frequency of the phone), in cycle/m,
     with ``V`` in m/s.
-
-    Parameters
-    ----------
-    speed_kmh : sequence of float
-        Speeds, km/h; positive.
-    dt_s : float, keyword-only
-        Sampling interval, s (default 0.01, i.e. 100 Hz).
-    highpass_hz : float, keyword-only
-        High-pass cut-off, Hz (default 0.15).
 
     Examples
     --------
@@ -50,16 +41,15 @@ def spatial_band(speed_kmh, *, dt_s: float = DEFAULT_DT_S,
     >>> round(row["lower_cycles_per_m"], 4), round(row["upper_cycles_per_m"], 2)
     (0.018, 6.0)
     """
-    dt_s = check_positive("dt (s)", dt_s)
-    highpass_hz = check_positive("high-pass cut-off (Hz)", highpass_hz)
+    from ..road import estimable_band
+
+    nyquist_hz = 0.5 / check_positive("dt (s)", dt_s)
     rows = []
     for speed in speed_kmh:
-        v = check_positive("speed (km/h)", speed) / 3.6
-        rows.append({
-            "speed_kmh": float(speed),
-            "lower_cycles_per_m": highpass_hz / v,
-            "upper_cycles_per_m": 0.5 / dt_s / v,
-        })
+        band = estimable_band(check_positive("speed (km/h)", speed) / 3.6,
+                              nyquist_hz=nyquist_hz, highpass_hz=highpass_hz)
+        rows.append({"speed_kmh": float(speed), "lower_cycles_per_m": band.lower_cycle_per_m,
+                     "upper_cycles_per_m": band.upper_cycle_per_m})
     return rows
 
 
