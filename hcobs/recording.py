@@ -1,0 +1,577 @@
+"""Phone recordings: the :class:`Recording` type and its CSV file.
+
+A recording holds what a phone in the car gives: time stamps, the vertical
+acceleration and the pitch rate of the body at the phone, and the GPS speed.
+
+CSV format (one file per drive, UTF-8)::
+
+    # hcobs recording v1
+    # speed_mps: GPS fixes only; empty field = no fix on this row (NaN)
+    # vehicle: table3
+    # location_m: 1.8
+    t_s,acc_mps2,gyro_radps,speed_mps
+    0,0.01234,-0.00021,8.3333
+    0.01,0.01301,-0.00019,
+    ...
+
+- ``t_s``: time stamp, s, strictly increasing (uniform or jittered).
+- ``acc_mps2``: vertical acceleration at the phone, m/s² (gravity removed).
+- ``gyro_radps``: pitch angular velocity, rad/s (nose-up positive, as the state θ).
+- ``speed_mps``: **GPS speed carried as fixes**: a row holds a value only at the
+  time stamp of a GPS fix (1 Hz: one row in a hundred at 100 Hz) and is empty
+  (read as NaN) on every other row. Nothing is held or interpolated in the
+  file, so the time of each fix is never blurred; :meth:`Recording.speed_at_samples`
+  interpolates the fixes linearly (held constant before the first and after the
+  last fix) and :meth:`Recording.distance_m` integrates that. A file whose
+  speed column is full on every row (e.g. sample-and-hold from a phone app) is
+  read the same way: every row is then a fix.
+- Optional columns ``disp_m`` and ``angle_rad`` (the exact, noise-free
+  vertical displacement at the phone and pitch angle of a simulation: the
+  reference variant of the paper's Case 1) are written when present and read
+  when the header has them. Other extra columns are ignored.
+- ``# key: value`` comment lines before the header are metadata (strings).
+  Keys starting with ``truth_`` are simulation truth for validation only (e.g.
+  where a hump lies); an estimator or calibrator must not use them.
+
+Every writer is atomic (:func:`hcobs.io.atomic_write`). Readers raise
+:class:`hcobs.InputError` with the file, line and column for missing columns,
+non-numeric or NaN values in ``t_s``/``acc_mps2``/``gyro_radps``, and
+non-monotonic or duplicated time stamps.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._validation import InputError, check_positive
+
+__all__ = [
+    "RECORDING_COLUMNS",
+    "Recording",
+    "SpeedProfile",
+    "format_recording",
+    "read_recording",
+    "read_speed_profile",
+    "write_recording",
+]
+
+#: Required columns of a recording CSV, in the order they are written.
+RECORDING_COLUMNS = ("t_s", "acc_mps2", "gyro_radps", "speed_mps")
+_OPTIONAL_COLUMNS = ("disp_m", "angle_rad")
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
+_FORMAT = "%.10g"
+
+
+def _vector(name, value, n=None):
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{name} must be an array of numbers, got {type(value).__name__}"
+        ) from None
+    if array.ndim != 1:
+        raise InputError(f"{name} must have 1 dimension (n_samples,), got shape {array.shape}")
+    if n is not None and array.size != n:
+        raise InputError(f"{name} must have {n} samples (one per time stamp), got {array.size}")
+    array.flags.writeable = False
+    return array
+
+
+def _check_times(t, where=lambda i: f"sample {i}"):
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        if steps[i] == 0:
+            raise InputError(
+                f"t_s must be strictly increasing, got the duplicated time stamp {t[i]!r} s at "
+                f"{where(i)} and {where(i + 1)}"
+            )
+        raise InputError(
+            f"t_s must be strictly increasing, got {t[i + 1]!r} s at {where(i + 1)} after "
+            f"{t[i]!r} s at {where(i)}"
+        )
+
+
+def _check_finite(name, values, t, allow_nan: bool, where=lambda i: f"sample {i}"):
+    bad = ~np.isfinite(values)
+    if allow_nan:
+        bad &= ~np.isnan(values)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise InputError(
+            f"{name} must be finite, got {values[i]!r} at {where(i)} (t = {t[i]!r} s)"
+            + ("" if allow_nan else f"; {int(bad.sum())} non-finite value(s) in all")
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """A phone recording: acc and gyro at the phone rate, GPS speed fixes on their rows.
+
+    Sample k is taken at ``t_s[k]`` (for a simulated drive ``t_s[k] = k dt``).
+    The arrays are stored as read-only float copies.
+
+    Parameters
+    ----------
+    t_s : array_like of shape (n_samples,)
+        Time stamps, s, finite and strictly increasing (at least 2).
+    acc_mps2 : array_like of shape (n_samples,)
+        Vertical acceleration at the phone, m/s².
+    gyro_radps : array_like of shape (n_samples,)
+        Pitch angular velocity, rad/s.
+    speed_mps : array_like of shape (n_samples,)
+        GPS speed, m/s, non-negative at the rows of a fix and NaN elsewhere (at
+        least one fix).
+    metadata : mapping of str to str, optional
+        Free-form description (vehicle, phone location, seed, ...); keys are
+        identifiers, values one-line strings. Stored read-only.
+    disp_m, angle_rad : array_like of shape (n_samples,), optional
+        Exact (noise-free) displacement at the phone, m, and pitch angle, rad, of a
+        simulation (Case 1 reference variant); None for a real recording.
+    allow_missing : bool, default False
+        Accept NaN in ``acc_mps2`` and ``gyro_radps`` (missing samples, for an
+        estimator that predicts through them). By default a NaN is an error.
+
+    Raises
+    ------
+    InputError
+        Mismatched lengths, NaN or infinite values, non-monotonic or duplicated
+        time stamps, negative speeds, no GPS fix, malformed metadata.
+
+    Examples
+    --------
+    >>> rec = Recording(t_s=[0.0, 0.01, 0.02], acc_mps2=[0.0, 0.1, 0.0],
+    ...                 gyro_radps=[0.0, 0.0, 0.01], speed_mps=[8.0, np.nan, np.nan])
+    >>> rec.n_samples, rec.sample_rate_hz
+    (3, 100.0)
+    >>> rec.gps_time_s, rec.gps_speed_mps
+    (array([0.]), array([8.]))
+    >>> rec.distance_m()
+    array([0.  , 0.08, 0.16])
+    """
+
+    t_s: np.ndarray
+    acc_mps2: np.ndarray
+    gyro_radps: np.ndarray
+    speed_mps: np.ndarray
+    metadata: Mapping[str, str] = field(default_factory=dict)
+    disp_m: np.ndarray | None = None
+    angle_rad: np.ndarray | None = None
+    allow_missing: bool = False
+
+    def __post_init__(self):
+        t = _vector("t_s", self.t_s)
+        if t.size < 2:
+            raise InputError(f"a recording needs at least 2 samples, got {t.size}")
+        _check_finite("t_s", t, t, False)
+        _check_times(t)
+        n = t.size
+        arrays = {"t_s": t}
+        for name in ("acc_mps2", "gyro_radps", "speed_mps"):
+            arrays[name] = _vector(name, getattr(self, name), n)
+        for name in ("acc_mps2", "gyro_radps"):
+            _check_finite(name, arrays[name], t, bool(self.allow_missing))
+        v = arrays["speed_mps"]
+        _check_finite("speed_mps", v, t, True)
+        fixes = ~np.isnan(v)
+        if not np.any(fixes):
+            raise InputError("speed_mps must hold at least one GPS fix, got NaN on every row")
+        if np.any(v[fixes] < 0):
+            i = int(np.flatnonzero(fixes & (np.nan_to_num(v) < 0))[0])
+            raise InputError(f"speed_mps must be non-negative, got {v[i]!r} at sample {i}")
+        for name in _OPTIONAL_COLUMNS:
+            value = getattr(self, name)
+            if value is not None:
+                arrays[name] = _vector(name, value, n)
+                _check_finite(name, arrays[name], t, False)
+        for name, array in arrays.items():
+            object.__setattr__(self, name, array)
+        meta = {}
+        if not isinstance(self.metadata, Mapping):
+            raise InputError(
+                f"metadata must be a mapping of str to str, got {type(self.metadata).__name__}"
+            )
+        for key, value in self.metadata.items():
+            if not isinstance(key, str) or not _KEY.match(key):
+                raise InputError(f"metadata keys must be identifiers, got {key!r}")
+            text = str(value)
+            if "\n" in text or "\r" in text:
+                raise InputError(f"metadata value of {key!r} must be one line, got {text!r}")
+            meta[key] = text
+        object.__setattr__(self, "metadata", types.MappingProxyType(meta))
+        object.__setattr__(self, "allow_missing", bool(self.allow_missing))
+
+    # ------------------------------------------------------------------ properties
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples (rows)."""
+        return int(self.t_s.size)
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first to the last sample, s."""
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def dt_s(self) -> float:
+        """Median sampling interval, s."""
+        return float(np.median(np.diff(self.t_s)))
+
+    @property
+    def sample_rate_hz(self) -> float:
+        """Median sampling rate, Hz (rounded to 1e-9 Hz)."""
+        return round(1.0 / self.dt_s, 9)
+
+    @property
+    def is_uniform(self) -> bool:
+        """True if every interval is within 1e-6 of the median (no jitter)."""
+        steps = np.diff(self.t_s)
+        return bool(np.max(np.abs(steps - self.dt_s)) <= 1e-6 * self.dt_s)
+
+    @property
+    def gps_time_s(self) -> np.ndarray:
+        """Time stamps of the GPS fixes (the rows with a speed), s; shape (n_fixes,)."""
+        return self.t_s[~np.isnan(self.speed_mps)]
+
+    @property
+    def gps_speed_mps(self) -> np.ndarray:
+        """The GPS fixes, m/s; shape (n_fixes,)."""
+        return self.speed_mps[~np.isnan(self.speed_mps)]
+
+    @property
+    def n_missing(self) -> int:
+        """Number of rows where acc or gyro is NaN (only with ``allow_missing``)."""
+        return int(np.count_nonzero(np.isnan(self.acc_mps2) | np.isnan(self.gyro_radps)))
+
+    def speed_at_samples(self) -> np.ndarray:
+        """Speed at every sample: the fixes interpolated linearly, held at both ends, m/s.
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        return np.interp(self.t_s, self.gps_time_s, self.gps_speed_mps)
+
+    def distance_m(self, *, start_m: float = 0.0) -> np.ndarray:
+        """Distance travelled at each sample: trapezoid integral of :meth:`speed_at_samples`, m.
+
+        Exact when the true speed is linear between fixes (and constant outside them).
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        v = self.speed_at_samples()
+        steps = 0.5 * (v[1:] + v[:-1]) * np.diff(self.t_s)
+        return float(start_m) + np.concatenate(([0.0], np.cumsum(steps)))
+
+    def describe(self) -> str:
+        """One line: samples, rate, duration, GPS fixes."""
+        rate = f"{self.sample_rate_hz:g} Hz" + ("" if self.is_uniform else " (median, jittered)")
+        return (
+            f"{self.n_samples} samples at {rate}, {self.duration_s:g} s, "
+            f"{self.gps_time_s.size} GPS fixes, mean GPS speed "
+            f"{float(np.mean(self.gps_speed_mps)) * 3.6:.4g} km/h"
+        )
+
+
+# ---------------------------------------------------------------------------- CSV
+
+
+def _column_text(values: np.ndarray) -> list[str]:
+    text = np.char.mod(_FORMAT, values)
+    text[np.isnan(values)] = ""
+    return text.tolist()
+
+
+def format_recording(recording: Recording) -> str:
+    """The CSV text of a recording (see the module docstring for the format).
+
+    Numbers are written with 10 significant digits; NaN (no GPS fix, or a missing
+    sample) as an empty field.
+
+    Examples
+    --------
+    >>> rec = Recording([0.0, 0.01], [0.5, 0.25], [0.0, 1e-3], [8.0, np.nan],
+    ...                 metadata={"vehicle": "table3"})
+    >>> print(format_recording(rec), end="")
+    # hcobs recording v1
+    # speed_mps: GPS fixes only; empty field = no fix on this row (NaN)
+    # vehicle: table3
+    t_s,acc_mps2,gyro_radps,speed_mps
+    0,0.5,0,8
+    0.01,0.25,0.001,
+    """
+    if not isinstance(recording, Recording):
+        raise InputError(f"recording must be a Recording, got {type(recording).__name__}")
+    names = list(RECORDING_COLUMNS) + [
+        n for n in _OPTIONAL_COLUMNS if getattr(recording, n) is not None
+    ]
+    columns = [_column_text(getattr(recording, n)) for n in names]
+    lines = ["# hcobs recording v1",
+             "# speed_mps: GPS fixes only; empty field = no fix on this row (NaN)"]
+    lines += [f"# {key}: {value}" for key, value in recording.metadata.items()]
+    lines.append(",".join(names))
+    lines += [",".join(row) for row in zip(*columns)]
+    return "\n".join(lines) + "\n"
+
+
+def write_recording(path, recording: Recording) -> None:
+    """Write a recording CSV atomically (temporary file, then rename).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "drive.csv"
+    >>> rec = Recording([0.0, 0.01], [0.5, 0.25], [0.0, 1e-3], [8.0, np.nan])
+    >>> write_recording(path, rec)
+    >>> read_recording(path).acc_mps2
+    array([0.5 , 0.25])
+    """
+    from .io import write_text_atomic
+
+    text = format_recording(recording)
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"path must be a file, got the folder {str(path)!r}")
+    write_text_atomic(path, text)
+
+
+def _parse_float(text: str, path, line_no: int, column: str) -> float:
+    text = text.strip()
+    if not text:
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(
+            f"{path}: line {line_no}, column {column}: expected a number, got {text!r}"
+        ) from None
+
+
+def _read_table(path, required, optional=()):
+    """Read a '#'-commented CSV with a header; return (metadata, header, columns, line numbers)."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    metadata: dict[str, str] = {}
+    header = None
+    rows, line_numbers = [], []
+    for line_no, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            if header is None:
+                key, sep, value = line[1:].partition(":")
+                key = key.strip()
+                if sep and _KEY.match(key) and key not in RECORDING_COLUMNS:
+                    metadata[key] = value.strip()
+            continue
+        if header is None:
+            header = [h.strip() for h in line.split(",")]
+            missing = [c for c in required if c not in header]
+            if missing:
+                raise InputError(
+                    f"{path}: the header must have the columns {','.join(required)}; missing "
+                    f"{', '.join(missing)} (got {line!r})"
+                )
+            dupes = sorted({h for h in header if header.count(h) > 1 and h})
+            if dupes:
+                raise InputError(f"{path}: the header names {', '.join(dupes)} twice")
+            continue
+        fields = line.split(",")
+        if len(fields) != len(header):
+            raise InputError(
+                f"{path}: line {line_no}: expected {len(header)} fields ({','.join(header)}), "
+                f"got {len(fields)}"
+            )
+        rows.append(fields)
+        line_numbers.append(line_no)
+    if header is None:
+        raise InputError(f"{path}: no header line (expected {','.join(required)})")
+    wanted = [c for c in (*required, *optional) if c in header]
+    columns = {}
+    for name in wanted:
+        j = header.index(name)
+        columns[name] = np.array(
+            [_parse_float(r[j], path, ln, name) for r, ln in zip(rows, line_numbers)], dtype=float
+        )
+    return metadata, columns, np.array(line_numbers, dtype=int)
+
+
+def read_recording(path, *, allow_missing: bool = False) -> Recording:
+    """Read a recording CSV (``t_s,acc_mps2,gyro_radps,speed_mps``; see the module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+    allow_missing : bool, default False
+        Keep empty/NaN ``acc_mps2`` and ``gyro_radps`` fields as NaN (missing
+        samples) instead of raising.
+
+    Returns
+    -------
+    Recording
+        Metadata from the ``# key: value`` lines before the header.
+
+    Raises
+    ------
+    InputError
+        Missing columns, a non-numeric field, NaN in ``t_s`` (or in acc/gyro
+        unless ``allow_missing``), non-monotonic or duplicated time stamps (naming
+        the lines), no GPS fix, fewer than 2 rows. ``FileNotFoundError`` if the
+        file does not exist.
+    """
+    metadata, columns, lines = _read_table(path, RECORDING_COLUMNS, _OPTIONAL_COLUMNS)
+    t = columns["t_s"]
+    if t.size < 2:
+        raise InputError(f"{path}: a recording needs at least 2 rows, got {t.size}")
+
+    def where(i):
+        return f"line {int(lines[i])}"
+
+    for name in ("t_s", "acc_mps2", "gyro_radps", *[c for c in _OPTIONAL_COLUMNS if c in columns]):
+        allow = allow_missing and name in ("acc_mps2", "gyro_radps")
+        try:
+            _check_finite(name, columns[name], t, allow, where)
+        except InputError as exc:
+            hint = "" if name == "t_s" or allow else " (empty or NaN; see allow_missing)"
+            raise InputError(f"{path}: {exc}{hint}") from None
+    try:
+        _check_times(t, where)
+        return Recording(
+            t_s=t,
+            acc_mps2=columns["acc_mps2"],
+            gyro_radps=columns["gyro_radps"],
+            speed_mps=columns["speed_mps"],
+            metadata=metadata,
+            disp_m=columns.get("disp_m"),
+            angle_rad=columns.get("angle_rad"),
+            allow_missing=allow_missing,
+        )
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+# ------------------------------------------------------------------- speed profile
+
+
+@dataclass(frozen=True, eq=False)
+class SpeedProfile:
+    """Vehicle speed against time, linear between the knots, held after the last.
+
+    The distance travelled is the exact integral of this piecewise-linear speed
+    (piecewise quadratic in time), so a simulated drive along it places each
+    tyre on the road exactly.
+
+    Parameters
+    ----------
+    time_s : array_like of shape (n_knots,)
+        Knot times, s, strictly increasing, the first one 0 (the start of the drive).
+    speed_mps : array_like of shape (n_knots,)
+        Speed at the knots, m/s, positive.
+
+    Examples
+    --------
+    >>> sp = SpeedProfile([0.0, 10.0], [5.0, 15.0])
+    >>> sp.speed_at([0.0, 5.0, 20.0])
+    array([ 5., 10., 15.])
+    >>> sp.distance_at([10.0, 12.0])
+    array([100., 130.])
+    >>> float(sp.time_at_distance(130.0))
+    12.0
+    """
+
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+
+    def __post_init__(self):
+        t = _vector("time_s", self.time_s)
+        v = _vector("speed_mps", self.speed_mps, t.size)
+        if t.size < 1:
+            raise InputError("a speed profile needs at least 1 knot, got 0")
+        _check_finite("time_s", t, t, False)
+        _check_finite("speed_mps", v, t, False)
+        if t[0] != 0.0:
+            raise InputError(f"a speed profile must start at time_s = 0, got {t[0]!r} s")
+        if t.size > 1:
+            try:
+                _check_times(t)
+            except InputError as exc:
+                raise InputError(str(exc).replace("t_s", "time_s")) from None
+        if np.any(v <= 0):
+            i = int(np.argmax(v <= 0))
+            raise InputError(f"speed_mps must be positive, got {v[i]!r} at {t[i]!r} s")
+        object.__setattr__(self, "time_s", t)
+        object.__setattr__(self, "speed_mps", v)
+
+    @property
+    def _knot_distance(self) -> np.ndarray:
+        t, v = self.time_s, self.speed_mps
+        return np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
+
+    def speed_at(self, time_s) -> np.ndarray:
+        """Speed at the given times, m/s (held at the last knot)."""
+        return np.interp(np.asarray(time_s, dtype=float), self.time_s, self.speed_mps)
+
+    def distance_at(self, time_s) -> np.ndarray:
+        """Exact distance travelled since t = 0, m: ``∫ v dt`` of the piecewise-linear speed."""
+        t = np.asarray(time_s, dtype=float)
+        knots, v = self.time_s, self.speed_mps
+        s = self._knot_distance
+        i = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, knots.size - 1)
+        tau = t - knots[i]
+        slope = np.zeros_like(v)
+        slope[:-1] = np.diff(v) / np.diff(knots)
+        return s[i] + v[i] * tau + 0.5 * slope[i] * tau**2
+
+    def time_at_distance(self, distance_m: float) -> float:
+        """Time at which the distance travelled reaches ``distance_m``, s (inverts distance_at)."""
+        d = check_positive("distance_m", distance_m, allow_zero=True)
+        knots, v = self.time_s, self.speed_mps
+        s = self._knot_distance
+        i = int(np.clip(np.searchsorted(s, d, side="right") - 1, 0, knots.size - 1))
+        rest = d - s[i]
+        a = (v[i + 1] - v[i]) / (knots[i + 1] - knots[i]) if i + 1 < knots.size else 0.0
+        if abs(a) * rest <= 1e-12 * v[i] ** 2:
+            return float(knots[i] + rest / v[i])
+        # 0.5 a tau^2 + v tau - rest = 0, the root with tau >= 0 (numerically stable form)
+        return float(knots[i] + 2.0 * rest / (v[i] + math.sqrt(v[i] ** 2 + 2.0 * a * rest)))
+
+
+def read_speed_profile(path) -> SpeedProfile:
+    """Read a speed profile CSV: header ``t_s,speed_mps`` or ``t_s,speed_kmh``; ``#`` comments.
+
+    Raises
+    ------
+    InputError
+        Missing columns, non-numeric values, a first time other than 0, times not
+        strictly increasing, non-positive speeds.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    header = next(
+        (ln.strip() for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")),
+        "",
+    )
+    names = [h.strip() for h in header.split(",")]
+    unit = "speed_kmh" if "speed_kmh" in names and "speed_mps" not in names else "speed_mps"
+    _, columns, lines = _read_table(path, ("t_s", unit))
+    for name in ("t_s", unit):
+        bad = ~np.isfinite(columns[name])
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InputError(f"{path}: line {int(lines[i])}, column {name}: expected a number")
+    factor = 1 / 3.6 if unit == "speed_kmh" else 1.0
+    try:
+        return SpeedProfile(columns["t_s"], columns[unit] * factor)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
