@@ -138,27 +138,43 @@ def golden_car_discrete(dx_m: float) -> GoldenCarDiscrete:
 
 
 def _response(slopes: np.ndarray, car: GoldenCarDiscrete, z0: np.ndarray) -> np.ndarray:
-    """``r_i = z1_i - z3_i`` for ``z_i = ST z_{i-1} + PR s_i`` (i = 1..n), modal lfilter.
+    """``r_i = z1_i - z3_i`` for ``z_i = ST z_{i-1} + PR s_i`` (i = 1..n), modal filters.
 
-    In the eigenbasis of ST each mode is ``w_i = λ w_{i-1} + b s_i``, a first-order
-    IIR filter; the initial state enters through ``lfilter``'s ``zi = λ w_0``. A
-    complex-conjugate pair is filtered once (twice the real part).
+    In the eigenbasis of ST each mode is ``w_i = λ w_{i-1} + β s_i``. A complex
+    pair contributes ``2 Re(γ w_i)``, a real second-order IIR filter
+    ``(2Re(γβ) - 2Re(γβ λ̄) q⁻¹) / (1 - 2Re(λ) q⁻¹ + |λ|² q⁻²)``; a real mode a
+    first-order one. The forced response (zero initial state) is the sum of these
+    filters (``scipy.signal.lfilter``); the free response ``Σ γ λ^i w0`` of the
+    initial state is added over the samples where it exceeds 1e-18 of its start.
     """
     from scipy.signal import lfilter
 
     lam, vec = np.linalg.eig(car.st)
-    b = np.linalg.solve(vec, car.pr.astype(complex))
-    w0 = np.linalg.solve(vec, z0.astype(complex))
-    out_row = _OUTPUT_ROW @ vec
+    beta = np.linalg.solve(vec, car.pr.astype(complex))
+    gamma = _OUTPUT_ROW @ vec
     scale = 1e-12 * max(1.0, float(np.max(np.abs(lam))))
     total = np.zeros(slopes.size)
     for m in range(4):
+        g = gamma[m] * beta[m]
         if lam[m].imag < -scale:
-            continue  # the conjugate of a mode already filtered
-        weight = 2.0 if lam[m].imag > scale else 1.0
-        x = slopes.astype(complex) if weight == 2.0 else slopes
-        mode = lfilter([b[m]], [1.0, -lam[m]], x, zi=[lam[m] * w0[m]])[0]
-        total += weight * (out_row[m] * mode).real
+            continue  # the conjugate of a pair already filtered
+        if lam[m].imag > scale:
+            num = [2.0 * g.real, -2.0 * (g * np.conj(lam[m])).real]
+            den = [1.0, -2.0 * lam[m].real, abs(lam[m]) ** 2]
+        else:
+            num, den = [g.real], [1.0, -lam[m].real]
+        total += lfilter(num, den, slopes)
+    if np.any(z0):
+        w0 = np.linalg.solve(vec, z0.astype(complex))
+        radius = float(np.max(np.abs(lam)))
+        if radius < 1.0:
+            needed = int(np.ceil(np.log(1e-18) / np.log(radius))) + 1
+            count = min(slopes.size, needed)
+        else:  # pragma: no cover - the Golden Car is stable
+            count = slopes.size
+        steps = np.arange(1, count + 1)
+        free = np.exp(np.outer(steps, np.log(lam.astype(complex)))) @ (gamma * w0)
+        total[:count] += free.real
     return total
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -147,7 +148,7 @@ class Profile:
         """Distance from the first to the last sample, m."""
         return float(self.distance_m[-1] - self.distance_m[0])
 
-    @property
+    @cached_property
     def is_uniform(self) -> bool:
         """True if every sample lies within ``UNIFORM_RTOL`` spacings of a uniform grid."""
         x = self.distance_m

@@ -1,0 +1,130 @@
+"""Benchmark: IRI on 2 million samples and ISO 8608 generation of a 100 km road.
+
+Run with ``python -m analysis.bench_road_iri`` (add ``--full`` to run the plain
+IRI loop on all 2 million samples instead of extrapolating from a prefix).
+
+Each fast implementation is timed against a plain implementation in the same run:
+
+- IRI: :func:`hcobs.iri.iri` (exact state transition in modal form, four
+  first-order IIR filters through ``scipy.signal.lfilter``) against Sayers'
+  algorithm as a plain Python loop over samples (the published FORTRAN, one 4x4
+  update per sample). The loop runs on a prefix (default 200 000 samples) and is
+  extrapolated linearly (its cost is O(n)); both give the same IRI on the prefix.
+- ISO 8608: :func:`hcobs.road.generate_iso8608` with ``method="fft"`` against the
+  direct harmonic sum of Eq. 53 (``method="sum"``, numpy over samples, a Python
+  loop over blocks of harmonics). The sum is O(D N) = O(L²): it is timed on a
+  1 km road and extrapolated by (100 km / 1 km)² = 10⁴ to 100 km; the FFT is timed
+  on both lengths, so the 1 km ratio is measured, not extrapolated.
+
+Timings are the best of ``--repeat`` runs (wall clock, ``time.perf_counter``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def _best(func, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        func()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def plain_loop_iri(y, dx: float, st, pr, *, initial: str = "astm") -> float:
+    """Sayers' IRI algorithm as a plain Python loop over samples (m/km)."""
+    k = max(1, int(np.floor(0.25 / dx + 0.5 + 1e-9)))
+    y = [float(v) for v in y]
+    st = [[float(v) for v in row] for row in st]
+    pr = [float(v) for v in pr]
+    if initial == "astm":
+        i11 = int(np.floor(11.0 / dx + 0.5))
+        s0 = (y[i11] - y[0]) / (i11 * dx)
+        z1, z2, z3, z4 = s0, 0.0, s0, 0.0
+    else:
+        z1 = z2 = z3 = z4 = 0.0
+    (a11, a12, a13, a14), (a21, a22, a23, a24), (a31, a32, a33, a34), (a41, a42, a43, a44) = st
+    p1, p2, p3, p4 = pr
+    base = k * dx
+    total = 0.0
+    n = len(y) - k
+    for j in range(n):
+        s = (y[j + k] - y[j]) / base
+        z1, z2, z3, z4 = (
+            a11 * z1 + a12 * z2 + a13 * z3 + a14 * z4 + p1 * s,
+            a21 * z1 + a22 * z2 + a23 * z3 + a24 * z4 + p2 * s,
+            a31 * z1 + a32 * z2 + a33 * z3 + a34 * z4 + p3 * s,
+            a41 * z1 + a42 * z2 + a43 * z3 + a44 * z4 + p4 * s,
+        )
+        total += abs(z1 - z3)
+    return 1000.0 * total / n
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=2_000_000, help="IRI profile samples")
+    parser.add_argument("--loop-samples", type=int, default=200_000, help="plain-loop prefix")
+    parser.add_argument("--full", action="store_true", help="plain loop on all samples")
+    parser.add_argument("--repeat", type=int, default=3, help="best of N runs")
+    args = parser.parse_args(argv)
+
+    from hcobs.iri import golden_car_discrete, iri
+    from hcobs.road import Profile, generate_iso8608
+
+    dx = 0.05
+    print(f"hcobs benchmark: IRI and ISO 8608 generation (best of {args.repeat})")
+
+    # ---------------------------------------------------------------- ISO 8608
+    length_km = args.samples * dx / 1000.0
+    t_fft_big = _best(
+        lambda: generate_iso8608(length_m=length_km * 1000.0, dx_m=dx, seed=1), args.repeat
+    )
+    road = generate_iso8608(length_m=length_km * 1000.0, dx_m=dx, seed=1)
+    small = 1000.0
+    t_fft_small = _best(lambda: generate_iso8608(length_m=small, dx_m=dx, seed=1), args.repeat)
+    t_sum_small = _best(
+        lambda: generate_iso8608(length_m=small, dx_m=dx, seed=1, method="sum"), 1
+    )
+    a = generate_iso8608(length_m=small, dx_m=dx, seed=1).profile.elevation_m
+    b = generate_iso8608(length_m=small, dx_m=dx, seed=1, method="sum").profile.elevation_m
+    scale = (length_km * 1000.0 / small) ** 2
+    t_sum_big = t_sum_small * scale
+    print(f"\nISO 8608 class C, dx = {dx} m:")
+    print(f"  {small / 1000:g} km ({road.n_harmonics // round(length_km * 1000 / small)} "
+          f"harmonics x {a.size} samples):")
+    print(f"    FFT {t_fft_small * 1e3:9.2f} ms   harmonic sum {t_sum_small * 1e3:9.1f} ms   "
+          f"ratio {t_sum_small / t_fft_small:8.0f}x (measured)   "
+          f"max |diff| {np.max(abs(a - b)):.1e} m")
+    print(f"  {length_km:g} km ({road.n_harmonics} harmonics x {road.profile.n_samples} samples):")
+    print(f"    FFT {t_fft_big * 1e3:9.2f} ms   harmonic sum ~{t_sum_big:9.0f} s "
+          f"(1 km time x {scale:.0e})   ratio ~{t_sum_big / t_fft_big:.1e}x (extrapolated)")
+
+    # -------------------------------------------------------------------- IRI
+    profile = road.profile
+    assert profile.n_samples >= args.samples
+    t_fast = _best(lambda: iri(profile), args.repeat)
+    result = iri(profile)
+    n_loop = profile.n_samples if args.full else min(args.loop_samples, profile.n_samples)
+    prefix = Profile(profile.distance_m[:n_loop], profile.elevation_m[:n_loop])
+    car = golden_car_discrete(dx)
+    start = time.perf_counter()
+    loop_value = plain_loop_iri(prefix.elevation_m, dx, car.st, car.pr)
+    t_loop = time.perf_counter() - start
+    fast_prefix = iri(prefix).iri_m_per_km
+    t_loop_full = t_loop * (profile.n_samples - 5) / (n_loop - 5)
+    how = "measured" if n_loop == profile.n_samples else f"extrapolated from {n_loop} samples"
+    print(f"\nIRI (ASTM E1926, dx = {dx} m, 250 mm moving average), {profile.n_samples} samples:")
+    print(f"  lfilter (modal) {t_fast * 1e3:8.1f} ms   IRI {result.iri_m_per_km:.4f} m/km")
+    print(f"  plain loop      {t_loop_full:8.2f} s  ({how})   ratio {t_loop_full / t_fast:6.0f}x")
+    print(f"  agreement on {n_loop} samples: {fast_prefix:.10f} vs {loop_value:.10f} m/km "
+          f"(rel. diff {abs(fast_prefix - loop_value) / loop_value:.1e})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
