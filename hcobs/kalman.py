@@ -90,6 +90,7 @@ from ._validation import InputError, as_finite_array, check_positive
 
 __all__ = [
     "DEFAULT_CONVERGENCE_TOLERANCE",
+    "CovarianceSequence",
     "FilterResult",
     "SmootherResult",
     "SteadyStateSolution",
@@ -108,6 +109,72 @@ _LOG_2PI = float(np.log(2.0 * np.pi))
 
 
 # --------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True, eq=False)
+class CovarianceSequence:
+    """A time series of covariance matrices stored compactly (shared stationary value).
+
+    Behaves like a read-only ndarray of shape ``(n_steps, n, n)``: ``seq[k]`` is the
+    matrix of step ``k``, ``numpy.asarray(seq)`` materialises the full array (only do
+    that when needed: 156 000 steps of a 12-state model are 180 MB), and
+    :meth:`diagonal` / :meth:`std` give the per-step variances cheaply. Steps that
+    share a value (every stationary step) share one stored matrix.
+
+    Attributes
+    ----------
+    values : ndarray of shape (n_unique, n, n)
+        The distinct matrices (read-only).
+    index : ndarray of int, shape (n_steps,)
+        ``seq[k] = values[index[k]]``.
+    """
+
+    values: np.ndarray
+    index: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (self.index.size, *self.values.shape[1:])
+
+    ndim = 3
+
+    def __len__(self) -> int:
+        return self.index.size
+
+    def __getitem__(self, key):
+        return self.values[self.index[key]]
+
+    def __array__(self, dtype=None, copy=None):
+        full = self.values[self.index]
+        return full if dtype is None else full.astype(dtype)
+
+    def diagonal(self) -> np.ndarray:
+        """Variances, ndarray of shape ``(n_steps, n)``."""
+        return np.diagonal(self.values, axis1=1, axis2=2)[self.index]
+
+    def std(self) -> np.ndarray:
+        """Standard deviations ``sqrt(max(diag, 0))``, ndarray of shape ``(n_steps, n)``."""
+        return np.sqrt(np.maximum(self.diagonal(), 0.0))
+
+
+class _SequenceBuilder:
+    """Collects per-step matrices; slot 0 holds the stationary value (if any)."""
+
+    def __init__(self, n_steps: int, stationary: np.ndarray | None):
+        self.values = [] if stationary is None else [stationary]
+        self.index = np.full(n_steps, -1, dtype=np.int64)
+
+    def set(self, k: int, value: np.ndarray) -> None:
+        self.index[k] = len(self.values)
+        self.values.append(value)
+
+    def set_stationary(self, start: int, stop: int) -> None:
+        self.index[start:stop] = 0
+
+    def build(self) -> CovarianceSequence:
+        values = np.array(self.values)
+        values.flags.writeable = False
+        return CovarianceSequence(values=values, index=self.index)
 
 
 @dataclass(frozen=True)
@@ -157,15 +224,15 @@ class FilterResult:
     ----------
     mean : ndarray of shape (n_steps, n_states)
         ``x(k|k)``, the estimate after measurement ``k`` (state units).
-    covariance : ndarray of shape (n_steps, n_states, n_states)
-        ``P(k|k)``.
+    covariance : CovarianceSequence of shape (n_steps, n_states, n_states)
+        ``P(k|k)`` (``numpy.asarray`` for the full array; ``.std()`` for the std).
     predicted_mean : ndarray of shape (n_steps, n_states)
         ``x(k|k-1)``; row 0 is ``x0``.
-    predicted_covariance : ndarray of shape (n_steps, n_states, n_states)
+    predicted_covariance : CovarianceSequence of shape (n_steps, n_states, n_states)
         ``P(k|k-1)``; row 0 is ``P0``.
     innovation : ndarray of shape (n_steps, n_outputs)
         ``u(k) − C x(k|k-1)`` (measurement units); NaN for a missing channel.
-    innovation_covariance : ndarray of shape (n_steps, n_outputs, n_outputs)
+    innovation_covariance : CovarianceSequence of shape (n_steps, n_outputs, n_outputs)
         ``C P(k|k-1) Cᵀ + R`` for all channels.
     log_likelihood : float
         ``Σ_k log N(e_k; 0, S_k)`` over the observed channels of each step
@@ -186,11 +253,11 @@ class FilterResult:
     """
 
     mean: np.ndarray
-    covariance: np.ndarray
+    covariance: CovarianceSequence
     predicted_mean: np.ndarray
-    predicted_covariance: np.ndarray
+    predicted_covariance: CovarianceSequence
     innovation: np.ndarray
-    innovation_covariance: np.ndarray
+    innovation_covariance: CovarianceSequence
     log_likelihood: float
     stationary: np.ndarray
     converged_step: int | None
@@ -208,8 +275,8 @@ class SmootherResult:
     ----------
     mean : ndarray of shape (n_steps, n_states)
         ``x(k|N-1)``, the estimate from all measurements (Eq. 51).
-    covariance : ndarray of shape (n_steps, n_states, n_states)
-        ``P(k|N-1)`` (Eq. 49).
+    covariance : CovarianceSequence of shape (n_steps, n_states, n_states)
+        ``P(k|N-1)`` (Eq. 49); ``.std()`` gives the standard deviations.
     stationary : ndarray of bool, shape (n_steps,)
         True where the constant smoother gain ``F`` was used (step ``k`` uses
         ``F(k)``; the last step has none and is False).
@@ -220,7 +287,7 @@ class SmootherResult:
     """
 
     mean: np.ndarray
-    covariance: np.ndarray
+    covariance: CovarianceSequence
     stationary: np.ndarray
     filtered: FilterResult
     convergence_tolerance: float
@@ -355,28 +422,69 @@ def _next_false(mask: np.ndarray) -> np.ndarray:
 
 
 class _Recursion:
-    """``z(j) = Φ z(j-1) + b(j)`` evaluated with first-order IIR filters (complex Schur)."""
+    """``z(j) = Φ z(j-1) + b(j)`` for real ``b``, evaluated by first-order IIR filters.
+
+    Modal form when the eigenvectors of ``Φ`` are well conditioned
+    (``cond(V) <= 1e6``): ``w = V⁻¹ z`` decouples into one complex first-order
+    filter per eigenvalue (:func:`scipy.signal.lfilter`), and only one of each
+    complex-conjugate pair is filtered (real input: the other is its conjugate).
+    Otherwise the complex Schur form ``Φ = U T Uᴴ`` (unitary, always well
+    conditioned) is used: a triangular cascade of first-order filters.
+    """
+
+    MAX_CONDITION = 1e6
 
     def __init__(self, Phi: np.ndarray):
-        T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
-        self.T, self.U = T, U
-        self.UH = U.conj().T
+        lam, V = np.linalg.eig(Phi)
+        self.modal = bool(np.isfinite(lam).all() and np.linalg.cond(V) <= self.MAX_CONDITION)
+        if self.modal:
+            keep = lam.imag >= 0  # real eigenvalues and one of each conjugate pair
+            Vinv = np.linalg.inv(V)[keep]
+            weight = np.where(lam[keep].imag > 0, 2.0, 1.0)
+            self.lam = lam[keep]
+            self.Vinv_re, self.Vinv_im = Vinv.real.copy(), Vinv.imag.copy()
+            self.Vinv = Vinv
+            Vw = V[:, keep] * weight
+            self.Vw_re, self.Vw_im = Vw.real.copy(), Vw.imag.copy()
+        else:
+            T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
+            self.T, self.U = T, U
+            self.UH = U.conj().T
 
     def run(self, b: np.ndarray, z_init: np.ndarray | None) -> np.ndarray:
         """Return ``z(0..L-1)`` (shape ``(L, n)``) from inputs ``b`` (``(L, n)``)."""
+        if self.modal:
+            return self._run_modal(b, z_init)
+        return self._run_schur(b, z_init)
+
+    def _run_modal(self, b, z_init):
+        bT = np.ascontiguousarray(b.T)
+        drive = (self.Vinv_re @ bT) + 1j * (self.Vinv_im @ bT)  # (k, L)
+        W = np.empty_like(drive)
+        w_init = np.zeros(len(self.lam), complex) if z_init is None else self.Vinv @ z_init
+        for i, lam in enumerate(self.lam):
+            W[i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[i], zi=[lam * w_init[i]])
+        return (self.Vw_re @ W.real - self.Vw_im @ W.imag).T
+
+    def _run_schur(self, b, z_init):
         L, n = b.shape
         T = self.T
-        c = self.UH @ b.T  # (n, L): inputs in the Schur basis
-        W = np.zeros((n, L + 1), dtype=complex)  # W[:, 0] = w(-1), W[:, j+1] = w(j)
-        if z_init is not None:
-            W[:, 0] = self.UH @ z_init
+        drive = self.UH @ b.T  # (n, L): inputs in the Schur basis w = Uᴴ z
+        w_init = np.zeros(n, dtype=complex) if z_init is None else self.UH @ z_init
+        W = np.empty((n, L), dtype=complex)
+        shifted = np.empty(L, dtype=complex)
+        # T is upper triangular: component i depends only on components j > i, so the
+        # last component is a first-order IIR filter of its input; each solved
+        # component then feeds T[:i, i] times its one-step-delayed sequence into the
+        # components above it.
         for i in range(n - 1, -1, -1):
-            drive = c[i]
-            if i + 1 < n:
-                drive = drive + T[i, i + 1:] @ W[i + 1:, :L]
             lam = T[i, i]
-            W[i, 1:], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive, zi=[lam * W[i, 0]])
-        return (self.U @ W[:, 1:]).real.T
+            W[i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[i], zi=[lam * w_init[i]])
+            if i:
+                shifted[0] = w_init[i]
+                shifted[1:] = W[i, :-1]
+                drive[:i] += T[:i, i, None] * shifted[None, :]
+        return (self.U @ W).real.T
 
 
 # --------------------------------------------------------------------------- stationary
@@ -484,18 +592,17 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
     next_gap = _next_false(full)
 
     mean = np.empty((N, n))
-    cov = np.empty((N, n, n))
     pmean = np.empty((N, n))
-    pcov = np.empty((N, n, n))
     innov = np.full((N, m), np.nan)
-    icov = np.empty((N, m, m))
+    cov = _SequenceBuilder(N, None if ss is None else ss.covariance)
+    pcov = _SequenceBuilder(N, None if ss is None else ss.predicted_covariance)
+    icov = _SequenceBuilder(N, None if ss is None else ss.innovation_covariance)
     stationary = np.zeros(N, dtype=bool)
     loglik = 0.0
 
     fixed_gain = method == "steady-state"
     if ss is not None:
-        Pp_ss, P_ss, K_ss, S_ss = (ss.predicted_covariance, ss.covariance, ss.gain,
-                                   ss.innovation_covariance)
+        Pp_ss, K_ss, S_ss = ss.predicted_covariance, ss.gain, ss.innovation_covariance
         inv_scale = _inverse_scale(Pp_ss)
         recursion = _Recursion((eye - K_ss @ C) @ A)
         L_ss = np.linalg.cholesky(S_ss)
@@ -532,9 +639,9 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             pmean[k + 1:end] = xs[:-1] @ A.T
             e = Yr - pmean[k:end] @ C.T
             innov[k:end] = e
-            cov[k:end] = P_ss
-            pcov[k:end] = Pp_ss
-            icov[k:end] = S_ss
+            cov.set_stationary(k, end)
+            pcov.set_stationary(k, end)
+            icov.set_stationary(k, end)
             stationary[k:end] = True
             w = scipy.linalg.solve_triangular(L_ss, e.T, lower=True)
             loglik -= 0.5 * (float(np.sum(w * w)) + (end - k) * (m * _LOG_2PI + logdet_ss))
@@ -544,9 +651,15 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             continue
 
         # ---- one step of the loop (Eq. 35-39, Joseph form)
-        pmean[k], pcov[k] = xp, Pp
-        S_full = _sym(C @ Pp @ C.T + R)
-        icov[k] = S_full
+        pmean[k] = xp
+        if p_stationary:
+            pcov.set_stationary(k, k + 1)
+            S_full = S_ss
+            icov.set_stationary(k, k + 1)
+        else:
+            pcov.set(k, Pp)
+            S_full = _sym(C @ Pp @ C.T + R)
+            icov.set(k, S_full)
         obs = observed[k]
         if not obs.any():
             x, P = xp, Pp
@@ -575,13 +688,15 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             P = _sym(IKC @ Pp @ IKC.T + K @ Ro @ K.T)
             loglik -= 0.5 * (float(e @ sol[:, n]) + obs.sum() * _LOG_2PI
                              + 2.0 * float(np.sum(np.log(np.diag(Lo)))))
-        mean[k], cov[k] = x, P
+        mean[k] = x
+        cov.set(k, P)
         filtered_stationary = False
         k += 1
 
     conv = np.flatnonzero(stationary)
-    return FilterResult(mean=mean, covariance=cov, predicted_mean=pmean,
-                        predicted_covariance=pcov, innovation=innov, innovation_covariance=icov,
+    return FilterResult(mean=mean, covariance=cov.build(), predicted_mean=pmean,
+                        predicted_covariance=pcov.build(), innovation=innov,
+                        innovation_covariance=icov.build(),
                         log_likelihood=float(loglik), stationary=stationary,
                         converged_step=int(conv[0]) if conv.size else None, steady_state=ss,
                         transition_matrix=A, method=method, convergence_tolerance=tol)
@@ -643,7 +758,7 @@ def kalman_filter(A, C, Q, R, measurements, *, P0, x0=None,
     (prior variance 1).
 
     >>> r = kalman_filter([[1.0]], [[1.0]], [[0.0]], [[1.0]], [[1.0], [3.0], [2.0]], P0=[[1.0]])
-    >>> r.mean[:, 0].round(3).tolist(), float(r.covariance[-1, 0, 0])
+    >>> r.mean[:, 0].round(3).tolist(), float(r.covariance[-1][0, 0])
     ([0.5, 1.333, 1.5], 0.25)
     """
     A, C, Q, R = _check_model(A, C, Q, R)
@@ -769,8 +884,10 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
     cov_stat = constant & filtered.stationary
 
     xs = np.empty_like(xf)
-    Ps = np.empty_like(Pf)
-    xs[-1], Ps[-1] = xf[-1], Pf[-1]
+    xs[-1] = xf[-1]
+    Ps = _SequenceBuilder(N, None if ss is None else ss.smoothed_covariance)
+    Ps_next = Pf[N - 1]
+    Ps.set(N - 1, Ps_next)
 
     if ss is not None:
         F_ss = ss.smoother_gain
@@ -791,8 +908,10 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
     k = N - 2
     while k >= 0:
         if not constant[k]:
-            F = np.linalg.solve(Pp[k + 1], A @ Pf[k]).T  # LU solve, DESIGN.md
-            Ps[k] = _sym(Pf[k] - F @ (Pp[k + 1] - Ps[k + 1]) @ F.T)
+            Pf_k, Pp_next = Pf[k], Pp[k + 1]
+            F = np.linalg.solve(Pp_next, A @ Pf_k).T  # LU solve, DESIGN.md
+            Ps_next = _sym(Pf_k - F @ (Pp_next - Ps_next) @ F.T)
+            Ps.set(k, Ps_next)
             xs[k] = xf[k] + F @ (xs[k + 1] - xp[k + 1])
             k -= 1
             continue
@@ -802,13 +921,15 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
         xs[a:k + 1] = recursion.run(c, xs[k + 1])[::-1]
         j = k
         while j >= a:
-            if cov_stat[j] and _distance(Ps[j + 1], Ps_ss, inv_scale) <= tol:
-                s = max(int(cov_start[j]), a)
-                Ps[s:j + 1] = Ps_ss
-                j = s - 1
+            if cov_stat[j] and _distance(Ps_next, Ps_ss, inv_scale) <= tol:
+                start = max(int(cov_start[j]), a)
+                Ps.set_stationary(start, j + 1)
+                Ps_next = Ps_ss
+                j = start - 1
                 continue
-            Ps[j] = _sym(Pf[j] - F_ss @ (Pp[j + 1] - Ps[j + 1]) @ F_ss.T)
+            Ps_next = _sym(Pf[j] - F_ss @ (Pp[j + 1] - Ps_next) @ F_ss.T)
+            Ps.set(j, Ps_next)
             j -= 1
         k = a - 1
-    return SmootherResult(mean=xs, covariance=Ps, stationary=constant, filtered=filtered,
+    return SmootherResult(mean=xs, covariance=Ps.build(), stationary=constant, filtered=filtered,
                           convergence_tolerance=tol)

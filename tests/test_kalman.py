@@ -211,7 +211,7 @@ def test_against_filterpy_batch_filter_and_rts_smoother():
     Y[[50, 51, 300]] = np.nan
     f = kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0)
     s = rts_smoother(f)
-    xf, Pf, xp, Pp, xs, Ps = filterpy_run(A, C, Q, R, x_prev, P_prev, Y)
+    xf, Pf, xp, _, xs, Ps = filterpy_run(A, C, Q, R, x_prev, P_prev, Y)
     assert f.stationary.any()  # the fast path was exercised
     assert np.max(np.abs(f.mean - xf)) < 1e-8
     assert np.max(np.abs(f.covariance - Pf)) < 1e-8
@@ -308,9 +308,13 @@ def test_fast_path_matches_the_loop_on_a_12_state_model_with_gaps():
     assert fast.stationary[-1]
     std = np.sqrt(np.diagonal(slow.covariance, axis1=1, axis2=2))
     assert np.max(np.abs(fast.mean - slow.mean) / std) < 1e-7
-    assert np.max(np.abs(fast.covariance - slow.covariance)
+    assert np.max(np.abs(np.asarray(fast.covariance) - np.asarray(slow.covariance))
                   / np.sqrt(np.einsum("ki,kj->kij", std**2, std**2))) < 1e-8
     assert fast.log_likelihood == pytest.approx(slow.log_likelihood, rel=1e-9)
+    # stationary steps share one stored matrix; .std() equals the full array's diagonal
+    assert fast.covariance.values.shape[0] < 4500 < slow.covariance.values.shape[0]
+    assert np.array_equal(fast.covariance.std(),
+                          np.sqrt(np.diagonal(np.asarray(fast.covariance), axis1=1, axis2=2)))
     sf, ss_ = rts_smoother(fast), rts_smoother(slow)
     sstd = np.sqrt(np.diagonal(ss_.covariance, axis1=1, axis2=2))
     assert np.max(np.abs(sf.mean - ss_.mean) / sstd) < 1e-7
@@ -360,14 +364,14 @@ def test_model_matrices_from_a_discrete_statespace():
     ({"P0": np.eye(2)}, "P0 must be 3x3"),
 ])
 def test_bad_input_gives_a_clear_error(change, message):
-    A, C, Q, R, x0, P0, Y = small_problem()
+    A, C, Q, R, _, P0, Y = small_problem()
     args = {"A": A, "C": C, "Q": Q, "R": R, "Y": Y, "P0": P0} | change
     with pytest.raises(InputError, match=message):
         kalman_filter(args["A"], args["C"], args["Q"], args["R"], args["Y"], P0=args["P0"])
 
 
 def test_result_is_frozen():
-    A, C, Q, R, x0, P0, Y = small_problem()
+    A, C, Q, R, _, P0, Y = small_problem()
     f = kalman_filter(A, C, Q, R, Y, P0=P0)
     assert isinstance(f, FilterResult)
     with pytest.raises(AttributeError):
