@@ -16,7 +16,8 @@ CSV format (one file per drive, UTF-8)::
 
 - ``t_s``: time stamp, s, strictly increasing (uniform or jittered).
 - ``acc_mps2``: vertical acceleration at the phone, m/s² (gravity removed).
-- ``gyro_radps``: pitch angular velocity, rad/s (nose-up positive, as the state θ).
+- ``gyro_radps``: pitch angular velocity dθ/dt, rad/s, with the model's sign (θ > 0
+  lifts the rear: a body point d behind the front axle rises by x + (d − Lf) θ).
 - ``speed_mps``: **GPS speed carried as fixes**: a row holds a value only at the
   time stamp of a GPS fix (1 Hz: one row in a hundred at 100 Hz) and is empty
   (read as NaN) on every other row. Nothing is held or interpolated in the
