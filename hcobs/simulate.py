@@ -284,7 +284,7 @@ def auto_substeps(profile: Profile, max_speed_mps: float, dt_s: float) -> int:
     73
     """
     spacing = float(np.min(np.diff(profile.distance_m)))
-    need = math.ceil(max_speed_mps * dt_s / spacing * (1 - 1e-12))
+    need = math.ceil(max_speed_mps * dt_s / spacing * (1 - 1e-9))
     return int(min(MAX_SUBSTEPS, max(DEFAULT_SUBSTEPS, need)))
 
 
