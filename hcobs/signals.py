@@ -76,7 +76,7 @@ class ResampledSignal:
     rate_hz : float
     method : str
     n_gaps_filled : int
-        Number of gaps (missing samples, NaN rows or late stamps) longer than 1.5
+        Number of gaps (missing samples, NaN rows or late stamps) longer than 2
         nominal intervals that were interpolated over.
     """
 
@@ -110,7 +110,7 @@ def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "c
     ``1 − cos(π f / fs)``: 4.9 % at 10 Hz and 100 Hz half a sample off the stamps);
     ``method="linear"`` is :func:`numpy.interp`. A row with a NaN is dropped; a gap
     between valid samples longer than ``max_gap_s`` is an error, a shorter one
-    (longer than 1.5 nominal intervals) is interpolated over with a
+    (longer than 2 nominal intervals) is interpolated over with a
     :class:`SignalWarning`.
 
     Parameters
@@ -168,7 +168,7 @@ def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "c
         raise InputError(f"values have a gap of {gaps[i]:.3g} s without valid samples from "
                          f"t = {tv[i]:.6g} s to {tv[i + 1]:.6g} s; at most max_gap_s = "
                          f"{max_gap:g} s is interpolated over")
-    n_filled = int(np.count_nonzero(gaps > 1.5 / fs))
+    n_filled = int(np.count_nonzero(gaps > 2.0 / fs))
     if n_filled:
         warnings.warn(f"interpolated over {n_filled} gap(s) of up to {gaps.max():.3g} s "
                       f"(missing or NaN samples)", SignalWarning, stacklevel=2)
