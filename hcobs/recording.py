@@ -91,12 +91,12 @@ def _check_times(t, where=lambda i: f"sample {i}"):
         i = int(np.argmax(steps <= 0))
         if steps[i] == 0:
             raise InputError(
-                f"t_s must be strictly increasing, got the duplicated time stamp {t[i]!r} s at "
+                f"t_s must be strictly increasing, got the duplicated time stamp {float(t[i])!r} s at "
                 f"{where(i)} and {where(i + 1)}"
             )
         raise InputError(
-            f"t_s must be strictly increasing, got {t[i + 1]!r} s at {where(i + 1)} after "
-            f"{t[i]!r} s at {where(i)}"
+            f"t_s must be strictly increasing, got {float(t[i + 1])!r} s at {where(i + 1)} after "
+            f"{float(t[i])!r} s at {where(i)}"
         )
 
 
@@ -107,7 +107,7 @@ def _check_finite(name, values, t, allow_nan: bool, where=lambda i: f"sample {i}
     if np.any(bad):
         i = int(np.argmax(bad))
         raise InputError(
-            f"{name} must be finite, got {values[i]!r} at {where(i)} (t = {t[i]!r} s)"
+            f"{name} must be finite, got {float(values[i])!r} at {where(i)} (t = {float(t[i])!r} s)"
             + ("" if allow_nan else f"; {int(bad.sum())} non-finite value(s) in all")
         )
 
@@ -186,7 +186,7 @@ class Recording:
             raise InputError("speed_mps must hold at least one GPS fix, got NaN on every row")
         if np.any(v[fixes] < 0):
             i = int(np.flatnonzero(fixes & (np.nan_to_num(v) < 0))[0])
-            raise InputError(f"speed_mps must be non-negative, got {v[i]!r} at sample {i}")
+            raise InputError(f"speed_mps must be non-negative, got {float(v[i])!r} at sample {i}")
         for name in _OPTIONAL_COLUMNS:
             value = getattr(self, name)
             if value is not None:
@@ -502,7 +502,7 @@ class SpeedProfile:
         _check_finite("time_s", t, t, False)
         _check_finite("speed_mps", v, t, False)
         if t[0] != 0.0:
-            raise InputError(f"a speed profile must start at time_s = 0, got {t[0]!r} s")
+            raise InputError(f"a speed profile must start at time_s = 0, got {float(t[0])!r} s")
         if t.size > 1:
             try:
                 _check_times(t)
@@ -510,7 +510,7 @@ class SpeedProfile:
                 raise InputError(str(exc).replace("t_s", "time_s")) from None
         if np.any(v <= 0):
             i = int(np.argmax(v <= 0))
-            raise InputError(f"speed_mps must be positive, got {v[i]!r} at {t[i]!r} s")
+            raise InputError(f"speed_mps must be positive, got {v[i]!r} at {float(t[i])!r} s")
         object.__setattr__(self, "time_s", t)
         object.__setattr__(self, "speed_mps", v)
 

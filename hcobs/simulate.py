@@ -660,10 +660,11 @@ class HumpDriveSimulation:
 
     def describe(self) -> str:
         """One line: hump, road, where and when the tyres meet it."""
-        road = "flat road" if self.road_class is None else f"ISO 8608 class {self.road_class} road"
+        road = ("a flat road" if self.road_class is None
+                else f"an ISO 8608 class {self.road_class} road")
         return (
             f"{self.shape} hump {self.hump_length_m:g} m x {self.hump_height_m:g} m at "
-            f"{self.hump_start_m:.4g} m on a {road} of {self.profile.length_m:.4g} m; front tyre "
+            f"{self.hump_start_m:.4g} m on {road} of {self.profile.length_m:.4g} m; front tyre "
             f"at {self.front_hump_time_s:.3f} s, rear at {self.rear_hump_time_s:.3f} s; "
             f"{self.after_m:g} m after it"
         )
