@@ -363,3 +363,22 @@ def test_hump_drive_options(table3):
         simulate_hump_drive(table3, hump_length_m=0.0)
     with pytest.raises(InputError, match="approach_range_m must have low <= high"):
         simulate_hump_drive(table3, approach_range_m=(9.0, 3.0))
+
+
+def test_profile_starting_away_from_zero(table3, road60):
+    shifted = Profile(road60.distance_m + 1000.0, road60.elevation_m)
+    a = simulate_drive(table3, road60, speed_mps=10.0)
+    b = simulate_drive(table3, shifted, speed_mps=10.0)
+    np.testing.assert_allclose(b.rear_distance_m, a.rear_distance_m + 1000.0, rtol=1e-14)
+    np.testing.assert_allclose(b.acc_mps2, a.acc_mps2, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_13_km_drive_at_30_kmh(table3):
+    # The size of the paper's benchmark: 156 000 samples (about 1 s here; no timing assertion).
+    road = generate_iso8608(length_m=13005.0, road_class="C", seed=1).profile
+    d = simulate_drive(table3, road, speed_mps=30 / 3.6, noise_percent=10, seed=1)
+    assert d.n_steps == math.floor((13005.0 - table3.L) / (30 / 3.6) / 0.01) + 1
+    assert d.recursion == "modal" and d.substeps == 20
+    assert np.all(np.isfinite(d.states))
+    assert d.recording.gps_time_s.size == math.floor(d.time_s[-1]) + 1
