@@ -26,8 +26,14 @@ as first-order complex IIR filters (``scipy.signal.lfilter``), so nothing
 loops in Python per step. (If the plant is not safely diagonalisable, the
 lifted recursion runs as a Python loop per phone sample, not per internal step.)
 The only error is the piecewise-linear approximation of the input between
-internal grid points: O(h²), shown in the tests by halving h and by comparison
-with ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10).
+internal grid points where a kink of the road falls inside an internal step:
+O(h²). Measured on a class C road (dx 0.05 m) with the default 20 substeps
+(h = 0.5 ms), as the largest difference over the channel's standard deviation:
+halving h changes acc by 9e-5 and gyro by 4e-5 at 30 km/h (8e-4 and 7e-4 at
+100 km/h), and ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12, restarted at
+every kink) differs by 1.1e-4 (acc) and 6.5e-5 (gyro). Inputs linear in time
+(a constant grade) are integrated exactly. A 13 km drive at 30 km/h (156 000
+samples, 3.1 million internal steps) takes under a second.
 
 Channels
 --------
