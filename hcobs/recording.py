@@ -91,8 +91,8 @@ def _check_times(t, where=lambda i: f"sample {i}"):
         i = int(np.argmax(steps <= 0))
         if steps[i] == 0:
             raise InputError(
-                f"t_s must be strictly increasing, got the duplicated time stamp {float(t[i])!r} s at "
-                f"{where(i)} and {where(i + 1)}"
+                "t_s must be strictly increasing, got the duplicated time stamp "
+                f"{float(t[i])!r} s at {where(i)} and {where(i + 1)}"
             )
         raise InputError(
             f"t_s must be strictly increasing, got {float(t[i + 1])!r} s at {where(i + 1)} after "

@@ -68,6 +68,7 @@ from .sensors import DEFAULT_LOCATION_M
 from .vehicle import HalfCar
 
 __all__ = [
+    "APPROACH_RANGE_M",
     "DEFAULT_SUBSTEPS",
     "MAX_SUBSTEPS",
     "DriveSimulation",
