@@ -444,8 +444,7 @@ class _Recursion:
             self.lam = lam[keep]
             self.Vinv_re, self.Vinv_im = Vinv.real.copy(), Vinv.imag.copy()
             self.Vinv = Vinv
-            Vw = V[:, keep] * weight
-            self.Vw_re, self.Vw_im = Vw.real.copy(), Vw.imag.copy()
+            self.Vw = V[:, keep] * weight
         else:
             T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
             self.T, self.U = T, U
@@ -464,7 +463,7 @@ class _Recursion:
         w_init = np.zeros(len(self.lam), complex) if z_init is None else self.Vinv @ z_init
         for i, lam in enumerate(self.lam):
             W[i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[i], zi=[lam * w_init[i]])
-        return (self.Vw_re @ W.real - self.Vw_im @ W.imag).T
+        return (self.Vw @ W).real.T
 
     def _run_schur(self, b, z_init):
         L, n = b.shape
