@@ -168,7 +168,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
     --------
     >>> from hcobs.vehicle import preset
     >>> d = matrix_derivatives(preset("table3"), "ktr")
-    >>> d.dK[3, 3], d.dP[3, 1], float(abs(d.dM).sum())
+    >>> float(d.dK[3, 3]), float(d.dP[3, 1]), float(abs(d.dM).sum())
     (1.0, 1.0, 0.0)
     """
     if not isinstance(vehicle, HalfCar):
