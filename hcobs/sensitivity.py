@@ -41,6 +41,7 @@ relative step of 1e-4.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -348,6 +349,13 @@ def sensitivity_system(vehicle: HalfCar, parameters=SENSITIVITY_PARAMETERS, sens
                       name=f"{vehicle.name}_sensitivity")
 
 
+@functools.lru_cache(maxsize=32)
+def _cached_system(vehicle, params, sensor_set, relative, include_nominal):
+    """:func:`sensitivity_system` memoised for the internal simulations (never handed out)."""
+    return sensitivity_system(vehicle, params, sensor_set, relative=relative,
+                              include_nominal=include_nominal)
+
+
 # ----------------------------------------------------------------- time domain
 
 
@@ -528,7 +536,7 @@ def hump_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS, sen
                                 hump_length_m=hump_length_m, hump_height_m=hump_height_m,
                                 approach_m=approach_m, after_s=after_s, dx_m=dx_m, dt_s=dt_s,
                                 substeps=substeps)
-    sys = sensitivity_system(vehicle, params, sensor_set, include_nominal=True)
+    sys = _cached_system(vehicle, params, sensor_set, False, True)
     res = simulate_foh(sys, u, dt_s=dt_s, substeps=N, recursion="loop")
     n_ch = len(sensor_set)
     out = res.outputs
@@ -615,6 +623,8 @@ def frequency_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS
     """
     import control
 
+    if not isinstance(vehicle, HalfCar):
+        raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
     params = _check_parameters(parameters)
     sensor_set = parse_sensors(sensors, location_m=location_m)
     if frequencies_hz is None:
@@ -623,7 +633,7 @@ def frequency_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS
         f = as_finite_array("frequencies_hz", frequencies_hz, ndim=1)
         if f.size == 0 or np.any(f <= 0):
             raise InputError("frequencies_hz must be a non-empty list of positive frequencies")
-    sys = sensitivity_system(vehicle, params, sensor_set, relative=True, include_nominal=True)
+    sys = _cached_system(vehicle, params, sensor_set, True, True)
     resp = control.frequency_response(sys, 2 * np.pi * f)
     H = np.asarray(resp.complex)              # (n_outputs, n_inputs, n_freq)
     H = np.moveaxis(H, -1, 0)                 # (n_freq, n_outputs, 2)
