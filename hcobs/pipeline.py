@@ -1,0 +1,372 @@
+"""Recording + vehicle -> road profile under both tyres -> IRI (the paper's section 4).
+
+Steps of :func:`estimate_profile`:
+
+1. **Preparation** (:mod:`hcobs.signals`): time stamps must be uniform (jittered
+   stamps are resampled by time stamp first, cubic spline); acc and gyro are
+   high-passed at 0.15 Hz (zero-phase Butterworth) and integrated to the
+   displacement at the phone (twice) and the pitch angle (once), each integration
+   followed by the same high-pass. ``integration="exact"`` uses a simulation's exact
+   displacement and angle instead (SPEC section 7, Case 1 reference variant).
+2. **Model**: the augmented 12-state model (Eq. 40–44) of the given vehicle, the
+   chosen channels at the phone location, discretised at the recording's rate
+   (Eq. 25). The sensor set must make the profile observable.
+3. **Noise**: ``R`` per channel from the Eq. 55 convention (``noise_percent`` of each
+   prepared channel's standard deviation), ``S`` from the ISO 8608 class and the
+   mean speed (:func:`hcobs.noise.profile_noise`), ``Q`` on the vehicle velocities
+   as an unmodelled force of ``model_error_percent`` of each coordinate's
+   acceleration (:func:`default_process_noise`; 0 by default: in simulation a
+   non-zero ``Q`` did not reduce the IRI error of the Table 6 model error and
+   increased it without model error).
+4. **Filter and smoother** (:mod:`hcobs.kalman`): time-varying (default, with its
+   converged fast path) or steady-state; RTS smoothing unless turned off.
+5. **Distance**: the rear axle is at road distance 0 at the first sample and moves
+   with the GPS speed (linear between fixes, held outside); the front tyre is the
+   wheelbase ahead. Both time-domain profiles are interpolated linearly onto a
+   common grid every ``dx_m`` (0.05 m), with their standard deviations.
+
+Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import InputError, check_choice, check_positive
+from .sensors import parse_sensors
+
+__all__ = [
+    "PIPELINE_CHANNELS",
+    "ProfileEstimate",
+    "default_process_noise",
+    "estimate_profile",
+    "prepare_channels",
+]
+
+#: Channels the pipeline can feed the filter from one phone.
+PIPELINE_CHANNELS = ("acc", "gyro", "vel", "disp", "angle")
+
+
+@dataclass(frozen=True)
+class ProfileEstimate:
+    """Estimated road profiles under both tyres, in time and on a distance grid.
+
+    Attributes
+    ----------
+    distance_m : ndarray of shape (n_grid,)
+        Road distance of the grid, m, every ``dx_m`` from 0 (rear axle at the first
+        sample) to the front tyre's last position.
+    front_m, rear_m : ndarray of shape (n_grid,)
+        Estimated profile under the front and rear tyre at those distances, m; NaN
+        where that tyre did not pass.
+    front_std_m, rear_std_m : ndarray of shape (n_grid,)
+        Their posterior standard deviations, m (from the filter or smoother
+        covariance; NaN where the tyre did not pass).
+    time_s : ndarray of shape (n_steps,)
+    front_time_m, rear_time_m, front_time_std_m, rear_time_std_m : ndarray of shape (n_steps,)
+        The same in time (the estimates of ``yf`` and ``yr`` at each sample).
+    rear_distance_m : ndarray of shape (n_steps,)
+        Road distance of the rear axle at each sample (front = rear + L).
+    measurements : ndarray of shape (n_steps, n_channels)
+        The prepared channels fed to the filter.
+    channels : tuple of str
+    location_m, dt_s, dx_m : float
+    filter : str
+        ``"time-varying"`` or ``"steady-state"``.
+    smoothed : bool
+    integration : str
+    highpass_hz : float
+    log_likelihood : float
+    R, Q, S : ndarray
+        The noise covariances used (discrete).
+    vehicle_name : str
+    """
+
+    distance_m: np.ndarray
+    front_m: np.ndarray
+    rear_m: np.ndarray
+    front_std_m: np.ndarray
+    rear_std_m: np.ndarray
+    time_s: np.ndarray
+    front_time_m: np.ndarray
+    rear_time_m: np.ndarray
+    front_time_std_m: np.ndarray
+    rear_time_std_m: np.ndarray
+    rear_distance_m: np.ndarray
+    measurements: np.ndarray = field(repr=False)
+    channels: tuple[str, ...]
+    location_m: float
+    dt_s: float
+    dx_m: float
+    filter: str
+    smoothed: bool
+    integration: str
+    highpass_hz: float
+    log_likelihood: float
+    R: np.ndarray = field(repr=False)
+    Q: np.ndarray = field(repr=False)
+    S: np.ndarray = field(repr=False)
+    vehicle_name: str
+    wheelbase_m: float
+
+    def front_profile(self):
+        """The front-tyre estimate as a :class:`hcobs.road.Profile` (where it exists)."""
+        return self._profile(self.front_m)
+
+    def rear_profile(self):
+        """The rear-tyre estimate as a :class:`hcobs.road.Profile` (where it exists)."""
+        return self._profile(self.rear_m)
+
+    def _profile(self, values):
+        from .road import Profile
+
+        ok = np.isfinite(values)
+        return Profile(self.distance_m[ok], values[ok])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The CSV columns ``distance_m, front_m, rear_m, front_std_m, rear_std_m``."""
+        return {"distance_m": self.distance_m, "front_m": self.front_m, "rear_m": self.rear_m,
+                "front_std_m": self.front_std_m, "rear_std_m": self.rear_std_m}
+
+
+def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
+                     integration: str = "spectral") -> np.ndarray:
+    """The filter's measurements from a recording, shape (n_steps, len(channels)).
+
+    ``acc`` and ``gyro`` are high-passed; ``vel`` and ``disp`` are the single and
+    double integral of ``acc``, ``angle`` the integral of ``gyro``, each by
+    :func:`hcobs.signals.integrate` (high-pass, integrate, high-pass). With
+    ``highpass_hz=None`` nothing is high-passed (only sensible with
+    ``integration="exact"``, the noise-free Case 1 reference). With
+    ``integration="exact"`` the recording's exact ``disp_m`` and ``angle_rad``
+    columns (from a simulation) are used for ``disp`` and ``angle``.
+    """
+    from .signals import highpass, integrate
+
+    integration = check_choice("integration", integration, ("spectral", "trapezoid", "exact"))
+    fs = recording.sample_rate_hz
+    acc, gyro = recording.acc_mps2, recording.gyro_radps
+
+    def hp(x):
+        return x if highpass_hz is None else highpass(x, sample_rate_hz=fs, cutoff_hz=highpass_hz)
+
+    def integral(x, n):
+        if highpass_hz is None:
+            raise InputError("highpass_hz=None needs integration='exact' for vel, disp, angle")
+        return integrate(x, sample_rate_hz=fs, n_integrations=n, cutoff_hz=highpass_hz,
+                         method=integration)
+
+    columns = []
+    for kind in channels:
+        if kind == "acc":
+            columns.append(hp(acc))
+        elif kind == "gyro":
+            columns.append(hp(gyro))
+        elif kind in ("disp", "angle") and integration == "exact":
+            exact = recording.disp_m if kind == "disp" else recording.angle_rad
+            if exact is None:
+                raise InputError("integration='exact' needs a recording with the exact disp_m "
+                                 "and angle_rad columns (a simulation's)")
+            columns.append(hp(exact))
+        elif kind == "vel":
+            if integration == "exact":
+                raise InputError("integration='exact' has no exact vel column; drop vel")
+            columns.append(integral(acc, 1))
+        elif kind == "disp":
+            columns.append(integral(acc, 2))
+        elif kind == "angle":
+            columns.append(integral(gyro, 1))
+        else:
+            raise InputError(f"channels must be among {', '.join(PIPELINE_CHANNELS)}; got {kind!r}")
+    return np.column_stack(columns)
+
+
+def default_process_noise(vehicle, *, speed_mps: float, dt_s: float, road_class: str,
+                          model_error_percent: float) -> np.ndarray:
+    """Model-error covariance ``Q`` (8 x 8) on the vehicle states.
+
+    The paper sets ``Q`` "by reference to the rate of change of the states". hcobs
+    makes that concrete: a model error of ``p`` percent shows up as an unmodelled
+    force, i.e. an error of about ``p`` percent of each coordinate's acceleration.
+    Over one step it changes that coordinate's velocity by ``(p/100) σ_a dt``, so
+    ``Q`` is diagonal with ``((p/100) σ_a,i dt)²`` on the four velocity states and 0
+    on the positions. ``σ_a,i`` is the standard deviation of coordinate ``i``'s
+    acceleration on an ISO 8608 road of ``road_class`` at ``speed_mps`` (front and
+    rear profiles independent), from the plant's frequency response:
+    ``σ² = ∫ |H_i(f)|² G_t(f) df`` with ``G_t(f) = Gd(n0) n0² V / f²`` (one-sided,
+    0.01 Hz to the Nyquist frequency).
+
+    Returns
+    -------
+    ndarray of shape (8, 8), diagonal, SI units squared.
+    """
+    from .models import first_order
+    from .road import iso8608_gd_n0
+
+    p = check_positive("model_error_percent", model_error_percent, allow_zero=True)
+    Q = np.zeros((8, 8))
+    if p == 0:
+        return Q
+    Ac, Bc = first_order(vehicle)
+    f = np.geomspace(0.01, 0.5 / dt_s, 2000)
+    s = 2j * np.pi * f
+    # accelerations of the four coordinates: rows 4..7 of Ac x + Bc y
+    H = np.linalg.solve(s[:, None, None] * np.eye(8) - Ac, np.broadcast_to(Bc, (f.size, 8, 2)))
+    acc = np.einsum("ij,fjk->fik", Ac[4:], H) + Bc[4:]
+    G = iso8608_gd_n0(road_class) * 0.1**2 * speed_mps / f**2
+    sigma2 = np.trapezoid(np.sum(np.abs(acc) ** 2, axis=2) * G[:, None], f, axis=0)
+    Q[4:, 4:] = np.diag((p / 100.0 * np.sqrt(sigma2) * dt_s) ** 2)
+    return Q
+
+
+def _distance_grid(recording, wheelbase: float, dx: float):
+    rear = recording.distance_m()
+    total = rear[-1] + wheelbase
+    grid = np.arange(0.0, total + 0.5 * dx, dx)
+    return rear, grid
+
+
+def _on_grid(position, values, grid):
+    """Linear interpolation of values at non-decreasing positions; NaN outside."""
+    keep = np.concatenate([[True], np.diff(position) > 0])
+    x, y = position[keep], values[keep]
+    out = np.interp(grid, x, y)
+    out[(grid < x[0]) | (grid > x[-1])] = np.nan
+    return out
+
+
+def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
+                     sensors: str = "acc,gyro,disp,angle", filter: str = "time-varying",
+                     smoother: bool = True, highpass_hz: float | None = 0.15,
+                     integration: str = "spectral", noise_percent: float = 10.0,
+                     road_class: str = "C", profile_model: str = "mixed",
+                     model_error_percent: float = 0.0,
+                     dx_m: float = 0.05) -> ProfileEstimate:
+    """Estimate the road profile under both tyres from a phone recording.
+
+    Parameters
+    ----------
+    recording : hcobs.recording.Recording
+        Uniformly sampled acc, gyro and GPS speed (resample jittered stamps with
+        :func:`hcobs.signals.resample_uniform` first).
+    vehicle : HalfCar
+        The model of the car (e.g. a calibrated one).
+    location_m : float, keyword-only
+        Phone location, m behind the front axle.
+    sensors : str, keyword-only
+        Channels fed to the filter, among ``acc, gyro, vel, disp, angle`` (default the
+        paper's four); they must make the profile observable.
+    filter : {"time-varying", "steady-state"}, keyword-only
+    smoother : bool, keyword-only
+        Apply RTS smoothing (default True).
+    highpass_hz : float or None, keyword-only
+        High-pass cut-off, Hz (default 0.15, the paper's).
+    integration : {"spectral", "trapezoid", "exact"}, keyword-only
+        How disp and angle are obtained (see :func:`prepare_channels`).
+    noise_percent : float or sequence of float, keyword-only
+        ``R``: each channel's noise std as a percent of its prepared signal's std
+        (Eq. 55 convention; default 10, the paper's Case 2 level; one value or one
+        per channel).
+    road_class : str, keyword-only
+        ISO 8608 class for the profile noise ``S`` (default C).
+    profile_model : {"mixed", "double-integrator", "random-walk"}, keyword-only
+        How the profile noise ``S`` matches the ISO road (:func:`hcobs.noise.profile_noise`).
+    model_error_percent : float, keyword-only
+        Scale of ``Q`` on the vehicle states (default 0: the model is trusted; see
+        :func:`default_process_noise`).
+    dx_m : float, keyword-only
+        Spacing of the output grid, m (default 0.05).
+
+    Returns
+    -------
+    ProfileEstimate
+
+    Raises
+    ------
+    InputError
+        Non-uniform time stamps, a sensor set that does not make the profile
+        observable, a recording too short for the high-pass, bad options.
+    """
+    from .kalman import kalman_filter, rts_smoother, steady_state, steady_state_filter
+    from .models import augmented, discretize
+    from .noise import measurement_covariance_from_percent, process_covariance, profile_noise
+    from .observability import observability
+
+    filter = check_choice("filter", filter, ("time-varying", "steady-state"))
+    dx_m = check_positive("dx_m", dx_m)
+    t = recording.t_s
+    steps = np.diff(t)
+    dt = float(np.median(steps))
+    if np.max(np.abs(steps - dt)) > 1e-6 * max(dt, 1e-12) + 1e-9:
+        raise InputError("recording time stamps must be uniform; resample them first with "
+                         "hcobs.signals.resample_uniform")
+    sensor_set = parse_sensors(sensors, location_m=location_m)
+    kinds = sensor_set.kinds
+    for c in sensor_set:
+        if c.location_m not in (None, location_m):
+            raise InputError(f"sensors must all be at the phone location {location_m} m; "
+                             f"got {c.label}")
+    for kind in kinds:
+        if kind not in PIPELINE_CHANNELS:  # pragma: no cover - parse_sensors checked
+            raise InputError(f"sensors must be among {', '.join(PIPELINE_CHANNELS)}")
+
+    continuous = augmented(vehicle, sensor_set)
+    obs = observability(continuous)
+    if not obs.observable:
+        raise InputError(
+            f"sensors {sensor_set.to_text()} do not make the profile observable (rank "
+            f"{obs.rank}/{obs.n_states}); `hcobs design --sensors {sensor_set.to_text()}` "
+            "says what to add")
+    model = discretize(continuous, dt)
+    A, C = np.asarray(model.A), np.asarray(model.C)
+
+    try:
+        percent = np.broadcast_to(np.asarray(noise_percent, dtype=float), (len(kinds),))
+    except ValueError:
+        raise InputError(f"noise_percent must be one number or one per channel ({len(kinds)}), "
+                         f"got {noise_percent!r}") from None
+    for kind, value in zip(kinds, percent):
+        check_positive(f"noise_percent of {kind}", value)
+    Y = prepare_channels(recording, kinds, highpass_hz=highpass_hz, integration=integration)
+    R = measurement_covariance_from_percent(Y, percent)
+    gps = recording.gps_speed_mps
+    speed = float(np.mean(gps[gps > 0])) if np.any(gps > 0) else float(np.mean(gps))
+    if speed <= 0:
+        raise InputError("recording speed_mps must have a positive GPS speed to map time to "
+                         "distance")
+    profile = profile_noise(speed, dt, road_class=road_class, model=profile_model)
+    S = profile.covariance
+    Q8 = default_process_noise(vehicle, speed_mps=speed, dt_s=dt, road_class=road_class,
+                               model_error_percent=model_error_percent)
+    Qfull = process_covariance(Q8, S)
+
+    stationary = steady_state(A, C, Qfull, R)
+    P0 = 100.0 * stationary.predicted_covariance
+    if filter == "time-varying":
+        result = kalman_filter(A, C, Qfull, R, Y, P0=P0)
+    else:
+        result = steady_state_filter(A, C, Qfull, R, Y)
+    final = rts_smoother(result) if smoother else result
+    mean = final.mean
+    std = final.covariance.std() if hasattr(final.covariance, "std") else np.sqrt(
+        np.maximum(np.diagonal(np.asarray(final.covariance), axis1=1, axis2=2), 0.0))
+    yf, yr = mean[:, 8], mean[:, 10]
+    sf, sr = std[:, 8], std[:, 10]
+
+    rear_distance, grid = _distance_grid(recording, vehicle.L, dx_m)
+    front_distance = rear_distance + vehicle.L
+    return ProfileEstimate(
+        distance_m=grid,
+        front_m=_on_grid(front_distance, yf, grid),
+        rear_m=_on_grid(rear_distance, yr, grid),
+        front_std_m=_on_grid(front_distance, sf, grid),
+        rear_std_m=_on_grid(rear_distance, sr, grid),
+        time_s=t, front_time_m=yf, rear_time_m=yr, front_time_std_m=sf, rear_time_std_m=sr,
+        rear_distance_m=rear_distance, measurements=Y, channels=tuple(sensor_set.labels),
+        location_m=float(location_m), dt_s=dt, dx_m=dx_m, filter=filter, smoothed=smoother,
+        integration=integration, highpass_hz=float("nan") if highpass_hz is None else highpass_hz,
+        log_likelihood=result.log_likelihood, R=R, Q=Q8, S=S, vehicle_name=vehicle.name,
+        wheelbase_m=vehicle.L,
+    )

@@ -1,0 +1,88 @@
+"""Tests of `hcobs estimate`: the profile CSV, the JSON report, truth metrics and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hcobs.cli import main
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("estimate")
+    road, drive = folder / "road.csv", folder / "drive.csv"
+    assert main(["road", "generate", "--class", "C", "--length-m", "300", "--dx-m", "0.05",
+                 "--seed", "3", "-o", str(road)]) == 0
+    assert main(["simulate", "--road", str(road), "--speed-kmh", "30", "--noise-percent", "10",
+                 "--seed", "4", "--quiet", "-o", str(drive)]) == 0
+    return folder, road, drive
+
+
+def test_estimate_writes_profile_and_json(files, capsys):
+    folder, road, drive = files
+    out = folder / "profile.csv"
+    capsys.readouterr()
+    status = main(["estimate", str(drive), "--vehicle", "table6", "--truth", str(road),
+                   "--format", "json", "-o", str(out)])
+    report = json.loads(capsys.readouterr().out)
+    assert status == 0
+    header = out.read_text().splitlines()[0]
+    assert header == "distance_m,front_m,rear_m,front_std_m,rear_std_m"
+    data = np.genfromtxt(out, delimiter=",", skip_header=1)
+    finite = np.isfinite(data[:, 1])
+    assert data[finite, 0][0] == pytest.approx(2.87, abs=0.05)  # front starts a wheelbase on
+    assert np.all(data[np.isfinite(data[:, 3]), 3] > 0)
+    assert set(report["iri"]) == {"front", "rear"}
+    assert report["iri"]["front"]["segments"][0]["end_m"] - \
+        report["iri"]["front"]["segments"][0]["start_m"] == pytest.approx(200)
+    for side in ("front", "rear"):
+        truth = report["truth"][side]
+        assert truth["iri_relative_error_percent"] < 15
+        assert "preparation" in truth["band_convention"]
+
+
+def test_estimate_text_says_how_rms_is_band_limited(files, capsys):
+    _, road, drive = files
+    capsys.readouterr()
+    assert main(["estimate", str(drive), "--truth", str(road), "--no-smoother",
+                 "--filter", "steady-state"]) == 0
+    text = capsys.readouterr().out
+    assert "steady-state filter" in text and "RMS band limiting" in text and "Eq. 60" in text
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragment"),
+    [
+        (["--sensors", "acc,gyro"], "do not make the profile observable"),
+        (["--vehicle", "nope"], "vehicle must be a preset"),
+        (["--noise-percent", "10,x"], "--noise-percent"),
+        (["--filter", "magic"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_and_keeps_output(files, capsys, extra, fragment):
+    folder, _, drive = files
+    out = folder / "kept.csv"
+    out.write_text("precious")
+    capsys.readouterr()
+    argv = ["estimate", str(drive), "-o", str(out), *extra]
+    if "invalid choice" in fragment:  # argparse itself exits 2
+        with pytest.raises(SystemExit) as stop:
+            main(argv)
+        assert stop.value.code == 2
+    else:
+        assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+    assert out.read_text() == "precious"
+
+
+def test_missing_recording_columns(files, capsys):
+    folder, _, _ = files
+    bad = folder / "bad.csv"
+    bad.write_text("t_s,acc_mps2\n0,0\n0.01,0\n")
+    capsys.readouterr()
+    assert main(["estimate", str(bad)]) == 2
+    assert "gyro_radps" in capsys.readouterr().err

@@ -1,0 +1,141 @@
+"""Tests of hcobs.pipeline and hcobs.metrics: recording -> profile -> IRI; accuracy measures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hcobs import InputError
+from hcobs.metrics import (
+    compare_profiles,
+    iri_relative_error,
+    psd_agreement_band,
+    relative_rms_errors,
+)
+from hcobs.pipeline import estimate_profile
+from hcobs.recording import Recording
+from hcobs.road import Profile, generate_iso8608
+from hcobs.simulate import simulate_drive
+from hcobs.vehicle import preset
+
+SPEED = 30 / 3.6
+
+
+@pytest.fixture(scope="module")
+def road():
+    return generate_iso8608(length_m=450, dx_m=0.05, road_class="C", seed=11).profile
+
+
+@pytest.fixture(scope="module")
+def clean_drive(road):
+    return simulate_drive(preset("table3"), road, speed_mps=SPEED, seed=1)
+
+
+@pytest.fixture(scope="module")
+def noisy_drive(road):
+    return simulate_drive(preset("table3"), road, speed_mps=SPEED, noise_percent=10, seed=2)
+
+
+def test_exact_channels_recover_the_profile(clean_drive, road):
+    # Case 1 reference variant (SPEC section 7): noise-free, the true model, the exact simulated
+    # displacement and angle and no high-pass. The estimate must then equal the truth within the
+    # whole Table 7 band (brick-wall 0.15 Hz/V .. 50 Hz/V applied to both).
+    est = estimate_profile(clean_drive.recording_with_exact(), preset("table3"), highpass_hz=None,
+                           integration="exact", noise_percent=0.1)
+    band = (0.15 / SPEED, 50 / SPEED)
+    for profile in (est.front_profile(), est.rear_profile()):
+        _, errors, text = relative_rms_errors(profile, road, band=band)
+        assert errors.max() < 0.02, errors
+        assert "brick-wall" in text
+        assert iri_relative_error(profile, road)[0] < 2.0
+
+
+def test_noisy_drive_with_model_error(noisy_drive, road):
+    # Case 2 conditions on a short road: 10 % noise (Eq. 55), the Table 6 model, 0.15 Hz
+    # high-pass. Bounds: the field test reached IRI errors of 6.9-8.4 % (paper, Table 8) and
+    # RMS errors mostly below 10 % (Table 10); simulation must be of that order.
+    est = estimate_profile(noisy_drive.recording, preset("table6"))
+    for profile in (est.front_profile(), est.rear_profile()):
+        c = compare_profiles(profile, road, speed_mps=SPEED)
+        assert c.iri_error_percent < 12.0
+        assert np.all(c.relative_rms_errors < 0.10)
+        lo, hi = c.psd_band_cycle_per_m
+        assert lo < 0.06 and hi > 1.0  # paper: good from 0.02 to 1 cycle/m
+
+
+def test_profiles_sit_at_their_road_distance(clean_drive):
+    est = estimate_profile(clean_drive.recording, preset("table3"), smoother=False)
+    L = preset("table3").L
+    front = est.distance_m[np.isfinite(est.front_m)]
+    rear = est.distance_m[np.isfinite(est.rear_m)]
+    assert rear[0] == 0.0 and front[0] == pytest.approx(L, abs=est.dx_m)
+    assert front[-1] == pytest.approx(rear[-1] + L, abs=est.dx_m)
+    np.testing.assert_allclose(np.diff(est.distance_m), 0.05, atol=1e-9)
+
+
+def test_smoother_is_never_less_certain_than_filter(noisy_drive):
+    # RTS: P(k|N) <= P(k|k), so the smoothed standard deviations cannot exceed the filtered ones.
+    f = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False)
+    s = estimate_profile(noisy_drive.recording, preset("table3"))
+    assert np.all(s.front_time_std_m <= f.front_time_std_m * (1 + 1e-9))
+    assert np.all(s.rear_time_std_m <= f.rear_time_std_m * (1 + 1e-9))
+    assert np.all(np.isfinite(s.front_time_std_m)) and np.all(s.front_time_std_m > 0)
+
+
+def test_steady_state_filter_agrees_after_convergence(noisy_drive):
+    tv = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False)
+    ss = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False,
+                          filter="steady-state")
+    tail = slice(len(tv.time_s) // 2, None)
+    scale = np.std(tv.front_time_m[tail])
+    assert np.max(np.abs(tv.front_time_m[tail] - ss.front_time_m[tail])) < 1e-6 * scale
+    np.testing.assert_allclose(ss.front_time_std_m[tail], tv.front_time_std_m[tail], rtol=1e-6)
+
+
+def test_unobservable_sensor_set_is_refused(clean_drive):
+    with pytest.raises(InputError, match="do not make the profile observable"):
+        estimate_profile(clean_drive.recording, preset("table3"), sensors="acc,gyro")
+
+
+def test_jittered_time_stamps_are_refused():
+    t = np.arange(3000) * 0.01
+    t[5] += 0.003
+    rec = Recording(t_s=t, acc_mps2=np.zeros(3000), gyro_radps=np.zeros(3000),
+                    speed_mps=np.full(3000, 8.0))
+    with pytest.raises(InputError, match="uniform"):
+        estimate_profile(rec, preset("table3"))
+
+
+def test_noise_percent_per_channel_is_validated(clean_drive):
+    with pytest.raises(InputError, match="one per channel"):
+        estimate_profile(clean_drive.recording, preset("table3"), noise_percent=[10, 10, 10])
+    with pytest.raises(InputError, match="noise_percent of gyro"):
+        estimate_profile(clean_drive.recording, preset("table3"), noise_percent=[10, -1, 10, 10])
+
+
+# -- the metrics on closed forms ----------------------------------------------------------------
+
+def test_metrics_of_the_truth_itself_are_zero(road):
+    assert relative_rms_errors(road, road, band=(0.01, 5.0))[1].max() < 1e-12
+    assert iri_relative_error(road, road)[0] == 0.0
+    lo, hi = psd_agreement_band(road, road)
+    assert lo < 0.01 and hi > 5
+
+
+def test_iri_error_of_a_scaled_profile_is_the_scale(road):
+    # The Golden Car is linear and IRI sums |.|: IRI(1.1 y) = 1.1 IRI(y), so Eq. 60 gives 10 %.
+    scaled = Profile(road.distance_m, 1.1 * road.elevation_m)
+    assert iri_relative_error(scaled, road)[0] == pytest.approx(10.0, rel=1e-9)
+    # Eq. 61 likewise: |1.1 rms - rms| / rms = 0.1 in every segment.
+    np.testing.assert_allclose(relative_rms_errors(scaled, road, band=(0.02, 5.0))[1], 0.1,
+                               rtol=1e-9)
+
+
+def test_metric_errors(road):
+    with pytest.raises(InputError, match="band"):
+        relative_rms_errors(road, road, band="table7")
+    with pytest.raises(InputError, match="speed_mps"):
+        relative_rms_errors(road, road)
+    far = Profile(road.distance_m + 1e4, road.elevation_m)
+    with pytest.raises(InputError, match="overlap"):
+        iri_relative_error(road, far)
