@@ -35,3 +35,15 @@ def emit(text: str, output: str | None) -> None:
 def to_json(data) -> str:
     """Serialise a report to JSON (stable key order, no NaN)."""
     return json.dumps(data, indent=2, allow_nan=False)
+
+
+def check_output_path(option: str, value: str | None) -> None:
+    """Fail before any work if an output path is a folder or its folder does not exist."""
+    if value in (None, "-"):
+        return
+    path = Path(value)
+    if path.is_dir():
+        raise InputError(f"{option} must be a file path, got the folder {value!r}")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{option}: the folder {str(folder)!r} does not exist")

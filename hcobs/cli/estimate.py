@@ -109,8 +109,9 @@ def _estimate(args) -> int:
     from ..pipeline import estimate_profile
     from ..recording import read_recording
     from ..vehicle import load_vehicle
-    from ._common import emit, parse_float_list, to_json
+    from ._common import check_output_path, emit, parse_float_list, to_json
 
+    check_output_path("-o/--output", args.output)
     if args.output is not None and not args.output.endswith(".csv"):
         raise InputError(f"-o/--output must be a .csv file, got {args.output!r}")
     vehicle = load_vehicle(args.vehicle)

@@ -58,19 +58,11 @@ def _noise_kwargs(args) -> dict:
 
 def _check_outputs(args) -> None:
     """Fail before any work if an output path is a folder or its folder is missing."""
-    from pathlib import Path
-
     from .._validation import InputError
+    from ._common import check_output_path
 
-    for option, value in (("-o/--output", args.output), ("--truth", args.truth)):
-        if value in (None, "-"):
-            continue
-        path = Path(value)
-        if path.is_dir():
-            raise InputError(f"{option} must be a file path, got the folder {value!r}")
-        folder = path.parent if str(path.parent) else Path(".")
-        if not folder.is_dir():
-            raise InputError(f"{option}: the folder {str(folder)!r} does not exist")
+    check_output_path("-o/--output", args.output)
+    check_output_path("--truth", args.truth)
     if args.output not in (None, "-") and args.output == args.truth:
         raise InputError("-o/--output and --truth must be different files")
 
