@@ -1,0 +1,213 @@
+"""``hcobs calibrate``: a half-car from hump drives (GA on the spectral objective, Eq. 8–9).
+
+Writes the calibrated vehicle as a vehicle file (TOML, usable by every other
+command; the calibration's speed, objective, seed and inputs in ``[meta]``) to
+``-o`` atomically, and a report (text or JSON) to stdout. Progress on stderr
+unless ``--quiet``. Bad input exits 2 with one line and leaves no output file.
+"""
+
+from __future__ import annotations
+
+import sys
+
+ORDER = 60
+
+
+def _pair(name: str, text: str) -> tuple[float, float]:
+    from .._validation import InputError
+    from ._common import parse_float_list
+
+    values = parse_float_list(name, text)
+    if len(values) != 2:
+        raise InputError(f"{name} must be two numbers LOW,HIGH, got {text!r}")
+    return values[0], values[1]
+
+
+def _check_output(value) -> None:
+    """Fail before any work if -o is a folder or its folder is missing."""
+    from pathlib import Path
+
+    from .._validation import InputError
+
+    if value in (None, "-"):
+        return
+    path = Path(value)
+    if path.is_dir():
+        raise InputError(f"-o/--output must be a file path, got the folder {value!r}")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"-o/--output: the folder {str(folder)!r} does not exist")
+
+
+def _truth_speed(args, recordings, index):
+    """Truth speed for the error table: --truth-speed-kmh, else a simulator's constant speed."""
+    import re
+
+    if args.truth_speed_kmh is not None:
+        from .._validation import check_positive
+
+        return check_positive("--truth-speed-kmh", args.truth_speed_kmh) / 3.6
+    text = recordings[index].metadata.get("speed", "")
+    match = re.fullmatch(r"constant ([0-9.eE+-]+) m/s", text)
+    return float(match.group(1)) if match else None
+
+
+def _text_report(result, errors, truth) -> str:
+    from ..calibration import PAPER_TABLE6_ERRORS_PERCENT
+
+    how = "refined" if result.refined else "no refinement"
+    lines = [
+        f"hcobs calibrate: J = {result.objective:.6g} (global search {result.objective_global:.6g}"
+        f", {how}) on {result.vehicle.meta['calibration_drive']}",
+        f"speed {result.speed_mps * 3.6:.4f} km/h, {len(result.runs)} runs, "
+        f"{result.seconds:.1f} s",
+        "",
+    ]
+    header = f"{'parameter':<10}{'estimate':>14}"
+    if truth is not None:
+        header += f"{'truth':>14}{'error %':>10}{'paper %':>9}"
+    lines.append(header)
+    params = result.parameters
+    for name in ("mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz", "Lf", "L", "V"):
+        value = params[name] * (3.6 if name == "V" else 1.0)
+        label = "V km/h" if name == "V" else name
+        row = f"{label:<10}{value:>14.6g}"
+        if truth is not None and name in errors:
+            t = getattr(truth, name) if name != "V" else None
+            t_text = f"{t:>14.6g}" if t is not None else f"{'':>14}"
+            row += f"{t_text}{errors[name]:>10.3f}{PAPER_TABLE6_ERRORS_PERCENT.get(name, 0):>9.2f}"
+        lines.append(row)
+    lines.append("")
+    for run in result.runs:
+        lines.append(f"  {run.source} run {run.run + 1}: J {run.objective:.6g}, "
+                     f"{run.evaluations} evaluations, {run.seconds:.1f} s")
+    return "\n".join(lines) + "\n"
+
+
+def _calibrate(args) -> int:
+    import time
+
+    from .._validation import InputError, check_positive
+    from ..calibration import GAOptions, Hump, ObjectiveOptions, Screening, calibrate
+    from ..io import write_text_atomic
+    from ..recording import read_recording
+    from ..vehicle import load_vehicle, vehicle_to_toml
+    from ._common import to_json
+
+    _check_output(args.output)
+    started = time.perf_counter()
+    nominal = load_vehicle(args.nominal)
+    truth = load_vehicle(args.truth) if args.truth is not None else None
+    hump = Hump(shape=args.hump_shape, length_m=args.hump_length_m,
+                height_m=args.hump_height_m, ramp_length_m=args.ramp_length_m)
+    ga = GAOptions(generations=args.generations, population=args.population)
+    objective_options = ObjectiveOptions(band_hz=_pair("--band-hz", args.band_hz),
+                                         estimator=args.estimator,
+                                         alias_terms=args.alias_terms)
+    screening = Screening(low_max_hz=args.low_max_hz,
+                          high_range_hz=_pair("--high-range-hz", args.high_range_hz))
+    recordings = [read_recording(path) for path in args.records]
+    quiet = args.quiet
+
+    def progress(text):
+        if not quiet:
+            print(f"hcobs calibrate: {text}", file=sys.stderr, flush=True)
+
+    if args.runs < 1:
+        raise InputError(f"--runs must be a positive integer, got {args.runs}")
+    result = calibrate(
+        recordings, nominal=nominal,
+        total_mass_kg=check_positive("--total-mass-kg", args.total_mass_kg),
+        location_m=args.location, hump=hump, optimizer=args.optimizer, ga=ga, runs=args.runs,
+        refine=not args.no_refine, seed=args.seed,
+        speed_range_kmh=_pair("--speed-range-kmh", args.speed_range_kmh),
+        screening=screening, objective_options=objective_options, sources=list(args.records),
+        progress=progress, name=args.name,
+    )
+    errors = {}
+    if truth is not None:
+        speed = _truth_speed(args, recordings, result.drive)
+        errors = result.relative_errors_percent(truth, speed)
+    seconds = time.perf_counter() - started
+    if args.format == "json":
+        data = {
+            "parameters": result.vehicle.parameters(),
+            "speed_kmh": result.speed_mps * 3.6,
+            "objective": result.objective,
+            "objective_global": result.objective_global,
+            "refined": result.refined,
+            "optimizer": args.optimizer,
+            "seed": args.seed,
+            "inputs": list(args.records),
+            "drive": args.records[result.drive],
+            "runs": [run.to_dict() for run in result.runs],
+            "seconds": seconds,
+        }
+        if truth is not None:
+            data["relative_errors_percent"] = errors
+        report = to_json(data) + "\n"
+    else:
+        report = _text_report(result, errors, truth)
+    if args.output not in (None, "-"):
+        write_text_atomic(args.output, vehicle_to_toml(result.vehicle))
+    elif args.output == "-":
+        sys.stdout.write(vehicle_to_toml(result.vehicle))
+    sys.stdout.write(report)
+    if not quiet and args.output not in (None, "-"):
+        print(f"hcobs calibrate: vehicle -> {args.output}", file=sys.stderr)
+    return 0
+
+
+def register(subparsers) -> None:
+    cal = subparsers.add_parser(
+        "calibrate",
+        help="calibrate a half-car from drives over a known hump (GA, Eq. 8-9)",
+        description=(
+            "Fit the half-car parameters (normalised by the given total mass) and the speed to "
+            "hump drives by minimising the relative misfit of the acc and gyro spectra over "
+            "0-10 Hz (Eq. 9), with the paper's GA (Table 5: 150 generations, population 200, "
+            "crossover 0.9, mutation 0.01, 20 bits; binary tournament, 2 elites), natural-"
+            "frequency screening, 3 runs per drive, then a Nelder-Mead refinement of the best "
+            "individual (--no-refine for the GA alone). Writes a vehicle file to -o."
+        ),
+    )
+    cal.add_argument("records", nargs="+", metavar="RECORD",
+                     help="hump drive recordings (CSV as written by hcobs simulate-hump)")
+    cal.add_argument("--nominal", required=True,
+                     help="nominal vehicle: preset (table3, table6) or TOML file; centre of the "
+                          "Table 4 ranges, its wheelbase is kept")
+    cal.add_argument("--total-mass-kg", type=float, required=True, help="total mass, kg")
+    cal.add_argument("--location", type=float, default=1.8,
+                     help="phone location, m behind the front axle (1.8)")
+    cal.add_argument("--generations", type=int, default=150, help="generations (150)")
+    cal.add_argument("--population", type=int, default=200, help="population (200)")
+    cal.add_argument("--runs", type=int, default=3, help="runs per drive (3)")
+    cal.add_argument("--optimizer", choices=("ga", "de"), default="ga",
+                     help="ga (the paper's) or de (scipy differential_evolution)")
+    cal.add_argument("--no-refine", action="store_true",
+                     help="no Nelder-Mead refinement (the paper's GA alone)")
+    cal.add_argument("--seed", type=int, default=0, help="seed (0)")
+    cal.add_argument("--hump-shape", choices=("half-sine", "trapezoid", "circular"),
+                     default="half-sine")
+    cal.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
+    cal.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
+    cal.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
+    cal.add_argument("--speed-range-kmh", default="6,15", help="speed search range (6,15)")
+    cal.add_argument("--band-hz", default="0,10", help="objective band (0,10; DC left out)")
+    cal.add_argument("--estimator", choices=("periodogram", "smoothed"), default="periodogram")
+    cal.add_argument("--alias-terms", type=int, default=1,
+                     help="aliased images added to the model spectrum (1)")
+    cal.add_argument("--low-max-hz", type=float, default=2.0,
+                     help="screening: 1st and 2nd natural frequencies below (2)")
+    cal.add_argument("--high-range-hz", default="5,15",
+                     help="screening: 3rd and 4th natural frequencies within (5,15)")
+    cal.add_argument("--truth", default=None, metavar="FILE",
+                     help="true vehicle (preset or TOML): report relative errors")
+    cal.add_argument("--truth-speed-kmh", type=float, default=None,
+                     help="true speed (default: the simulator's constant speed in the record)")
+    cal.add_argument("--name", default="calibrated", help="name of the calibrated vehicle")
+    cal.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cal.add_argument("--format", choices=("text", "json"), default="text")
+    cal.add_argument("-o", "--output", default=None,
+                     help="calibrated vehicle file (TOML; '-' for stdout)")
+    cal.set_defaults(func=_calibrate)
