@@ -345,6 +345,18 @@ def render_sensitivity_text(report: dict, *, markdown: bool = False,
     figure_files : mapping of str to str, optional
         Markdown only: figure name -> relative file name of its PNG, linked in place.
         Figures without a file are left out (plain text never shows figures).
+
+    Examples
+    --------
+    >>> from hcobs.report.sensitivity import sensitivity_report
+    >>> from hcobs.vehicle import preset
+    >>> rep = sensitivity_report(preset("table3"), locations_m=[2.87],
+    ...                          parameters="mH,mf,mr,ktf,ktr", include_series=False)
+    >>> text = render_sensitivity_text(rep)
+    >>> print(text.splitlines()[0])
+    hcobs report sensitivity: table3
+    >>> print(next(ln for ln in text.splitlines() if ln.startswith("  2.87 ")))
+      2.87                    10     6.13  6.38
     """
     lines = []
     figure_names = _figure_list(report) if "series" in report else []
@@ -369,7 +381,18 @@ def sensitivity_json_data(report: dict) -> dict:
 
 
 def render_sensitivity_json(report: dict) -> str:
-    """The report as JSON (stable key order, no NaN), without the ``series``."""
+    """The report as JSON (stable key order, no NaN), without the ``series``.
+
+    Examples
+    --------
+    >>> from hcobs.report.sensitivity import sensitivity_report
+    >>> from hcobs.vehicle import preset
+    >>> rep = sensitivity_report(preset("table3"), locations_m=[1.4],
+    ...                          parameters="mH,mf,mr,kf")
+    >>> data = json.loads(render_sensitivity_json(rep))
+    >>> "series" in rep, "series" in data, data["rows"][0]["parameter"]
+    (True, False, 'mH')
+    """
     return json.dumps(sensitivity_json_data(report), indent=2, allow_nan=False)
 
 
@@ -398,6 +421,15 @@ def render_sensitivity_html(report: dict, *, figures: dict | None = None) -> str
         figures).
     figures : mapping of str to bytes, optional
         PNG bytes by figure name; default :func:`sensitivity_figures` of the report.
+
+    Examples
+    --------
+    >>> from hcobs.report.sensitivity import sensitivity_report
+    >>> from hcobs.vehicle import preset
+    >>> rep = sensitivity_report(preset("table3"), locations_m=[1.4], parameters="mH,mf,mr,kf")
+    >>> page = render_sensitivity_html(rep)
+    >>> page.count('<img alt='), page.count('src="data:image/png;base64,')
+    (4, 4)
     """
     if figures is None:
         figures = sensitivity_figures(report) if "series" in report else {}
