@@ -65,6 +65,7 @@ __all__ = [
     "hump_sensitivity",
     "identifiability",
     "matrix_derivatives",
+    "sensitivity_name",
     "sensitivity_system",
 ]
 
