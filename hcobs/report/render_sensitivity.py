@@ -185,7 +185,7 @@ def _time_figure(report, label, kmh, title):
     groups = [g for g in groups if g[1]]
     fig = Figure(figsize=(9, 2.6 * len(groups) + 0.5))
     fig.subplots_adjust(left=0.1, right=0.98, top=1 - 0.5 / (2.6 * len(groups) + 0.5),
-                        bottom=0.45 / (2.6 * len(groups)), hspace=0.3)
+                        bottom=0.6 / (2.6 * len(groups) + 0.5), hspace=0.3)
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
     unit = _UNITS["gyro" if label == "gyro" else "acc"]
     for ax, (name, ps) in zip(axes, groups):
@@ -209,7 +209,7 @@ def _frequency_figure(report):
     labels = list(freq["magnitude"])
     fig = Figure(figsize=(10, 2.6 * len(labels)))
     fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.3 / (2.6 * len(labels)),
-                        bottom=0.45 / (2.6 * len(labels)), hspace=0.35, wspace=0.22)
+                        bottom=0.65 / (2.6 * len(labels)), hspace=0.35, wspace=0.22)
     axes = fig.subplots(len(labels), 2, sharex=True, squeeze=False)
     for row, label in enumerate(labels):
         for col, inp in enumerate(("yf", "yr")):
@@ -268,7 +268,7 @@ def _identifiability_figure(report):
     rows = report["identifiability"]["rows"]
     params = report["parameters"]
     fig = Figure(figsize=(10, 3.6))
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.1)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.12)
     ax = fig.subplots()
     width = 0.8 / len(rows)
     for k, r in enumerate(rows):
@@ -276,10 +276,8 @@ def _identifiability_figure(report):
         ax.bar(xs, [100 * r["crb_relative"][p] for p in params], width=width,
                label=f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h")
     ax.set_xticks(range(len(params)), params)
-    ax.set_yscale("log")
     ax.set_ylabel("Cramér–Rao bound (% of value)")
-    ax.minorticks_off()
-    ax.grid(True, axis="y", alpha=0.25)
+    ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=8, ncol=3)
     return fig
 
