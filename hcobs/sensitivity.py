@@ -727,7 +727,8 @@ def _noise_for(channels, noise_std):
 def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
                     speed_mps: float = _DEFAULT_SPEED_MPS, sensors=None, noise_std=None,
                     total_mass_known: bool = True, parameters=SENSITIVITY_PARAMETERS,
-                    sensitivity: HumpSensitivity | None = None, **drive) -> Identifiability:
+                    sensitivity: HumpSensitivity | None = None, max_condition: float = 1e14,
+                    **drive) -> Identifiability:
     """Fisher information of a hump drive, Cramér–Rao bounds and parameter correlations.
 
     With white Gaussian noise of standard deviation ``σ_c`` on channel ``c`` at every
@@ -763,6 +764,10 @@ def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
         total mass is known).
     sensitivity : HumpSensitivity, optional
         Precomputed sensitivities for these parameters and channels (else simulated).
+    max_condition : float
+        The information counts as singular (bounds ``inf``, correlations NaN) when its
+        condition number after scaling to unit diagonal exceeds this (default 1e14;
+        reported as ``condition_number``).
     **drive
         Further options of :func:`hump_sensitivity` (hump shape and size, dt, ...).
 
@@ -808,7 +813,7 @@ def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
     scaled = fisher / np.outer(d, d)
     sv = np.linalg.svd(scaled, compute_uv=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
-    if cond < 1e14:
+    if cond <= check_positive("max_condition", max_condition):
         inv = np.linalg.solve(scaled, np.eye(len(free))) / np.outer(d, d)
         cov = G @ inv @ G.T
         crb = np.sqrt(np.maximum(np.diag(cov), 0.0))
