@@ -276,23 +276,24 @@ def frequency_response(params, frequency_hz, *, total_mass_kg: float, wheelbase_
     mr = float(total_mass_kg) - c["mH"] - c["mf"]
     zf = c["kf"] + jw * c["cf"]
     zr = c["kr"] + jw * c["cr"]
-    Df = zf + c["ktf"] - w2 * c["mf"]
-    Dr = zr + c["ktr"] - w2 * mr
-    gf = zf * c["ktf"] / Df
-    gr = zr * c["ktr"] / Dr
-    ef = zf * (c["ktf"] - w2 * c["mf"]) / Df
-    er = zr * (c["ktr"] - w2 * mr) / Dr
+    tf = c["ktf"] - w2 * c["mf"]            # real: tyre stiffness less axle inertia
+    tr = c["ktr"] - w2 * mr
+    gf = zf * c["ktf"] / (zf + tf)           # force on the body per unit front profile
+    gr = zr * c["ktr"] / (zr + tr)
+    ef = gf * (tf / c["ktf"])                # = zf tf / Df, the body point's dynamic stiffness
+    er = gr * (tr / c["ktr"])
     V = c["V"]
     yf = np.ones_like(w2, dtype=complex) if hump is None else hump.transform(w / V) / V
-    yr = yf * np.exp(-jw * L / V)
+    Ff = gf * yf
+    Fr = gr * yf * np.exp(-jw * (L / V))
     a11 = ef + er - w2 * c["mH"]
     a12 = Lr * er - Lf * ef
-    a22 = Lf * Lf * ef + Lr * Lr * er - w2 * c["Iz"]
-    b1 = gf * yf + gr * yr
-    b2 = Lr * gr * yr - Lf * gf * yf
-    det = a11 * a22 - a12 * a12
-    x = (b1 * a22 - a12 * b2) / det
-    theta = (a11 * b2 - a12 * b1) / det
+    a22 = (Lf * Lf) * ef + (Lr * Lr) * er - w2 * c["Iz"]
+    b1 = Ff + Fr
+    b2 = Lr * Fr - Lf * Ff
+    inv = 1.0 / (a11 * a22 - a12 * a12)
+    x = (b1 * a22 - a12 * b2) * inv
+    theta = (a11 * b2 - a12 * b1) * inv
     acc = -w2 * (x + (float(location_m) - Lf) * theta)
     gyro = jw * theta
     return acc, gyro
@@ -854,6 +855,13 @@ class GAOptions:
     repair_rounds : int
         Times infeasible offspring are bred again before falling back to a copy of
         a selected parent (20).
+    crossover_kind : {"one-point", "uniform"}
+        One-point crossover on the whole chromosome, or uniform crossover (each bit
+        from either parent with probability 1/2).
+    mutation_unit : {"bit", "gene"}
+        ``"bit"``: every bit flips with probability ``mutation``; ``"gene"``: every
+        unknown is mutated with probability ``mutation`` by flipping one of its bits
+        (uniformly chosen).
     coding : {"binary", "gray"}
         How the bits of an unknown map to its value: plain binary or reflected Gray
         code (neighbouring values differ by one bit).
@@ -868,8 +876,12 @@ class GAOptions:
     tournament: int = 2
     repair_rounds: int = 20
     coding: str = "binary"
+    crossover_kind: str = "one-point"
+    mutation_unit: str = "bit"
 
     def __post_init__(self):
+        check_choice("mutation_unit", self.mutation_unit, ("bit", "gene"))
+        check_choice("crossover_kind", self.crossover_kind, ("one-point", "uniform"))
         check_choice("coding", self.coding, ("binary", "gray"))
         for name, low in (("generations", 1), ("population", 4), ("bits", 2), ("elite", 0),
                           ("tournament", 1), ("repair_rounds", 0)):
@@ -960,13 +972,17 @@ class _Problem:
         return out
 
 
+#: Uniform draws tried before concluding that the ranges hold no feasible individual.
+_MAX_DRAWS = 200_000
+
+
 def _feasible_draws(problem: _Problem, count: int, rng, bits: int | None):
     """``count`` feasible uniform draws (on the bits-lattice if given) and the feasible share."""
     top = (1 << bits) - 1 if bits else None
     found, drawn, n_ok = [], 0, 0
     need = count
     batch = max(4 * count, 2000)
-    while need > 0 and drawn < 2_000_000:
+    while need > 0 and drawn < _MAX_DRAWS:
         if top is None:
             g = rng.random((batch, len(UNKNOWNS)))
             u = g
@@ -1016,13 +1032,20 @@ def _breed(genome, J, count, opts: GAOptions, rng):
     mixed_ba = (b & ~low_mask[:, None]) | (a & low_mask[:, None])
     c1 = np.where(first, a, np.where(at, mixed_ab, b))
     c2 = np.where(first, b, np.where(at, mixed_ba, a))
+    if opts.crossover_kind == "uniform":
+        mask = rng.integers(0, np.int64(1) << bits, size=a.shape, dtype=np.int64)
+        c1 = (a & mask) | (b & ~mask)
+        c2 = (b & mask) | (a & ~mask)
     c1 = np.where(cross[:, None], c1, a)
     c2 = np.where(cross[:, None], c2, b)
     children = np.concatenate([c1, c2])[:count]
-    flips = rng.random((count, n_par, bits)) < opts.mutation
-    weights = np.int64(1) << np.arange(bits, dtype=np.int64)
-    children = children ^ (flips.astype(np.int64) @ weights)
-    return children
+    if opts.mutation_unit == "bit":
+        flips = rng.random((count, n_par, bits)) < opts.mutation
+        weights = np.int64(1) << np.arange(bits, dtype=np.int64)
+        return children ^ (flips.astype(np.int64) @ weights)
+    hit = rng.random((count, n_par)) < opts.mutation
+    which = np.int64(1) << rng.integers(0, bits, size=(count, n_par), dtype=np.int64)
+    return children ^ np.where(hit, which, 0)
 
 
 def _decode(genome: np.ndarray, opts: GAOptions) -> np.ndarray:
@@ -1162,6 +1185,8 @@ class CalibrationResult:
     runs : tuple of RunResult
         Every run on every drive.
     refined : bool
+    refine_evaluations : int
+        Objective evaluations of the refinement (all drives).
     seconds : float
         Wall time, s.
     space : SearchSpace
@@ -1174,6 +1199,7 @@ class CalibrationResult:
     drive: int
     runs: tuple
     refined: bool
+    refine_evaluations: int
     seconds: float
     space: SearchSpace = field(repr=False)
 
@@ -1313,6 +1339,7 @@ def calibrate(
     say = progress if progress is not None else (lambda _text: None)
     seeds = np.random.SeedSequence(entropy).spawn(len(records))
     all_runs = []
+    refine_evaluations = 0
     best = None   # (J, J_global, drive, u)
     for d, (m, s) in enumerate(zip(measured, names)):
         problem = _Problem(space, m, hump)
@@ -1341,7 +1368,9 @@ def calibrate(
         u, J = drive_best
         J_global = J
         if refine:
+            before = problem.evaluations
             u, J = _refine(problem, u, J)
+            refine_evaluations += problem.evaluations - before
             say(f"{s}: refined J {J_global:.5g} -> {J:.5g}")
         if best is None or J < best[0]:
             best = (J, J_global, d, u)
@@ -1367,4 +1396,5 @@ def calibrate(
     vehicle = space.vehicle(params, name=name, meta=meta)
     return CalibrationResult(vehicle=vehicle, speed_mps=float(params[-1]), objective=float(J),
                              objective_global=float(J_global), drive=d, runs=tuple(all_runs),
-                             refined=bool(refine), seconds=seconds, space=space)
+                             refined=bool(refine), refine_evaluations=refine_evaluations,
+                             seconds=seconds, space=space)

@@ -351,6 +351,11 @@ def test_breeding_mixes_parents_bits_and_mutates_at_the_given_rate():
     mutated = _breed(np.vstack([zeros, zeros]), J, 2000, GAOptions(mutation=0.01), rng)
     rate = sum(bin(int(v)).count("1") for v in mutated.ravel()) / (2000 * 11 * bits)
     assert rate == pytest.approx(0.01, rel=0.05)     # binomial: sd 0.5 % of the rate
+    per_gene = _breed(np.vstack([zeros, zeros]), J, 4000,
+                      GAOptions(mutation=0.05, mutation_unit="gene"), rng)
+    counts = np.array([bin(int(v)).count("1") for v in per_gene.ravel()])
+    assert counts.max() == 1                          # one bit per mutated gene
+    assert counts.mean() == pytest.approx(0.05, rel=0.05)
 
 
 def test_ga_evaluates_only_feasible_individuals_and_is_reproducible(measured):
