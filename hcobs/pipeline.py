@@ -11,8 +11,9 @@ Steps of :func:`estimate_profile`:
 2. **Model**: the augmented 12-state model (Eq. 40–44) of the given vehicle, the
    chosen channels at the phone location, discretised at the recording's rate
    (Eq. 25). The sensor set must make the profile observable.
-3. **Noise**: ``R`` per channel from the Eq. 55 convention (``noise_percent`` of each
-   prepared channel's standard deviation), ``S`` from the ISO 8608 class and the
+3. **Noise**: ``R`` from the sensor noise of acc and gyro (physical, or ``noise_percent``
+   of their standard deviation, Eq. 55), carried through each channel's preparation
+   chain (:func:`measurement_noise`), ``S`` from the ISO 8608 class and the
    mean speed (:func:`hcobs.noise.profile_noise`), ``Q`` on the vehicle velocities
    as an unmodelled force of ``model_error_percent`` of each coordinate's
    acceleration (:func:`default_process_noise`; 0 by default: in simulation a
@@ -42,6 +43,7 @@ __all__ = [
     "ProfileEstimate",
     "default_process_noise",
     "estimate_profile",
+    "measurement_noise",
     "prepare_channels",
 ]
 
@@ -183,6 +185,65 @@ def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
     return np.column_stack(columns)
 
 
+def measurement_noise(recording, channels, *, noise_percent: float = 10.0,
+                      acc_noise_mps2: float | None = None, gyro_noise_radps: float | None = None,
+                      highpass_hz: float | None = 0.15, prepared=None) -> np.ndarray:
+    """Measurement covariance ``R`` (diagonal) of the prepared channels, from the sensor noise.
+
+    The sensor noise is white with standard deviation ``σ_acc`` (m/s²) and ``σ_gyro``
+    (rad/s): given in physical units, or by the paper's Eq. 55 convention as
+    ``noise_percent`` of the recorded signal's standard deviation. Each prepared
+    channel carries that noise through its own preparation chain, so its variance is
+    the white-noise variance times the chain's noise gain::
+
+        R_ii = σ² · (2 / fs) ∫₀^{fs/2} |G_p(f) / (j 2π f)^p|² df
+
+    with ``G_p`` the zero-phase gain of :func:`hcobs.signals.preparation_response`
+    (``p`` = 0 for acc and gyro, 1 for vel and angle, 2 for disp). The integrated
+    channels are thus weighted by the noise they really carry (strongly reduced at
+    high frequency, dominated by the band near the high-pass), instead of an
+    arbitrary share of their signal. Without a high-pass (``highpass_hz=None``, the
+    exact Case 1 variant) the integrated channels get ``noise_percent`` of their own
+    standard deviation (``prepared`` must then be given).
+
+    Returns
+    -------
+    ndarray of shape (n_channels, n_channels)
+    """
+    from .signals import preparation_response
+
+    fs = recording.sample_rate_hz
+    pct = check_positive("noise_percent", noise_percent) / 100.0
+    sigma = {
+        "acc": (check_positive("acc_noise_mps2", acc_noise_mps2) if acc_noise_mps2 is not None
+                else pct * float(np.std(recording.acc_mps2))),
+        "gyro": (check_positive("gyro_noise_radps", gyro_noise_radps)
+                 if gyro_noise_radps is not None else pct * float(np.std(recording.gyro_radps))),
+    }
+    source = {"acc": ("acc", 0), "gyro": ("gyro", 0), "vel": ("acc", 1), "disp": ("acc", 2),
+              "angle": ("gyro", 1)}
+    f = np.geomspace(1e-5, 0.5 * fs, 20001)
+    variances = []
+    for i, kind in enumerate(channels):
+        base, p = source[kind]
+        if highpass_hz is None:
+            if p == 0:
+                variances.append(sigma[base] ** 2)
+            else:
+                variances.append((pct * float(np.std(prepared[:, i]))) ** 2)
+            continue
+        if p == 0:
+            from .signals import DEFAULT_ORDER
+
+            w = (f / highpass_hz) ** (2 * DEFAULT_ORDER)
+            gain = w / (1 + w)  # |H_b|^2 of one zero-phase high-pass
+        else:
+            gain = preparation_response(f, sample_rate_hz=fs, n_integrations=p,
+                                        cutoff_hz=highpass_hz) / (2 * np.pi * f) ** p
+        variances.append(sigma[base] ** 2 * 2.0 / fs * np.trapezoid(gain**2, f))
+    return np.diag(variances)
+
+
 def default_process_noise(vehicle, *, speed_mps: float, dt_s: float, road_class: str,
                           model_error_percent: float) -> np.ndarray:
     """Model-error covariance ``Q`` (8 x 8) on the vehicle states.
@@ -241,6 +302,7 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
                      sensors: str = "acc,gyro,disp,angle", filter: str = "time-varying",
                      smoother: bool = True, highpass_hz: float | None = 0.15,
                      integration: str = "spectral", noise_percent: float = 10.0,
+                     acc_noise_mps2: float | None = None, gyro_noise_radps: float | None = None,
                      road_class: str = "C", profile_model: str = "mixed",
                      model_error_percent: float = 0.0,
                      dx_m: float = 0.05) -> ProfileEstimate:
@@ -265,10 +327,12 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
         High-pass cut-off, Hz (default 0.15, the paper's).
     integration : {"spectral", "trapezoid", "exact"}, keyword-only
         How disp and angle are obtained (see :func:`prepare_channels`).
-    noise_percent : float or sequence of float, keyword-only
-        ``R``: each channel's noise std as a percent of its prepared signal's std
-        (Eq. 55 convention; default 10, the paper's Case 2 level; one value or one
-        per channel).
+    noise_percent : float, keyword-only
+        Sensor noise of acc and gyro as a percent of the recorded signal's standard
+        deviation (Eq. 55 convention; default 10, the paper's Case 2 level). ``R``
+        follows for every prepared channel (:func:`measurement_noise`).
+    acc_noise_mps2, gyro_noise_radps : float, keyword-only, optional
+        The sensor noise in physical units instead (white, per sample).
     road_class : str, keyword-only
         ISO 8608 class for the profile noise ``S`` (default C).
     profile_model : {"mixed", "double-integrator", "random-walk"}, keyword-only
@@ -291,7 +355,7 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     """
     from .kalman import kalman_filter, rts_smoother, steady_state, steady_state_filter
     from .models import augmented, discretize
-    from .noise import measurement_covariance_from_percent, process_covariance, profile_noise
+    from .noise import process_covariance, profile_noise
     from .observability import observability
 
     filter = check_choice("filter", filter, ("time-varying", "steady-state"))
@@ -322,15 +386,10 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     model = discretize(continuous, dt)
     A, C = np.asarray(model.A), np.asarray(model.C)
 
-    try:
-        percent = np.broadcast_to(np.asarray(noise_percent, dtype=float), (len(kinds),))
-    except ValueError:
-        raise InputError(f"noise_percent must be one number or one per channel ({len(kinds)}), "
-                         f"got {noise_percent!r}") from None
-    for kind, value in zip(kinds, percent):
-        check_positive(f"noise_percent of {kind}", value)
     Y = prepare_channels(recording, kinds, highpass_hz=highpass_hz, integration=integration)
-    R = measurement_covariance_from_percent(Y, percent)
+    R = measurement_noise(recording, kinds, noise_percent=noise_percent,
+                          acc_noise_mps2=acc_noise_mps2, gyro_noise_radps=gyro_noise_radps,
+                          highpass_hz=highpass_hz, prepared=Y)
     gps = recording.gps_speed_mps
     speed = float(np.mean(gps[gps > 0])) if np.any(gps > 0) else float(np.mean(gps))
     if speed <= 0:

@@ -58,7 +58,7 @@ def test_estimate_text_says_how_rms_is_band_limited(files, capsys):
     [
         (["--sensors", "acc,gyro"], "do not make the profile observable"),
         (["--vehicle", "nope"], "vehicle must be a preset"),
-        (["--noise-percent", "10,x"], "--noise-percent"),
+        (["--noise-percent", "-3"], "noise_percent"),
         (["--filter", "magic"], "invalid choice"),
     ],
 )

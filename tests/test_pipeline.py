@@ -12,7 +12,7 @@ from hcobs.metrics import (
     psd_agreement_band,
     relative_rms_errors,
 )
-from hcobs.pipeline import estimate_profile
+from hcobs.pipeline import estimate_profile, measurement_noise, prepare_channels
 from hcobs.recording import Recording
 from hcobs.road import Profile, generate_iso8608
 from hcobs.simulate import simulate_drive
@@ -106,11 +106,32 @@ def test_jittered_time_stamps_are_refused():
         estimate_profile(rec, preset("table3"))
 
 
-def test_noise_percent_per_channel_is_validated(clean_drive):
-    with pytest.raises(InputError, match="one per channel"):
-        estimate_profile(clean_drive.recording, preset("table3"), noise_percent=[10, 10, 10])
-    with pytest.raises(InputError, match="noise_percent of gyro"):
-        estimate_profile(clean_drive.recording, preset("table3"), noise_percent=[10, -1, 10, 10])
+def test_noise_options_are_validated(clean_drive):
+    with pytest.raises(InputError, match="noise_percent"):
+        estimate_profile(clean_drive.recording, preset("table3"), noise_percent=-1)
+    with pytest.raises(InputError, match="acc_noise_mps2"):
+        estimate_profile(clean_drive.recording, preset("table3"), acc_noise_mps2=0.0)
+
+
+def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
+    # White noise of variance s^2 through the chain: R_ii = s^2 (2/fs) int |G_p / (2 pi f)^p|^2.
+    # Independent check: push white noise of a known std through the very same preparation
+    # (prepare_channels on a recording of pure noise) and compare the sample variances.
+    rng = np.random.default_rng(5)
+    n = 200_000
+    t = np.arange(n) * 0.01
+    noise = Recording(t_s=t, acc_mps2=rng.normal(0, 0.05, n), gyro_radps=rng.normal(0, 0.002, n),
+                      speed_mps=np.full(n, 8.0))
+    kinds = ("acc", "gyro", "vel", "disp", "angle")
+    R = measurement_noise(noise, kinds, acc_noise_mps2=0.05, gyro_noise_radps=0.002)
+    Y = prepare_channels(noise, kinds)
+    inner = slice(3000, n - 3000)  # away from the high-pass edge transients
+    sample = np.var(Y[inner], axis=0)
+    # Variance-based bounds: white channels have ~2e5 independent samples (std of the variance
+    # estimate 0.3 %); the integrated ones are dominated by the band near the 0.15 Hz high-pass,
+    # about 2 x 0.15 Hz x 1940 s = 600 degrees of freedom (std ~6 %): allow 3 sigma.
+    np.testing.assert_allclose(sample[:2], np.diag(R)[:2], rtol=0.02)
+    np.testing.assert_allclose(sample[2:], np.diag(R)[2:], rtol=0.18)
 
 
 # -- the metrics on closed forms ----------------------------------------------------------------

@@ -109,7 +109,7 @@ def _estimate(args) -> int:
     from ..pipeline import estimate_profile
     from ..recording import read_recording
     from ..vehicle import load_vehicle
-    from ._common import check_output_path, emit, parse_float_list, to_json
+    from ._common import check_output_path, emit, to_json
 
     check_output_path("-o/--output", args.output)
     if args.output is not None and not args.output.endswith(".csv"):
@@ -120,14 +120,11 @@ def _estimate(args) -> int:
     if args.truth is not None:
         truth = read_profile(args.truth, distance_unit=args.distance_unit,
                              elevation_unit=args.elevation_unit)
-    if args.noise_percent is not None:
-        noise = parse_float_list("--noise-percent", args.noise_percent)
-    else:
-        noise = [10.0]
     estimate = estimate_profile(
         recording, vehicle, location_m=args.location, sensors=args.sensors, filter=args.filter,
         smoother=not args.no_smoother, highpass_hz=args.highpass_hz,
-        integration=args.integration, noise_percent=noise if len(noise) > 1 else noise[0],
+        integration=args.integration, noise_percent=args.noise_percent,
+        acc_noise_mps2=args.acc_noise_mps2, gyro_noise_radps=args.gyro_noise_radps,
         road_class=args.road_class, model_error_percent=args.model_error_percent)
     report = _report(args, estimate, recording, truth)
     if args.output is not None:
@@ -157,9 +154,12 @@ def register(subparsers) -> None:
                    default="spectral",
                    help="acc->disp and gyro->angle: spectral (exact), trapezoid, or a "
                         "simulation's exact columns")
-    p.add_argument("--noise-percent", default=None,
-                   help="R: noise std as percent of each channel's std, one value or one per "
-                        "channel (10)")
+    p.add_argument("--noise-percent", type=float, default=10.0,
+                   help="sensor noise of acc and gyro, percent of their std (Eq. 55; 10)")
+    p.add_argument("--acc-noise-mps2", type=float, default=None,
+                   help="acc sensor noise std in m/s^2 (instead of --noise-percent)")
+    p.add_argument("--gyro-noise-radps", type=float, default=None,
+                   help="gyro sensor noise std in rad/s (instead of --noise-percent)")
     p.add_argument("--road-class", default="C", help="ISO 8608 class for the profile noise (C)")
     p.add_argument("--model-error-percent", type=float, default=0.0,
                    help="Q on the vehicle states, percent of each acceleration (0)")
