@@ -148,3 +148,18 @@ def test_failed_write_leaves_no_file_and_keeps_existing_data(tmp_path):
         write_profile(target, irregular)
     assert target.read_text() == "good data"
     assert [f.name for f in tmp_path.iterdir()] == ["out.erd"]
+
+
+def test_atomic_write_gives_ordinary_permissions(tmp_path):
+    # mkstemp makes 0600 files; a written report must get what open() would give (0666 & ~umask).
+    import os
+
+    from hcobs.io import write_text_atomic
+
+    mask = os.umask(0o022)
+    try:
+        target = tmp_path / "report.txt"
+        write_text_atomic(target, "x")
+        assert (target.stat().st_mode & 0o777) == 0o644
+    finally:
+        os.umask(mask)

@@ -78,6 +78,7 @@ def register(subparsers) -> None:
     report = subparsers.add_parser("report", help="analysis reports (observability, ...)")
     kinds = report.add_subparsers(dest="report", metavar="REPORT", parser_class=type(report))
     kinds.required = True
+    report.kinds = kinds  # other command modules add their reports here (report_sensitivity)
     obs = kinds.add_parser(
         "observability", help="Table 2 of the paper for every subset of the channels",
         description="Rank of the augmented model for every non-empty subset of the channels.")

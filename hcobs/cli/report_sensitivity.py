@@ -21,7 +21,7 @@ def _report_group(subparsers):
     report = subparsers.choices.get("report")
     if report is None:  # pragma: no cover - design.py always defines it
         raise RuntimeError("hcobs.cli.report_sensitivity needs the 'report' command group")
-    return report._subparsers._group_actions[0]
+    return report.kinds
 
 
 def _output_folder(value):
