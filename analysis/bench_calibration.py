@@ -35,8 +35,8 @@ import numpy as np
 from hcobs.calibration import (
     GAOptions,
     Hump,
+    HumpProblem,
     _feasible_draws,
-    _Problem,
     calibrate,
     measure_record,
     objective,
@@ -95,7 +95,7 @@ def main(argv=None) -> int:
     measured = measure_record(record)
     hump = Hump()
     space = search_space(car, total_mass_kg=TOTAL_MASS_KG, location_m=LOCATION_M)
-    problem = _Problem(space, measured, hump)
+    problem = HumpProblem(space, measured, hump)
     rng = np.random.default_rng(args.seed)
     n_base = args.baseline_generations * args.population
     u, _ = _feasible_draws(problem, n_base, rng, None)

@@ -85,6 +85,7 @@ __all__ = [
     "CalibrationResult",
     "GAOptions",
     "Hump",
+    "HumpProblem",
     "MeasuredSpectra",
     "ObjectiveOptions",
     "RunResult",
@@ -948,8 +949,32 @@ def _param_dict(params) -> dict:
     return {name: float(v) for name, v in zip(UNKNOWNS, np.asarray(params).ravel())}
 
 
-class _Problem:
-    """Objective and screening on coordinates u in [0, 1]^11 (counts evaluations)."""
+class HumpProblem:
+    """One drive's calibration problem on coordinates ``u`` in [0, 1]^11.
+
+    Calling it with ``u`` of shape (n, 11) returns J of shape (n,): Eq. 9 for the
+    feasible rows (evaluated at once) and ``inf`` for the others, which are not
+    evaluated. ``evaluations`` counts the evaluated individuals.
+
+    Parameters
+    ----------
+    space : SearchSpace
+    measured : MeasuredSpectra
+    hump : Hump
+
+    Examples
+    --------
+    >>> from hcobs.simulate import simulate_hump_drive
+    >>> from hcobs.vehicle import preset
+    >>> car = preset("table3")
+    >>> space = search_space(car, total_mass_kg=1098, location_m=1.8)
+    >>> problem = HumpProblem(space, measure_record(simulate_hump_drive(car, seed=1).recording),
+    ...                       Hump())
+    >>> u_ga, J_ga, history, share = run_ga(problem, options=GAOptions(generations=3,
+    ...                                     population=20), rng=0)
+    >>> bool(J_ga == history[-1] <= history[0]), problem.evaluations
+    (True, 74)
+    """
 
     def __init__(self, space: SearchSpace, measured: MeasuredSpectra, hump: Hump):
         self.space, self.measured, self.hump = space, measured, hump
@@ -976,7 +1001,7 @@ class _Problem:
 _MAX_DRAWS = 200_000
 
 
-def _feasible_draws(problem: _Problem, count: int, rng, bits: int | None):
+def _feasible_draws(problem: HumpProblem, count: int, rng, bits: int | None):
     """``count`` feasible uniform draws (on the bits-lattice if given) and the feasible share."""
     top = (1 << bits) - 1 if bits else None
     found, drawn, n_ok = [], 0, 0
@@ -1066,9 +1091,26 @@ def _encode(u: np.ndarray, opts: GAOptions) -> np.ndarray:
     return g ^ (g >> 1) if opts.coding == "gray" else g
 
 
-def run_ga(problem: _Problem, *, options: GAOptions | None = None, rng=None,
+def run_ga(problem: HumpProblem, *, options: GAOptions | None = None, rng=None,
            progress: Callable[[str], None] | None = None, label: str = "") -> tuple:
     """One GA run (module docstring: Table 5 configuration, screening, repair).
+
+    The initial population is drawn uniformly on the ``bits`` lattice of the box
+    and kept only where feasible (rejection sampling, in batches, until the
+    population is full). Each generation: the ``elite`` best pass unchanged; the
+    rest are bred by tournament selection, crossover and mutation; children that
+    fail the screening are bred again (``repair_rounds``), then replaced by copies
+    of tournament winners. Only feasible individuals are ever evaluated.
+
+    Parameters
+    ----------
+    problem : HumpProblem
+    options : GAOptions, optional
+    rng : int, numpy.random.Generator or None
+    progress : callable, optional
+        Receives a line every 25 generations.
+    label : str
+        Prefix of the progress lines.
 
     Returns
     -------
@@ -1106,7 +1148,7 @@ def run_ga(problem: _Problem, *, options: GAOptions | None = None, rng=None,
     return _decode(genome[best], opts), float(J[best]), np.array(history), share
 
 
-def run_de(problem: _Problem, *, generations: int = 150, population: int = 200, rng=None,
+def run_de(problem: HumpProblem, *, generations: int = 150, population: int = 200, rng=None,
            progress: Callable[[str], None] | None = None, label: str = "") -> tuple:
     """One ``scipy.optimize.differential_evolution`` run on the same coordinates and objective.
 
@@ -1114,6 +1156,14 @@ def run_de(problem: _Problem, *, generations: int = 150, population: int = 200, 
     infeasible trial vectors get a penalty (1e6, far above any J) and are never
     accepted; ``popsize = ceil(population / 11)``, ``maxiter = generations``,
     deferred updating with the whole population evaluated at once, no polish.
+
+    Parameters
+    ----------
+    problem : HumpProblem
+    generations, population : int
+    rng : int, numpy.random.Generator or None
+    progress : callable, optional
+    label : str
 
     Returns
     -------
@@ -1145,7 +1195,7 @@ def run_de(problem: _Problem, *, generations: int = 150, population: int = 200, 
     return np.asarray(res.x), float(res.fun), np.array(history), share
 
 
-def _refine(problem: _Problem, u0: np.ndarray, J0: float, *, max_evaluations: int = 6000):
+def _refine(problem: HumpProblem, u0: np.ndarray, J0: float, *, max_evaluations: int = 6000):
     """Nelder–Mead polish in [0, 1]^11 from u0 (restarted once from its own result)."""
     from scipy.optimize import minimize
 
@@ -1315,8 +1365,8 @@ def calibrate(
     >>> rec = simulate_hump_drive(car, seed=1).recording
     >>> res = calibrate(rec, nominal=car, total_mass_kg=1098, location_m=1.8,
     ...                 ga=GAOptions(generations=5, population=20), runs=1, refine=False)
-    >>> bool(res.objective < 2), sorted(res.vehicle.meta)[:3]
-    (True, ['calibration_drive', 'calibration_inputs', 'calibration_objective'])
+    >>> bool(res.objective < 2), res.vehicle.meta["calibration_seed"], len(res.runs)
+    (True, 0, 1)
     """
     start = time.perf_counter()
     records = [recordings] if isinstance(recordings, Recording) else list(recordings)
@@ -1342,7 +1392,7 @@ def calibrate(
     refine_evaluations = 0
     best = None   # (J, J_global, drive, u)
     for d, (m, s) in enumerate(zip(measured, names)):
-        problem = _Problem(space, m, hump)
+        problem = HumpProblem(space, m, hump)
         drive_best = None
         for r, child in enumerate(seeds[d].spawn(runs)):
             label = f"{s} run {r + 1}/{runs}: "

@@ -25,12 +25,12 @@ from hcobs.calibration import (
     UNKNOWNS,
     GAOptions,
     Hump,
+    HumpProblem,
     ObjectiveOptions,
     Screening,
     _breed,
     _decode,
     _encode,
-    _Problem,
     calibrate,
     feasible,
     frequency_response,
@@ -363,7 +363,7 @@ def test_ga_evaluates_only_feasible_individuals_and_is_reproducible(measured):
     space = search_space(car, total_mass_kg=1098, location_m=1.8)
     seen = []
 
-    class Recorder(_Problem):
+    class Recorder(HumpProblem):
         def __call__(self, u):
             assert np.all(self.feasible(u))
             seen.append(u.shape[0])
@@ -375,10 +375,10 @@ def test_ga_evaluates_only_feasible_individuals_and_is_reproducible(measured):
     assert seen[0] == 40 and all(n == 38 for n in seen[1:])   # 2 elites are not re-evaluated
     assert np.all(np.diff(hist) <= 0)                          # elitism: never worse
     assert 0.10 < share < 0.20
-    u2, J2, _, _ = run_ga(_Problem(space, measured, Hump()), options=opts, rng=1)
+    u2, J2, _, _ = run_ga(HumpProblem(space, measured, Hump()), options=opts, rng=1)
     np.testing.assert_array_equal(u1, u2)
     assert J1 == J2
-    _, J3, _, _ = run_ga(_Problem(space, measured, Hump()), options=opts, rng=2)
+    _, J3, _, _ = run_ga(HumpProblem(space, measured, Hump()), options=opts, rng=2)
     assert J3 != J1
 
 
