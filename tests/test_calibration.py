@@ -455,3 +455,20 @@ def test_relative_errors_against_the_paper_vehicle():
     # table6 is built from the paper's Table 6 errors for cf, cr, kr (vehicle.py)
     assert e["cf"] == pytest.approx(8.1) and e["cr"] == pytest.approx(2.2)
     assert e["kr"] == pytest.approx(8.3) and e["V"] == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_calibration_is_unchanged_by_two_second_shifts_of_the_hump():
+    """Noise-free, the refined estimates from records with the hump 2 s earlier or later agree
+    with each other and with the truth to well under 1 %."""
+    car = preset("table3")
+    estimates = []
+    for approach in (8.0 - 5.56, 8.0, 8.0 + 5.56):
+        hd = simulate_hump_drive(car, approach_m=approach, after_m=15.0 - (approach - 8.0),
+                                 seed=1)
+        res = calibrate(hd.recording, nominal=car, total_mass_kg=1098, location_m=1.8,
+                        ga=GAOptions(generations=15, population=60), runs=1, seed=0)
+        assert max(res.relative_errors_percent(car, V10).values()) < 1.0
+        estimates.append(np.array(list(res.parameters.values())))
+    spread = np.ptp(estimates, axis=0) / np.abs(np.mean(estimates, axis=0))
+    assert np.max(spread) < 0.01
