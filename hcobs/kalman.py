@@ -99,6 +99,7 @@ __all__ = [
     "rts_smoother",
     "steady_state",
     "steady_state_filter",
+    "steady_state_response",
 ]
 
 #: Default switch to the stationary gains: covariance error <= 1e-10 stationary
@@ -932,3 +933,59 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
         k = a - 1
     return SmootherResult(mean=xs, covariance=Ps.build(), stationary=constant, filtered=filtered,
                           convergence_tolerance=tol)
+
+
+def steady_state_response(solution: SteadyStateSolution, A, C, frequency_hz, *, dt_s: float,
+                          smoothed: bool = True) -> np.ndarray:
+    """Frequency response of the steady-state filter or smoother, measurements -> estimate.
+
+    The stationary filter is the linear recursion
+    ``x(k|k) = (I − K C) A x(k−1|k−1) + K u(k)``, so
+    ``X̂(z) = (z I − (I − K C) A)⁻¹ z K U(z)``; the stationary RTS smoother adds the
+    anti-causal recursion ``x̂(k) = (I − F A) x(k|k) + F x̂(k+1)``, i.e.
+    ``X̂s(z) = (I − F z)⁻¹ (I − F A) X̂(z)``. Both are evaluated on the unit circle,
+    ``z = exp(j 2π f dt)``: no simulation, the exact map of a long record far from
+    its ends.
+
+    Parameters
+    ----------
+    solution : SteadyStateSolution
+        From :func:`steady_state` for the same ``A, C``.
+    A : array_like of shape (n_states, n_states)
+    C : array_like of shape (n_outputs, n_states)
+    frequency_hz : array_like of shape (n_f,)
+        Frequencies, Hz (below the Nyquist frequency ``1 / (2 dt)``).
+    dt_s : float, keyword-only
+        Sampling interval, s.
+    smoothed : bool, keyword-only
+        Smoother (default) or filter.
+
+    Returns
+    -------
+    ndarray of shape (n_f, n_states, n_outputs), complex
+        ``H[i]`` maps the measurement spectrum to the estimate's at ``frequency_hz[i]``.
+
+    Examples
+    --------
+    A random walk observed directly: the filter passes DC with gain 1.
+
+    >>> A, C = np.eye(1), np.eye(1)
+    >>> sol = steady_state(A, C, np.eye(1), np.eye(1))
+    >>> H = steady_state_response(sol, A, C, [0.0], dt_s=1.0, smoothed=False)
+    >>> round(float(abs(H[0, 0, 0])), 12)
+    1.0
+    """
+    A = as_finite_array("A", A, ndim=2)
+    C = as_finite_array("C", C, ndim=2)
+    dt = check_positive("dt_s", dt_s)
+    f = as_finite_array("frequency_hz", frequency_hz, ndim=1)
+    n = A.shape[0]
+    eye = np.eye(n)
+    K = solution.gain
+    F_filter = (eye - K @ C) @ A
+    z = np.exp(2j * np.pi * f * dt)
+    H = np.linalg.solve(z[:, None, None] * eye - F_filter, (z[:, None, None] * K))
+    if smoothed:
+        J = solution.smoother_gain
+        H = np.linalg.solve(eye - z[:, None, None] * J, (eye - J @ A) @ H)
+    return H

@@ -44,6 +44,8 @@ __all__ = [
     "default_process_noise",
     "estimate_profile",
     "measurement_noise",
+    "noise_variances",
+    "preparation_gain",
     "prepare_channels",
 ]
 
@@ -210,8 +212,6 @@ def measurement_noise(recording, channels, *, noise_percent: float = 10.0,
     -------
     ndarray of shape (n_channels, n_channels)
     """
-    from .signals import preparation_response
-
     fs = recording.sample_rate_hz
     pct = check_positive("noise_percent", noise_percent) / 100.0
     sigma = {
@@ -220,28 +220,72 @@ def measurement_noise(recording, channels, *, noise_percent: float = 10.0,
         "gyro": (check_positive("gyro_noise_radps", gyro_noise_radps)
                  if gyro_noise_radps is not None else pct * float(np.std(recording.gyro_radps))),
     }
-    source = {"acc": ("acc", 0), "gyro": ("gyro", 0), "vel": ("acc", 1), "disp": ("acc", 2),
-              "angle": ("gyro", 1)}
-    f = np.geomspace(1e-5, 0.5 * fs, 20001)
-    variances = []
-    for i, kind in enumerate(channels):
-        base, p = source[kind]
-        if highpass_hz is None:
-            if p == 0:
-                variances.append(sigma[base] ** 2)
-            else:
-                variances.append((pct * float(np.std(prepared[:, i]))) ** 2)
-            continue
-        if p == 0:
-            from .signals import DEFAULT_ORDER
+    if highpass_hz is None:
+        variances = [sigma[_SOURCE[kind][0]] ** 2 if _SOURCE[kind][1] == 0
+                     else (pct * float(np.std(prepared[:, i]))) ** 2
+                     for i, kind in enumerate(channels)]
+        return np.diag(variances)
+    return np.diag(noise_variances(channels, acc_noise_mps2=sigma["acc"],
+                                   gyro_noise_radps=sigma["gyro"], sample_rate_hz=fs,
+                                   highpass_hz=highpass_hz))
 
-            w = (f / highpass_hz) ** (2 * DEFAULT_ORDER)
-            gain = w / (1 + w)  # |H_b|^2 of one zero-phase high-pass
-        else:
-            gain = preparation_response(f, sample_rate_hz=fs, n_integrations=p,
-                                        cutoff_hz=highpass_hz) / (2 * np.pi * f) ** p
-        variances.append(sigma[base] ** 2 * 2.0 / fs * np.trapezoid(gain**2, f))
-    return np.diag(variances)
+
+#: Raw sensor and number of integrations behind each prepared channel.
+_SOURCE = {"acc": ("acc", 0), "gyro": ("gyro", 0), "vel": ("acc", 1), "disp": ("acc", 2),
+           "angle": ("gyro", 1)}
+
+
+def preparation_gain(kind: str, frequency_hz, *, sample_rate_hz: float,
+                     highpass_hz: float = 0.15) -> np.ndarray:
+    """Zero-phase gain of a prepared channel relative to the true quantity it stands for.
+
+    ``acc`` and ``gyro`` are high-passed once (``|H_b|²``, zero-phase Butterworth of
+    :func:`hcobs.signals.highpass`); ``vel``, ``angle`` and ``disp`` go through
+    :func:`hcobs.signals.integrate` (``|H_b|^(2 (p + 1))``, ``p`` integrations).
+
+    Parameters
+    ----------
+    kind : str
+    frequency_hz : array_like
+    sample_rate_hz, highpass_hz : float, keyword-only
+
+    Returns
+    -------
+    ndarray, same shape as ``frequency_hz``, in [0, 1].
+    """
+    from .signals import DEFAULT_ORDER, preparation_response
+
+    f = np.asarray(frequency_hz, dtype=float)
+    _, p = _SOURCE[kind]
+    if p == 0:
+        w = (np.abs(f) / highpass_hz) ** (2 * DEFAULT_ORDER)
+        return w / (1.0 + w)
+    return preparation_response(np.abs(f), sample_rate_hz=sample_rate_hz, n_integrations=p,
+                                cutoff_hz=highpass_hz)
+
+
+def noise_variances(channels, *, acc_noise_mps2: float, gyro_noise_radps: float,
+                    sample_rate_hz: float, highpass_hz: float = 0.15) -> np.ndarray:
+    """Variance of white sensor noise after each channel's preparation chain.
+
+    ``σ² (2 / fs) ∫₀^{fs/2} |G_p(f) / (2π f)^p|² df`` with ``G_p`` the
+    :func:`preparation_gain` and ``σ`` the acc (m/s²) or gyro (rad/s) noise std.
+
+    Returns
+    -------
+    ndarray of shape (n_channels,), channel units squared.
+    """
+    sigma = {"acc": check_positive("acc_noise_mps2", acc_noise_mps2),
+             "gyro": check_positive("gyro_noise_radps", gyro_noise_radps)}
+    fs = check_positive("sample_rate_hz", sample_rate_hz)
+    f = np.geomspace(1e-5, 0.5 * fs, 20001)
+    out = []
+    for kind in channels:
+        base, p = _SOURCE[kind]
+        gain = preparation_gain(kind, f, sample_rate_hz=fs, highpass_hz=highpass_hz)
+        gain = gain / (2 * np.pi * f) ** p
+        out.append(sigma[base] ** 2 * 2.0 / fs * np.trapezoid(gain**2, f))
+    return np.array(out)
 
 
 def default_process_noise(vehicle, *, speed_mps: float, dt_s: float, road_class: str,

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validation import InputError, as_finite_array, check_choice, check_finite, check_positive
-from .sensors import DEFAULT_LOCATION_M, parse_sensors
+from .sensors import DEFAULT_LOCATION_M, TYPICAL_NOISE_STD, parse_sensors
 from .vehicle import HalfCar
 
 __all__ = [
@@ -79,9 +79,8 @@ PAPER_PARAMETERS = ("kf", "ktf", "cf", "mf", "kr", "ktr", "cr", "mr")
 PAPER_LOCATIONS_M = (2.87, 1.8, 1.4)
 
 #: Default white measurement noise per 100 Hz sample (for :func:`identifiability`):
-#: acc 0.0125 m/s², gyro 8.6e-4 rad/s, the order of a consumer MEMS IMU (noise
-#: densities ~180 µg/√Hz and ~0.007 °/s/√Hz over a 50 Hz bandwidth).
-DEFAULT_NOISE_STD = {"acc": 0.0125, "gyro": 8.6e-4}
+#: :data:`hcobs.sensors.TYPICAL_NOISE_STD`.
+DEFAULT_NOISE_STD = TYPICAL_NOISE_STD
 
 _DEFAULT_SPEED_MPS = 10 / 3.6
 

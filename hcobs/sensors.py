@@ -36,6 +36,7 @@ __all__ = [
     "CHANNELS",
     "DEFAULT_LOCATION_M",
     "PAPER_SENSORS",
+    "TYPICAL_NOISE_STD",
     "Channel",
     "SensorSet",
     "parse_sensors",
@@ -63,6 +64,11 @@ DEFAULT_LOCATION_M = 1.8
 
 #: The paper's four channels.
 PAPER_SENSORS = "acc,gyro,disp,angle"
+
+#: Typical white noise of a phone's sensors per 100 Hz sample: acc 0.0125 m/s², gyro
+#: 8.6e-4 rad/s, the order of a consumer MEMS IMU (noise densities ~180 µg/√Hz and
+#: ~0.007 °/s/√Hz over a 50 Hz bandwidth). Used where no recording gives the level.
+TYPICAL_NOISE_STD = {"acc": 0.0125, "gyro": 8.6e-4}
 
 
 def _format_location(location_m: float) -> str:

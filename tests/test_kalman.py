@@ -27,6 +27,7 @@ from hcobs.kalman import (
     rts_smoother,
     steady_state,
     steady_state_filter,
+    steady_state_response,
 )
 
 # --------------------------------------------------------------------------- fixtures
@@ -386,3 +387,23 @@ def test_undetectable_model_refused_by_steady_state():
     # the time-varying filter still runs (a pure loop, no stationary steps)
     f = kalman_filter(A, C, np.eye(2), np.eye(1), np.ones((5, 1)), P0=np.eye(2))
     assert f.steady_state is None and f.converged_step is None
+
+
+@pytest.mark.parametrize("smoothed", [False, True])
+def test_steady_state_response_matches_the_time_domain(smoothed):
+    # Independent route: run the steady-state filter (and smoother) on a long sinusoidal
+    # measurement and read amplitude and phase in the middle of the record (away from both ends
+    # and their transients); they must equal the transfer function at that frequency.
+    A, C, Q, R, *_ = small_problem()
+    sol = steady_state(A, C, Q, R)
+    dt, f, n = 0.01, 1.7, 6000
+    k = np.arange(n)
+    channel = 1
+    Y = np.zeros((n, C.shape[0]))
+    Y[:, channel] = np.cos(2 * np.pi * f * k * dt)
+    result = steady_state_filter(A, C, Q, R, Y)
+    est = (rts_smoother(result) if smoothed else result).mean
+    H = steady_state_response(sol, A, C, [f], dt_s=dt, smoothed=smoothed)[0][:, channel]
+    mid = slice(2000, 4000)
+    expected = np.real(H[None, :] * np.exp(2j * np.pi * f * k[mid, None] * dt))
+    np.testing.assert_allclose(est[mid], expected, atol=1e-9 * np.abs(H).max())

@@ -10,10 +10,9 @@ through ``pyplot``'s global state.
 
 from __future__ import annotations
 
-import base64
-import html
-import io
 import json
+
+from .html import blocks_to_html, figure_png
 
 __all__ = [
     "render_sensitivity_html",
@@ -167,12 +166,7 @@ def _blocks(report, figure_names) -> list[tuple]:
 
 
 def _png(fig) -> bytes:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return buf.getvalue()
+    return figure_png(fig)
 
 
 def _time_figure(report, label, kmh, title):
@@ -394,21 +388,6 @@ def render_sensitivity_json(report: dict) -> str:
     return json.dumps(sensitivity_json_data(report), indent=2, allow_nan=False)
 
 
-_CSS = """
-body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222;
-       line-height: 1.45; padding: 0 1em; }
-h1 { font-size: 1.6em; border-bottom: 2px solid #444; }
-h2 { font-size: 1.25em; margin-top: 2em; border-bottom: 1px solid #bbb; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.88em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
-th:first-child, td:first-child { text-align: left; }
-th { background: #f0f0f0; }
-figure { margin: 1.2em 0; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
-figcaption { font-size: 0.9em; color: #555; }
-"""
-
-
 def render_sensitivity_html(report: dict, *, figures: dict | None = None) -> str:
     """A self-contained HTML page: tables, and the figures embedded as base64 PNG.
 
@@ -432,26 +411,6 @@ def render_sensitivity_html(report: dict, *, figures: dict | None = None) -> str
     if figures is None:
         figures = sensitivity_figures(report) if "series" in report else {}
     figure_names = _figure_list(report) if "series" in report else []
-    esc = html.escape
     title = f"hcobs report sensitivity: {report['vehicle']['name']}"
-    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-           f"<title>{esc(title)}</title>", f"<style>{_CSS}</style>", "</head>", "<body>"]
-    for block in _blocks(report, figure_names):
-        kind = block[0]
-        if kind in ("h1", "h2"):
-            out.append(f"<{kind}>{esc(block[1])}</{kind}>")
-        elif kind == "p":
-            out.append(f"<p>{esc(block[1])}</p>")
-        elif kind == "table":
-            out.append("<table>")
-            out.append("<tr>" + "".join(f"<th>{esc(str(h))}</th>" for h in block[1]) + "</tr>")
-            for row in block[2]:
-                out.append("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in row) + "</tr>")
-            out.append("</table>")
-        elif kind == "fig" and block[1] in figures:
-            data = base64.b64encode(figures[block[1]]).decode("ascii")
-            out.append(f'<figure id="fig-{esc(block[1])}"><img alt="{esc(block[2])}" '
-                       f'src="data:image/png;base64,{data}">'
-                       f"<figcaption>{esc(block[2])}</figcaption></figure>")
-    out += ["</body>", "</html>"]
-    return "\n".join(out) + "\n"
+    return blocks_to_html(title, _blocks(report, figure_names), figures)
+
