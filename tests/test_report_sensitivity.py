@@ -11,9 +11,6 @@ from __future__ import annotations
 import base64
 import json
 import re
-import shutil
-import struct
-import subprocess
 
 import numpy as np
 import pytest
@@ -21,26 +18,25 @@ import pytest
 from hcobs.cli import build_parser, main
 from hcobs.sensitivity import hump_sensitivity
 from hcobs.vehicle import preset
+from tests._html import (
+    CHROMIUM,
+    PNG_SIGNATURE,
+    SKIP_REASON,
+    chromium,
+    embedded_png_sizes,
+    images_as_loaded,
+    png_size,
+)
 
 #: Parameters of the lighter runs: Figs. 8-11's stiffnesses plus the masses the
 #: identifiability table needs (total mass known).
 PARAMS = "mH,mf,mr,kf,kr,ktf,ktr"
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync"]
 
 
 def run(capsys, *argv):
     status = main(list(argv))
     out, err = capsys.readouterr()
     return status, out, err
-
-
-def png_size(data: bytes) -> tuple[int, int]:
-    assert data[:8] == PNG_SIGNATURE and data[12:16] == b"IHDR"
-    return struct.unpack(">II", data[16:24])
 
 
 @pytest.fixture(scope="module")
@@ -180,44 +176,18 @@ def test_html_is_self_contained(html_report):
         assert width > 300 and height > 200
 
 
-def _chromium(*args, tmp_path):
-    return subprocess.run(
-        [CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", *args],
-        capture_output=True, text=True, timeout=120, check=False)
-
-
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                    "(apt-get install -y chromium); the HTML report cannot be rendered")
+@pytest.mark.skipif(CHROMIUM is None, reason=SKIP_REASON)
 def test_html_figures_load_in_headless_chromium(html_report, tmp_path):
     text = html_report.read_text(encoding="utf-8")
-    expected = [png_size(base64.b64decode(d)) for d in
-                re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', text)]
-    probe = """<script>
-window.addEventListener('load', function () {
-  var out = document.createElement('pre');
-  out.id = 'hcobs-probe';
-  out.textContent = JSON.stringify(Array.from(document.images).map(function (im) {
-    return [im.complete, im.naturalWidth, im.naturalHeight];
-  }));
-  document.body.appendChild(out);
-});
-</script>
-</body>"""
-    page = tmp_path / "probe.html"
-    page.write_text(text.replace("</body>", probe), encoding="utf-8")
-    result = _chromium("--virtual-time-budget=10000", "--dump-dom", page.as_uri(),
-                       tmp_path=tmp_path)
-    match = re.search(r'<pre id="hcobs-probe">(.*?)</pre>', result.stdout, re.S)
-    assert match, f"chromium gave no probe output (exit {result.returncode}): " \
-                  f"{result.stderr[-500:]}"
-    loaded = json.loads(match.group(1))
+    expected = embedded_png_sizes(text)
+    loaded = images_as_loaded(text, tmp_path)
     assert len(loaded) == len(expected) == 5
     for (complete, width, height), (png_w, png_h) in zip(loaded, expected):
         assert complete and width > 0 and (width, height) == (png_w, png_h)
     # A screenshot of the report itself (looked at by a person; here: written, not blank).
     shot = tmp_path / "shot.png"
-    result = _chromium("--window-size=1200,2400", f"--screenshot={shot}", html_report.as_uri(),
-                       tmp_path=tmp_path)
+    chromium("--window-size=1200,2400", f"--screenshot={shot}", html_report.as_uri(),
+             tmp_path=tmp_path)
     data = shot.read_bytes()
     assert png_size(data) == (1200, 2400)
     assert len(data) > 50_000          # a page of text and plots, not a blank canvas

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import emit, parse_float_list, to_json
+from ._common import parse_float_list, to_json
 
 ORDER = 10
 
@@ -21,7 +21,9 @@ def _add_model_options(parser, *, sensors_default: str | None):
                         help="table3, table6 or a vehicle TOML file (default table3)")
     parser.add_argument("--model", choices=("12", "10"), default="12",
                         help="augmented model: 12 states (default) or 10")
-    parser.add_argument("-o", "--output", default=None, help="write to this file (default stdout)")
+    parser.add_argument("-o", "--output", default=None,
+                        help="a file, or a folder to write the report (and its figures) into "
+                             "(default stdout)")
 
 
 def _location(text: str) -> float:
@@ -30,36 +32,115 @@ def _location(text: str) -> float:
     return check_finite("--location (m)", text)
 
 
+def _destination(output: str | None, stem: str, extension: str):
+    """(file, folder) for -o: a path with a suffix is a file; otherwise a folder to write into."""
+    from pathlib import Path
+
+    from .._validation import InputError
+    from ._common import check_output_path
+
+    if output in (None, "-"):
+        return None, None
+    path = Path(output)
+    if path.is_dir() or not path.suffix:
+        if path.exists() and not path.is_dir():
+            raise InputError("-o/--output must be a folder or a file with a suffix, "
+                             f"got {output!r}")
+        if not (path.parent if str(path.parent) else Path(".")).is_dir():
+            raise InputError(f"-o/--output: the folder {str(path.parent)!r} does not exist")
+        return path / f"{stem}.{extension}", path
+    check_output_path("-o/--output", output)
+    return path, None
+
+
+def _write(text: str, figures: dict, file, folder, stem: str) -> None:
+    from ..io import atomic_write, write_text_atomic
+    from ._common import emit
+
+    if file is None:
+        emit(text, None)
+        return
+    if folder is not None:
+        folder.mkdir(exist_ok=True)
+        for name, png in figures.items():
+            with atomic_write(folder / f"{stem}_{name}.png", "wb") as handle:
+                handle.write(png)
+    write_text_atomic(file, text)
+
+
+_EXTENSION = {"text": "txt", "json": "json", "md": "md", "html": "html"}
+
+
 def _design(args) -> int:
-    from ..report.design import design_report
-    from ..report.render import render_design
+    from ..report.design import design_report, estimation_accuracy
+    from ..report.render import (
+        design_blocks,
+        design_figures,
+        render_accuracy,
+        render_blocks_markdown,
+        render_design,
+        render_design_html,
+    )
     from ..vehicle import load_vehicle
 
+    file, folder = _destination(args.output, "design", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
     speeds = parse_float_list("--speeds-kmh", args.speeds_kmh)
-    report = design_report(vehicle, args.sensors, location_m=_location(args.location),
+    location = _location(args.location)
+    report = design_report(vehicle, args.sensors, location_m=location,
                            n_states=int(args.model), speeds_kmh=speeds)
+    accuracy = None
+    if (args.accuracy or args.format == "html") and report["observability"]["observable"]:
+        accuracy = estimation_accuracy(vehicle, args.sensors, location_m=location,
+                                       speeds_kmh=speeds, road_class=args.road_class)
+    figures = {}
     if args.format == "json":
+        if accuracy is not None:
+            report["estimation_accuracy"] = {k: v for k, v in accuracy.items() if k != "curves"}
         text = to_json(report)
+    elif args.format == "html":
+        text = render_design_html(report, accuracy)
+    elif args.format == "md" and folder is not None:
+        figures = design_figures(report, accuracy)
+        text = render_blocks_markdown(design_blocks(report, accuracy),
+                                      {name: f"design_{name}.png" for name in figures})
     else:
         text = render_design(report, markdown=args.format == "md")
-    emit(text, args.output)
+        if accuracy is not None:
+            text += "\n" + render_accuracy(accuracy, markdown=args.format == "md")
+    _write(text, figures, file, folder, "design")
     return 0
 
 
 def _report_observability(args) -> int:
-    from ..report.design import observability_table
-    from ..report.render import render_observability_table
+    from ..report.design import observability_table, observability_vs_location
+    from ..report.render import (
+        observability_blocks,
+        observability_figures,
+        render_blocks_markdown,
+        render_observability_html,
+        render_observability_table,
+    )
     from ..vehicle import load_vehicle
 
+    file, folder = _destination(args.output, "observability", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
     table = observability_table(vehicle, args.sensors, location_m=_location(args.location),
                                 n_states=int(args.model))
+    figures = {}
     if args.format == "json":
         text = to_json(table)
+    elif args.format == "html":
+        study = observability_vs_location(vehicle, n_states=int(args.model))
+        text = render_observability_html(table, study)
+    elif args.format == "md" and folder is not None:
+        study = observability_vs_location(vehicle, n_states=int(args.model))
+        figures = observability_figures(study)
+        text = render_blocks_markdown(observability_blocks(table, study),
+                                      {name: f"observability_{name}.png" for name in figures})
     else:
         text = render_observability_table(table, markdown=args.format == "md")
-    emit(text, args.output)
+    _write(text, figures, file, folder, "observability")
     return 0
 
 
@@ -72,7 +153,12 @@ def register(subparsers) -> None:
     _add_model_options(design, sensors_default=None)
     design.add_argument("--speeds-kmh", default="10,30,50,70,100,130",
                         help="speeds for the spatial band, km/h (default 10,30,50,70,100,130)")
-    design.add_argument("--format", choices=("text", "json", "md"), default="text")
+    design.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
+    design.add_argument("--accuracy", action="store_true",
+                        help="add the steady-state estimation accuracy and recovered band "
+                             "(always in html)")
+    design.add_argument("--road-class", default="C",
+                        help="ISO 8608 class for the accuracy (default C)")
     design.set_defaults(func=_design)
 
     report = subparsers.add_parser("report", help="analysis reports (observability, ...)")
@@ -83,5 +169,5 @@ def register(subparsers) -> None:
         "observability", help="Table 2 of the paper for every subset of the channels",
         description="Rank of the augmented model for every non-empty subset of the channels.")
     _add_model_options(obs, sensors_default="acc,gyro,vel,disp,angle")
-    obs.add_argument("--format", choices=("text", "json", "md"), default="text")
+    obs.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
     obs.set_defaults(func=_report_observability)

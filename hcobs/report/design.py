@@ -202,3 +202,128 @@ def observability_table(vehicle: HalfCar, channels="acc,gyro,vel,disp,angle", *,
             })
     return {"vehicle": vehicle.name, "n_states": n_states, "location_m": location_m,
             "rtol": rtol, "rows": rows}
+
+
+def _widest_band(frequency, gain_db, tolerance_db):
+    ok = np.abs(gain_db) <= tolerance_db
+    best, start = None, None
+    for i, good in enumerate([*ok, False]):
+        if good and start is None:
+            start = i
+        elif not good and start is not None:
+            if best is None or frequency[i - 1] / frequency[start] > best[1] / best[0]:
+                best = (float(frequency[start]), float(frequency[i - 1]))
+            start = None
+    return best
+
+
+def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCATION_M,
+                        speeds_kmh=DEFAULT_SPEEDS_KMH, road_class: str = "C",
+                        acc_noise_mps2: float | None = None,
+                        gyro_noise_radps: float | None = None, dt_s: float = DEFAULT_DT_S,
+                        highpass_hz: float = DEFAULT_HIGHPASS_HZ, tolerance_db: float = 3.0,
+                        n_frequencies: int = 400) -> dict:
+    """Steady-state accuracy of the profile estimate and the band it recovers, per speed.
+
+    No simulation: for each speed the 12-state model is discretised, the profile
+    noise ``S`` set from the ISO 8608 class (:func:`hcobs.noise.profile_noise`), the
+    measurement noise ``R`` carried from the sensor noise through each channel's
+    preparation (:func:`hcobs.pipeline.noise_variances`), and the stationary
+    Riccati solution gives the standard deviation of the filtered and smoothed
+    profile. The recovery gain is the transfer function from the true profile under
+    a tyre to its estimate: the plant's frequency response to that tyre's profile,
+    times each channel's preparation gain, times the stationary filter's or
+    smoother's response (:func:`hcobs.kalman.steady_state_response`). The recovered
+    band is the widest run of frequencies where that gain is within
+    ``tolerance_db`` of 1, mapped to space with ``n = f / V`` (Eq. 56).
+
+    Returns
+    -------
+    dict
+        ``{"sensors", "noise_std": {"acc", "gyro"}, "road_class", "tolerance_db",
+        "rows": [{"speed_kmh", "table7_lower_cycles_per_m", "table7_upper_cycles_per_m",
+        "<estimator>_<tyre>_std_m", "<estimator>_<tyre>_band_cycles_per_m"}],
+        "curves": [...]}`` with estimator ``filter``/``smoother`` and tyre
+        ``front``/``rear``; ``curves`` holds the recovery gains for plotting.
+    """
+    import scipy.linalg
+
+    from ..kalman import steady_state, steady_state_response
+    from ..models import discretize, plant
+    from ..noise import profile_noise
+    from ..pipeline import noise_variances, preparation_gain
+    from ..sensors import TYPICAL_NOISE_STD
+
+    sensor_set = parse_sensors(sensors, location_m=location_m)
+    acc = TYPICAL_NOISE_STD["acc"] if acc_noise_mps2 is None else acc_noise_mps2
+    gyro = TYPICAL_NOISE_STD["gyro"] if gyro_noise_radps is None else gyro_noise_radps
+    fs = 1.0 / check_positive("dt (s)", dt_s)
+    R = np.diag(noise_variances(sensor_set.kinds, acc_noise_mps2=acc, gyro_noise_radps=gyro,
+                                sample_rate_hz=fs, highpass_hz=highpass_hz))
+    model = discretize(augmented(vehicle, sensor_set), dt_s)
+    A, C = np.asarray(model.A), np.asarray(model.C)
+    frequency = np.geomspace(0.01, 0.5 * fs * 0.999, n_frequencies)
+    # plant: true profile [yf, yr] -> true channels; then each channel's preparation gain
+    car = plant(vehicle, sensor_set)
+    response = np.moveaxis(car(2j * np.pi * frequency), -1, 0)  # (n_f, n_channels, 2)
+    prep = np.column_stack([preparation_gain(k, frequency, sample_rate_hz=fs,
+                                             highpass_hz=highpass_hz) for k in sensor_set.kinds])
+    measured = prep[:, :, None] * response
+    rows, curves = [], []
+    for speed_kmh in speeds_kmh:
+        v = check_positive("speed (km/h)", speed_kmh) / 3.6
+        S = profile_noise(v, dt_s, road_class=road_class).covariance
+        Q = scipy.linalg.block_diag(np.zeros((8, 8)), S)
+        solution = steady_state(A, C, Q, R)
+        row = {"speed_kmh": float(speed_kmh),
+               "table7_lower_cycles_per_m": highpass_hz / v,
+               "table7_upper_cycles_per_m": 0.5 * fs / v}
+        for estimator, smoothed, cov in (("filter", False, solution.covariance),
+                                         ("smoother", True, solution.smoothed_covariance)):
+            H = steady_state_response(solution, A, C, frequency, dt_s=dt_s, smoothed=smoothed)
+            recovery = np.einsum("fsm,fmt->fst", H[:, [8, 10], :], measured)
+            for index, tyre in enumerate(("front", "rear")):
+                gain = recovery[:, index, index]
+                band = _widest_band(frequency / v, 20 * np.log10(np.abs(gain)), tolerance_db)
+                row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[8 + 2 * index,
+                                                                     8 + 2 * index]))
+                row[f"{estimator}_{tyre}_band_cycles_per_m"] = None if band is None else list(band)
+                curves.append({"speed_kmh": float(speed_kmh), "estimator": estimator,
+                               "tyre": tyre, "cycles_per_m": (frequency / v).tolist(),
+                               "gain": np.abs(gain).tolist()})
+        rows.append(row)
+    return {"sensors": list(sensor_set.labels), "noise_std": {"acc": acc, "gyro": gyro},
+            "road_class": road_class, "tolerance_db": tolerance_db, "rows": rows,
+            "curves": curves}
+
+
+#: Sensor sets compared in the observability-versus-location figure.
+LOCATION_STUDY_SETS = ("acc,gyro,disp,angle", "disp,angle", "acc,disp,angle", "gyro,disp,angle",
+                       "acc,gyro,vel,disp")
+
+
+def observability_vs_location(vehicle: HalfCar, sensor_sets=LOCATION_STUDY_SETS, *,
+                              locations_m=None, n_states: int = 12, rtol: float = 1e-8) -> dict:
+    """Rank and weakest degree of observability of several sensor sets along the body.
+
+    Returns
+    -------
+    dict
+        ``{"locations_m": [...], "sets": [{"sensors", "rank": [...], "n_states",
+        "min_degree": [...]}]}``; ``min_degree`` is the smallest per-mode degree
+        (:class:`hcobs.observability.ModeObservability`) over the observable modes.
+    """
+    locations = (np.linspace(-0.5, vehicle.L + 0.5, 25) if locations_m is None
+                 else np.asarray(locations_m, dtype=float))
+    out = []
+    for spec in sensor_sets:
+        ranks, degrees = [], []
+        for d in locations:
+            result = observability(augmented(vehicle, spec, n_states=n_states,
+                                             location_m=float(d)), rtol=rtol)
+            ranks.append(result.rank)
+            observed = [m.degree for m in result.modes if m.degree > 0]
+            degrees.append(min(observed) if observed else 0.0)
+        out.append({"sensors": spec, "rank": ranks, "n_states": n_states,
+                    "min_degree": degrees})
+    return {"vehicle": vehicle.name, "locations_m": locations.tolist(), "sets": out}
