@@ -1,0 +1,122 @@
+"""Sphinx configuration of the hcobs documentation.
+
+Build (from the repository root, with the ``docs`` extra installed)::
+
+    sphinx-build -W --keep-going -b html docs docs/_build/html
+
+The tutorials in ``docs/tutorials/`` are MyST Markdown notebooks (jupytext
+format): myst-nb executes every one of them at build time, and a failing cell,
+a warning printed by a cell or an unresolved reference fails a ``-W`` build.
+``HCOBS_DOCS_EXECUTE=off`` skips execution (a quick look at the prose only).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "_ext"))
+# A source checkout builds the documentation of that checkout, installed or not.
+sys.path.insert(0, str(HERE.parent))
+
+import hcobs  # noqa: E402
+
+project = "hcobs"
+author = "hcobs developers"
+copyright = "hcobs developers, MIT licence"
+release = hcobs.__version__
+version = release
+
+extensions = [
+    "myst_nb",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+    "hcobs_cli",
+]
+
+exclude_patterns = ["_build", "README.md", "jupyter_execute", ".jupyter_cache",
+                    "**.ipynb_checkpoints"]
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
+root_doc = "index"
+
+# -- MyST and myst-nb ------------------------------------------------------------------------
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3
+nb_execution_mode = os.environ.get("HCOBS_DOCS_EXECUTE", "force")
+nb_execution_timeout = 300          # per cell, s; each tutorial runs in well under a minute
+nb_execution_raise_on_error = True  # a failing cell fails the build
+nb_execution_show_tb = True
+nb_output_stderr = "warn"           # a cell writing to stderr (a warning) is a build warning
+nb_merge_streams = True
+nb_execution_excludepatterns = []
+
+# -- autodoc and numpydoc --------------------------------------------------------------------
+autodoc_default_options = {"members": True, "member-order": "bysource"}
+autodoc_typehints = "none"          # the numpydoc Parameters sections carry the types
+autodoc_preserve_defaults = True
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_attributes_as_param_list = True
+numpydoc_xref_param_type = False
+
+# -- HTML ------------------------------------------------------------------------------------
+html_theme = "alabaster"
+html_title = f"hcobs {release}"
+html_theme_options = {
+    "description": "Road profiles and IRI from a smartphone in an ordinary car",
+    "fixed_sidebar": True,
+    "page_width": "1100px",
+    "sidebar_width": "240px",
+}
+html_static_path = []
+
+
+# -- docstring adjustments -------------------------------------------------------------------
+_LITERAL = re.compile(r"(``.+?``|`[^`]+`)")
+_BARS = re.compile(r"(?<![\\|\w])\|([^|`\s][^|`]*?)\|(?![\w|])")
+_UNDERLINE = re.compile(r"^\s*([-=~^])\1{2,}\s*$")
+
+
+def _escape_bars(line: str) -> str:
+    """``peak |acc|`` in prose is an absolute value, not a reST substitution: escape it."""
+    parts = _LITERAL.split(line)
+    for i in range(0, len(parts), 2):  # even parts lie outside backtick literals
+        parts[i] = _BARS.sub(r"\\|\1\\|", parts[i])
+    return "".join(parts)
+
+
+def _module_sections_to_rubrics(lines: list[str]) -> list[str]:
+    """Module docstrings use numpydoc-style underlined headings; render them as rubrics.
+
+    As reST section titles they would become document sections whose implicit labels
+    (``references``, ...) clash between the API pages.
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        nxt = lines[i + 1] if i + 1 < len(lines) else ""
+        if (line.strip() and not _UNDERLINE.match(line) and _UNDERLINE.match(nxt)
+                and len(nxt.strip()) >= len(line.strip()) - 1 and not line.startswith(" ")):
+            out += [f".. rubric:: {line.strip()}", ""]
+            i += 2
+            continue
+        out.append(line)
+        i += 1
+    return out
+
+
+def _process_docstring(app, what, name, obj, options, lines):
+    if what == "module":
+        lines[:] = _module_sections_to_rubrics(lines)
+    lines[:] = [_escape_bars(line) for line in lines]
+
+
+def setup(app):
+    # Run before numpydoc (priority 500) so it sees the adjusted text.
+    app.connect("autodoc-process-docstring", _process_docstring, priority=400)
