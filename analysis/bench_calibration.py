@@ -22,7 +22,8 @@ hump's shape). Only ratios measured in one run are meaningful.
 
 Run::
 
-    python -m analysis.bench_calibration [--baseline-generations 2] [--repeat 5] [--seed 0]
+    python -m analysis.bench_calibration [--baseline-generations 2] [--baseline-substeps 1]
+        [--repeat 5] [--seed 0]
 """
 
 from __future__ import annotations
@@ -50,8 +51,12 @@ LOCATION_M = 1.8
 TOTAL_MASS_KG = 1098.0
 
 
-def time_domain_objective(params, space, record, measured, hump):
-    """Eq. 9 for one individual from ``control.forced_response`` (the baseline)."""
+def time_domain_objective(params, space, record, measured, hump, substeps=1):
+    """Eq. 9 for one individual from ``control.forced_response`` (the baseline).
+
+    With ``substeps`` > 1 the simulation runs on a grid that many times finer than the
+    record (the hump's shape resolved better) and its output is taken every ``substeps``.
+    """
     import control
 
     from hcobs.models import plant
@@ -60,14 +65,15 @@ def time_domain_objective(params, space, record, measured, hump):
     vehicle = space.vehicle(params)
     speed = float(params[-1])
     sys = plant(vehicle, "acc,gyro", location_m=LOCATION_M)
-    t = record.t_s - record.t_s[0]
+    n = record.n_samples
+    t = np.arange((n - 1) * substeps + 1) * (record.dt_s / substeps)
     start = measured.event_start_s          # any time works: the objective has no phase
     front = hump_elevation(speed * (t - start), shape=hump.shape, length_m=hump.length_m,
                            height_m=hump.height_m)
     rear = hump_elevation(speed * (t - start) - vehicle.L, shape=hump.shape,
                           length_m=hump.length_m, height_m=hump.height_m)
     response = control.forced_response(sys, T=t, U=np.vstack([front, rear]))
-    y = np.asarray(response.outputs)
+    y = np.asarray(response.outputs)[:, ::substeps]
     dt = 1.0 / measured.sample_rate_hz
     freq = np.fft.rfftfreq(measured.n_fft, dt)
     band = np.isin(np.round(freq, 9), np.round(measured.frequency_hz, 9))
@@ -87,6 +93,9 @@ def main(argv=None) -> int:
     parser.add_argument("--generations", type=int, default=150)
     parser.add_argument("--population", type=int, default=200)
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--baseline-substeps", type=int, default=1,
+                        help="forced_response on a grid this many times finer than the record "
+                             "(1: the record's 100 Hz grid)")
     args = parser.parse_args(argv)
 
     car = preset("table3")
@@ -124,9 +133,10 @@ def main(argv=None) -> int:
     per_gen_ga = ga_seconds / n_generations
 
     # 3. baseline: the same individuals one by one in the time domain
-    time_domain_objective(individuals[0], space, record, measured, hump)   # warm-up
+    sub = args.baseline_substeps
+    time_domain_objective(individuals[0], space, record, measured, hump, sub)   # warm-up
     t0 = time.perf_counter()
-    J_slow = np.array([time_domain_objective(p, space, record, measured, hump)
+    J_slow = np.array([time_domain_objective(p, space, record, measured, hump, sub)
                        for p in individuals])
     base_seconds = time.perf_counter() - t0
     per_individual = base_seconds / individuals.shape[0]
@@ -145,7 +155,8 @@ def main(argv=None) -> int:
     print(f"{'hcobs: objective of one generation (batched)':44}{per_gen_fast:>12.4f}")
     print(f"{'hcobs: one GA generation (all included)':44}{per_gen_ga:>12.4f}")
     print(f"{'hcobs: full calibration incl. refinement':44}{full_fast:>12.2f}")
-    print(f"{'baseline: one individual (forced_response)':44}{per_individual:>12.5f}")
+    print(f"{'baseline: one individual (forced_response)':44}{per_individual:>12.5f}"
+          f"   (input grid {record.dt_s / sub * 1e3:g} ms)")
     print(f"{'baseline: one generation':44}{per_gen_slow:>12.3f}")
     print(f"{'baseline: full calibration (extrapolated)':44}{full_slow:>12.0f}"
           f"   ({full_slow / 3600:.2f} h, from {individuals.shape[0]} individuals timed)")

@@ -191,8 +191,11 @@ class Hump:
             p = math.pi / ell
             den = p * p - k * k
             near = np.abs(den) < 1e-9 * p * p
-            out = h * p * (1 + np.exp(-1j * k * ell)) / np.where(near, 1.0, den)
-            return np.where(near, -0.5j * h * ell * np.sign(k), out)
+            phase = k * ell
+            out = (h * p) * ((1 + np.cos(phase)) - 1j * np.sin(phase)) / np.where(near, 1.0, den)
+            if np.any(near):
+                out = np.where(near, -0.5j * h * ell * np.sign(k), out)
+            return out
         if self.shape == "trapezoid":
             r = ell / 4 if self.ramp_length_m is None else float(self.ramp_length_m)
             knots = np.array([0.0, r, ell - r, ell])
@@ -285,8 +288,9 @@ def frequency_response(params, frequency_hz, *, total_mass_kg: float, wheelbase_
     er = gr * (tr / c["ktr"])
     V = c["V"]
     yf = np.ones_like(w2, dtype=complex) if hump is None else hump.transform(w / V) / V
+    delay = w * (L / V)                      # rear tyre L/V later: e^{-j w L / V}
     Ff = gf * yf
-    Fr = gr * yf * np.exp(-jw * (L / V))
+    Fr = gr * yf * (np.cos(delay) - 1j * np.sin(delay))
     a11 = ef + er - w2 * c["mH"]
     a12 = Lr * er - Lf * ef
     a22 = (Lf * Lf) * ef + (Lr * Lr) * er - w2 * c["Iz"]
