@@ -62,6 +62,19 @@ the normalised coordinates (``u`` in [0, 1] per unknown) polishes the best
 individual of each drive (on by default, ``refine=False`` for the paper's GA
 alone). ``optimizer="de"`` runs ``scipy.optimize.differential_evolution`` on the
 same coordinates, objective and screening instead.
+
+Measured (``python -m analysis.calibration_table6 --drives 5 --de``; Table 3 car,
+10 km/h, nominal = truth, 5 drives x 3 runs, seed 0): the GA alone reaches J ≈ 0.08
+(the paper's own Table 6 vehicle scores J = 0.38 on this objective) but its
+parameter errors are not reliably below 10 %: over 15 runs the median run has 5
+of 12 below 10 % and the smallest-J run only 3 (mf, kf, ktf … 20–30 %: a long
+valley where the axle masses, springs and tyres trade off); the speed is within
+1 % in most runs. Differential evolution on the same budget reaches J ≈ 0.015 with
+every error below 2.4 %. The refinement takes either to J ≈ 5e-4 with every
+parameter within 0.3 % (noise-free, also from a ±30 % nominal), within 3.5 % with
+5 % noise and 7 % with 10 % noise. The objective is ~36 ms per generation of 200
+(alias_terms 1) against ~1.7 s for ``control.forced_response`` one by one
+(``python -m analysis.bench_calibration``).
 """
 
 from __future__ import annotations
