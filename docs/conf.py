@@ -54,6 +54,7 @@ nb_execution_show_tb = True
 nb_output_stderr = "warn"           # a cell writing to stderr (a warning) is a build warning
 nb_merge_streams = True
 nb_execution_excludepatterns = []
+nb_execution_in_temp = True        # tutorials run in a temporary folder: they cannot litter docs/
 
 # -- autodoc and numpydoc --------------------------------------------------------------------
 autodoc_default_options = {"members": True, "member-order": "bysource"}
@@ -70,7 +71,7 @@ html_title = f"hcobs {release}"
 html_theme_options = {
     "description": "Road profiles and IRI from a smartphone in an ordinary car",
     "fixed_sidebar": True,
-    "page_width": "1100px",
+    "page_width": "1280px",
     "sidebar_width": "240px",
 }
 html_static_path = []
