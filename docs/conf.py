@@ -71,10 +71,12 @@ html_title = f"hcobs {release}"
 html_theme_options = {
     "description": "Road profiles and IRI from a smartphone in an ordinary car",
     "fixed_sidebar": True,
-    "page_width": "1280px",
+    "page_width": "1240px",
+    "body_max_width": "940px",
     "sidebar_width": "240px",
 }
 html_static_path = []
+highlight_language = "none"         # docstring literal blocks are formulas and formats, not code
 
 
 # -- docstring adjustments -------------------------------------------------------------------

@@ -45,7 +45,7 @@ def _invocation(parser: argparse.ArgumentParser, action: argparse.Action) -> str
 
 def _usage(parser: argparse.ArgumentParser) -> str:
     formatter = parser._get_formatter()
-    formatter._width = 96
+    formatter._width = 88
     formatter.add_usage(parser.usage, parser._actions, parser._mutually_exclusive_groups)
     return formatter.format_help().strip()
 
@@ -84,7 +84,9 @@ class HcobsCliDirective(Directive):
                 for name, help_text in subcommands:
                     item = nodes.definition_list_item()
                     term = nodes.term()
-                    term += nodes.literal(text=f"{title} {name}")
+                    link = nodes.reference(refid=nodes.make_id(f"cli {title} {name}"))
+                    link += nodes.literal(text=f"{title} {name}")
+                    term += link
                     item += term
                     definition = nodes.definition()
                     definition += nodes.paragraph(text=help_text)
