@@ -13,8 +13,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import pkgutil
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -62,6 +65,26 @@ def test_tutorial_executes(path, tmp_path, monkeypatch):
     images = sum("image/png" in output.get("data", {})
                  for cell in code_cells for output in cell.outputs)
     assert images >= 1, f"{path.name}: no figure was produced"
+
+
+@pytest.mark.slow
+def test_site_builds_without_warnings(tmp_path):
+    """The Sphinx build with warnings as errors, tutorials not executed (they are above).
+
+    Catches what the docstrings, the API pages, the CLI reference or json.md break
+    (an undefined reST substitution, a duplicate label, a missing page) in ~20 s.
+    """
+    missing = [name for name in ("sphinx", "myst_nb", "numpydoc")
+               if importlib.util.find_spec(name) is None]
+    if missing:
+        pytest.skip(f"the docs extra is not installed (missing {', '.join(missing)})")
+    env = {**os.environ, "HCOBS_DOCS_EXECUTE": "off"}
+    build = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+         str(DOCS), str(tmp_path / "html")],
+        capture_output=True, text=True, env=env, timeout=600, check=False)
+    assert build.returncode == 0, f"sphinx-build failed:\n{build.stderr[-4000:]}"
+    assert (tmp_path / "html" / "cli.html").exists()
 
 
 # -- structure of the site (no docs extra needed) ----------------------------------------------
