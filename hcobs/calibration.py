@@ -1204,10 +1204,14 @@ def run_de(problem: HumpProblem, *, generations: int = 150, population: int = 20
             progress(f"{label}DE generation {len(history)}/{generations}: "
                      f"best J {intermediate_result.fun:.5g}")
 
+    import inspect
+
+    # scipy >= 1.15 takes rng=, older versions seed= (same meaning for a Generator)
+    key = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
     res = differential_evolution(
         func, [(0.0, 1.0)] * n, maxiter=generations, popsize=popsize, init=init, tol=0.0,
-        atol=0.0, polish=False, updating="deferred", vectorized=True, rng=rng,
-        callback=callback,
+        atol=0.0, polish=False, updating="deferred", vectorized=True, callback=callback,
+        **{key: rng},
     )
     return np.asarray(res.x), float(res.fun), np.array(history), share
 
