@@ -84,7 +84,9 @@ def test_hump_transform_equals_quadrature(shape):
     x = np.linspace(0, 0.4, 200001)
     y = hump_elevation(x, shape=shape, length_m=0.4, height_m=0.06)
     k = np.array([-70.0, -3.0, 0.5, 7.853981633974483, 20.0, 150.0])
-    ref = [np.trapezoid(y * np.exp(-1j * kk * x), x) for kk in k]
+    from scipy.integrate import trapezoid
+
+    ref = [trapezoid(y * np.exp(-1j * kk * x), x) for kk in k]
     area = abs(ref[2])
     # closed forms (half-sine, trapezoid) to quadrature accuracy; circular: 400 chords
     np.testing.assert_allclose(hump.transform(k), ref, rtol=2e-5, atol=2e-5 * area)
