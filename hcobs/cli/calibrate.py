@@ -23,22 +23,6 @@ def _pair(name: str, text: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def _check_output(value) -> None:
-    """Fail before any work if -o is a folder or its folder is missing."""
-    from pathlib import Path
-
-    from .._validation import InputError
-
-    if value in (None, "-"):
-        return
-    path = Path(value)
-    if path.is_dir():
-        raise InputError(f"-o/--output must be a file path, got the folder {value!r}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"-o/--output: the folder {str(folder)!r} does not exist")
-
-
 def _truth_speed(args, recordings, index):
     """Truth speed for the error table: --truth-speed-kmh, else a simulator's constant speed."""
     import re
@@ -92,9 +76,9 @@ def _calibrate(args) -> int:
     from ..io import write_text_atomic
     from ..recording import read_recording
     from ..vehicle import load_vehicle, vehicle_to_toml
-    from ._common import to_json
+    from ._common import check_output_path, to_json
 
-    _check_output(args.output)
+    check_output_path("-o/--output", args.output)
     started = time.perf_counter()
     nominal = load_vehicle(args.nominal)
     truth = load_vehicle(args.truth) if args.truth is not None else None
