@@ -13,21 +13,13 @@ import numpy as np
 import pytest
 
 from hcobs.calibration import GAOptions, calibrate
-from hcobs.cli import main
 from hcobs.recording import Recording, write_recording
 from hcobs.simulate import simulate_hump_drive
 from hcobs.vehicle import load_vehicle, preset, vehicle_to_toml
+from tests._cli import run
 
 SMALL = ("--generations", 4, "--population", 30, "--runs", 1)
 
-
-def run(capsys, *argv):
-    try:
-        status = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse usage errors
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,7 @@ import sys
 
 import pytest
 
-from hcobs.cli import main
-
-
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
+from tests._cli import run
 
 
 def test_design_json_contract(capsys):

@@ -14,21 +14,12 @@ import sys
 import numpy as np
 import pytest
 
-from hcobs.cli import main
 from hcobs.io import write_profile
 from hcobs.recording import read_recording
 from hcobs.road import generate_iso8608
 from hcobs.simulate import simulate_drive, simulate_hump_drive
 from hcobs.vehicle import preset
-
-
-def run(capsys, *argv):
-    try:
-        status = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse usage errors
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
+from tests._cli import run
 
 
 @pytest.fixture

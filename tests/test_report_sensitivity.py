@@ -18,6 +18,7 @@ import pytest
 from hcobs.cli import build_parser, main
 from hcobs.sensitivity import hump_sensitivity
 from hcobs.vehicle import preset
+from tests._cli import run
 from tests._html import (
     CHROMIUM,
     PNG_SIGNATURE,
@@ -32,11 +33,6 @@ from tests._html import (
 #: identifiability table needs (total mass known).
 PARAMS = "mH,mf,mr,kf,kr,ktf,ktr"
 
-
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 @pytest.fixture(scope="module")
