@@ -2,8 +2,8 @@
 
 Steps of :func:`estimate_profile`:
 
-1. **Preparation** (:mod:`hcobs.signals`): time stamps must be uniform (jittered
-   stamps are resampled by time stamp first, cubic spline); acc and gyro are
+1. **Preparation** (:mod:`hcobs.signals`): jittered time stamps are resampled by
+   time stamp and short gaps filled (:func:`uniform_recording`, with a warning); acc and gyro are
    high-passed at 0.15 Hz (zero-phase Butterworth) and integrated to the
    displacement at the phone (twice) and the pitch angle (once), each integration
    followed by the same high-pass. ``integration="exact"`` uses a simulation's exact
@@ -47,6 +47,7 @@ __all__ = [
     "noise_variances",
     "preparation_gain",
     "prepare_channels",
+    "uniform_recording",
 ]
 
 #: Channels the pipeline can feed the filter from one phone.
@@ -342,6 +343,44 @@ def _on_grid(position, values, grid):
     return out
 
 
+def uniform_recording(recording, *, max_gap_s: float = 0.1):
+    """The recording on a uniform time grid, with short gaps filled (SPEC section 9).
+
+    A recording whose time stamps are uniform and complete is returned as is.
+    Otherwise acc and gyro are resampled by their time stamps onto
+    ``t0 + k / rate`` (``rate`` = the median sample rate rounded to 1 Hz) with a
+    not-a-knot cubic spline (:func:`hcobs.signals.resample_uniform`): rows with a
+    NaN are dropped, gaps up to ``max_gap_s`` are interpolated over with a
+    :class:`hcobs.signals.SignalWarning`, longer gaps are an error. Each GPS fix
+    moves to the nearest new row.
+
+    Raises
+    ------
+    InputError
+        A gap longer than ``max_gap_s``, or fewer than 4 valid samples.
+    """
+    import warnings
+    from dataclasses import replace
+
+    from .signals import SignalWarning, resample_uniform
+
+    if recording.is_uniform and recording.n_missing == 0:
+        return recording
+    rate = float(np.round(recording.sample_rate_hz))
+    values = np.column_stack([recording.acc_mps2, recording.gyro_radps])
+    resampled = resample_uniform(recording.t_s, values, rate_hz=rate, max_gap_s=max_gap_s)
+    t = resampled.time_s
+    speed = np.full(t.size, np.nan)
+    rows = np.clip(np.round((recording.gps_time_s - t[0]) * rate).astype(int), 0, t.size - 1)
+    speed[rows] = recording.gps_speed_mps
+    if not recording.is_uniform:
+        warnings.warn(f"time stamps were not uniform: resampled to {rate:g} Hz by cubic spline",
+                      SignalWarning, stacklevel=2)
+    return replace(recording, t_s=t, acc_mps2=resampled.values[:, 0],
+                   gyro_radps=resampled.values[:, 1], speed_mps=speed, disp_m=None,
+                   angle_rad=None, allow_missing=False)
+
+
 def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
                      sensors: str = "acc,gyro,disp,angle", filter: str = "time-varying",
                      smoother: bool = True, highpass_hz: float | None = 0.15,
@@ -355,8 +394,8 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     Parameters
     ----------
     recording : hcobs.recording.Recording
-        Uniformly sampled acc, gyro and GPS speed (resample jittered stamps with
-        :func:`hcobs.signals.resample_uniform` first).
+        Acc, gyro and GPS speed. Jittered time stamps and short gaps (NaN rows, up
+        to 0.1 s) are handled by :func:`uniform_recording`, with a warning.
     vehicle : HalfCar
         The model of the car (e.g. a calibrated one).
     location_m : float, keyword-only
@@ -394,8 +433,13 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     Raises
     ------
     InputError
-        Non-uniform time stamps, a sensor set that does not make the profile
+        A gap longer than 0.1 s, a sensor set that does not make the profile
         observable, a recording too short for the high-pass, bad options.
+
+    Warns
+    -----
+    hcobs.signals.SignalWarning
+        When time stamps were resampled or gaps interpolated.
     """
     from .kalman import kalman_filter, rts_smoother, steady_state, steady_state_filter
     from .models import augmented, discretize
@@ -404,12 +448,9 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
 
     filter = check_choice("filter", filter, ("time-varying", "steady-state"))
     dx_m = check_positive("dx_m", dx_m)
+    recording = uniform_recording(recording)
     t = recording.t_s
-    steps = np.diff(t)
-    dt = float(np.median(steps))
-    if np.max(np.abs(steps - dt)) > 1e-6 * max(dt, 1e-12) + 1e-9:
-        raise InputError("recording time stamps must be uniform; resample them first with "
-                         "hcobs.signals.resample_uniform")
+    dt = float(np.median(np.diff(t)))
     sensor_set = parse_sensors(sensors, location_m=location_m)
     kinds = sensor_set.kinds
     for c in sensor_set:

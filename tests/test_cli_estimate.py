@@ -86,3 +86,25 @@ def test_missing_recording_columns(files, capsys):
     capsys.readouterr()
     assert main(["estimate", str(bad)]) == 2
     assert "gyro_radps" in capsys.readouterr().err
+
+
+def test_isolated_gaps_warn_and_long_gaps_fail(files, capsys):
+    folder, _, drive = files
+    lines = drive.read_text().splitlines()
+    header, rows = lines[0], lines[1:]
+
+    def with_gap(start, count):
+        out = list(rows)
+        for i in range(start, start + count):
+            t, _, gyro, speed = out[i].split(",")
+            out[i] = ",".join([t, "", gyro, speed])  # acc missing on these rows
+        path = folder / f"gap{count}.csv"
+        path.write_text("\n".join([header, *out]) + "\n")
+        return path
+
+    capsys.readouterr()
+    assert main(["estimate", str(with_gap(1500, 3))]) == 0
+    assert "warning: interpolated over 1 gap" in capsys.readouterr().err
+    assert main(["estimate", str(with_gap(1500, 40))]) == 2
+    err = capsys.readouterr().err
+    assert "gap" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 
 from hcobs import InputError
 from hcobs.metrics import (
@@ -15,6 +16,7 @@ from hcobs.metrics import (
 from hcobs.pipeline import estimate_profile, measurement_noise, prepare_channels
 from hcobs.recording import Recording
 from hcobs.road import Profile, generate_iso8608
+from hcobs.signals import SignalWarning
 from hcobs.simulate import simulate_drive
 from hcobs.vehicle import preset
 
@@ -97,13 +99,40 @@ def test_unobservable_sensor_set_is_refused(clean_drive):
         estimate_profile(clean_drive.recording, preset("table3"), sensors="acc,gyro")
 
 
-def test_jittered_time_stamps_are_refused():
-    t = np.arange(3000) * 0.01
-    t[5] += 0.003
-    rec = Recording(t_s=t, acc_mps2=np.zeros(3000), gyro_radps=np.zeros(3000),
-                    speed_mps=np.full(3000, 8.0))
-    with pytest.raises(InputError, match="uniform"):
-        estimate_profile(rec, preset("table3"))
+def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
+    # SPEC section 9: phones sample with jitter; the pipeline resamples by time stamp (cubic
+    # spline) and fills short gaps, saying so. The estimate must then agree with the one from
+    # the clean uniform recording far below the profile's own size.
+    rec = clean_drive.recording
+    rng = np.random.default_rng(9)
+    t = rec.t_s + rng.uniform(-0.002, 0.002, rec.t_s.size)
+    t[0] = rec.t_s[0]
+    # The phone's samples at the jittered instants, from a cubic spline through the clean ones.
+    acc = CubicSpline(rec.t_s, clean_drive.acc_mps2)(t)
+    gyro = CubicSpline(rec.t_s, clean_drive.gyro_radps)(t)
+    acc[1000:1004] = np.nan  # a 40 ms gap
+    jittered = Recording(t_s=t, acc_mps2=acc, gyro_radps=gyro, speed_mps=rec.speed_mps,
+                         allow_missing=True)
+    with pytest.warns(SignalWarning) as record:
+        est = estimate_profile(jittered, preset("table3"), smoother=False)
+    messages = " ".join(str(w.message) for w in record)
+    assert "resampled" in messages and "gap" in messages
+    ref = estimate_profile(rec, preset("table3"), smoother=False)
+    inner = slice(2000, len(ref.time_s) - 2000)
+    error = np.max(np.abs(est.rear_time_m[inner] - ref.rear_time_m[inner]))
+    # Two spline passes (to the jittered instants and back) and the filled 40 ms gap: a few
+    # percent of the profile's spread at most (measured 1.8 %).
+    assert error < 0.05 * np.std(ref.rear_time_m[inner])
+
+
+def test_long_gaps_are_refused(clean_drive):
+    rec = clean_drive.recording
+    acc = rec.acc_mps2.copy()
+    acc[1000:1050] = np.nan  # 0.5 s without data
+    gappy = Recording(t_s=rec.t_s, acc_mps2=acc, gyro_radps=rec.gyro_radps,
+                      speed_mps=rec.speed_mps, allow_missing=True)
+    with pytest.raises(InputError, match="gap"):
+        estimate_profile(gappy, preset("table3"))
 
 
 def test_noise_options_are_validated(clean_drive):

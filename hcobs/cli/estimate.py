@@ -115,17 +115,29 @@ def _estimate(args) -> int:
     if args.output is not None and not args.output.endswith(".csv"):
         raise InputError(f"-o/--output must be a .csv file, got {args.output!r}")
     vehicle = load_vehicle(args.vehicle)
-    recording = read_recording(args.recording)
+    recording = read_recording(args.recording, allow_missing=True)
     truth = None
     if args.truth is not None:
         truth = read_profile(args.truth, distance_unit=args.distance_unit,
                              elevation_unit=args.elevation_unit)
-    estimate = estimate_profile(
-        recording, vehicle, location_m=args.location, sensors=args.sensors, filter=args.filter,
-        smoother=not args.no_smoother, highpass_hz=args.highpass_hz,
-        integration=args.integration, noise_percent=args.noise_percent,
-        acc_noise_mps2=args.acc_noise_mps2, gyro_noise_radps=args.gyro_noise_radps,
-        road_class=args.road_class, model_error_percent=args.model_error_percent)
+    import warnings
+
+    from ..signals import SignalWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SignalWarning)
+        estimate = estimate_profile(
+            recording, vehicle, location_m=args.location, sensors=args.sensors,
+            filter=args.filter, smoother=not args.no_smoother, highpass_hz=args.highpass_hz,
+            integration=args.integration, noise_percent=args.noise_percent,
+            acc_noise_mps2=args.acc_noise_mps2, gyro_noise_radps=args.gyro_noise_radps,
+            road_class=args.road_class, model_error_percent=args.model_error_percent)
+    for warning in caught:
+        if issubclass(warning.category, SignalWarning):
+            print(f"hcobs estimate: warning: {warning.message}", file=sys.stderr)
+        else:  # pragma: no cover - anything else is passed on unchanged
+            warnings.showwarning(warning.message, warning.category, warning.filename,
+                                 warning.lineno)
     report = _report(args, estimate, recording, truth)
     if args.output is not None:
         write_text_atomic(args.output, _profile_csv(estimate))
