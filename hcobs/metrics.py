@@ -45,6 +45,7 @@ __all__ = [
     "iri_relative_error",
     "psd_agreement_band",
     "relative_rms_errors",
+    "widest_band",
 ]
 
 
@@ -218,6 +219,20 @@ def psd_agreement_band(estimate, truth, *, tolerance_db: float = 3.0,
         lows.append(n[sel][0])
         highs.append(n[sel][-1])
         ok.append(abs(10 * np.log10(ratio)) <= tolerance_db)
+    return widest_band(lows, highs, ok)
+
+
+def widest_band(lows, highs, ok) -> tuple[float, float] | None:
+    """The widest (in ratio ``high / low``) contiguous run of bins where ``ok`` holds.
+
+    Bin ``i`` spans ``lows[i]``..``highs[i]``; returns ``(low, high)`` of the run, or
+    None if no bin is ok.
+
+    Examples
+    --------
+    >>> widest_band([1, 2, 4, 8], [2, 4, 8, 16], [True, False, True, True])
+    (4.0, 16.0)
+    """
     best, start = None, None
     for i, good in enumerate([*ok, False]):
         if good and start is None:

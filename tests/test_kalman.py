@@ -147,12 +147,8 @@ def bounded_measurements(A, C, R, n_steps, seed=2, dt=0.01):
 # --------------------------------------------------------------------------- dense oracle
 
 
-@pytest.mark.parametrize("tolerance", [0.0, 1e-10])
-def test_filter_and_smoother_equal_dense_gaussian_posterior(tolerance):
-    """Reference: dense batch posterior (module docstring). Measured max errors ~1e-14."""
-    A, C, Q, R, x0, P0, Y = small_problem()
-    f = kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0, convergence_tolerance=tolerance)
-    s = rts_smoother(f)
+def assert_equals_dense_posterior(f, s, A, C, Q, R, x0, P0, Y):
+    """Filter and smoother against the dense batch posterior (means, covariances, likelihood)."""
     mean, marg, loglik = dense_posterior(A, C, Q, R, x0, P0, Y)
     fmean, fcov = dense_filter(A, C, Q, R, x0, P0, Y)
     assert np.max(np.abs(s.mean - mean)) < 1e-10
@@ -160,6 +156,15 @@ def test_filter_and_smoother_equal_dense_gaussian_posterior(tolerance):
     assert np.max(np.abs(f.mean - fmean)) < 1e-10
     assert np.max(np.abs(f.covariance - fcov)) < 1e-10
     assert f.log_likelihood == pytest.approx(loglik, rel=1e-10)
+
+
+@pytest.mark.parametrize("tolerance", [0.0, 1e-10])
+def test_filter_and_smoother_equal_dense_gaussian_posterior(tolerance):
+    """Reference: dense batch posterior (module docstring). Measured max errors ~1e-14."""
+    A, C, Q, R, x0, P0, Y = small_problem()
+    f = kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0, convergence_tolerance=tolerance)
+    s = rts_smoother(f)
+    assert_equals_dense_posterior(f, s, A, C, Q, R, x0, P0, Y)
 
 
 def test_missing_samples_equal_dense_posterior_with_rows_removed():
@@ -171,13 +176,7 @@ def test_missing_samples_equal_dense_posterior_with_rows_removed():
     Y[15] = np.nan            # the last step missing
     f = kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0)
     s = rts_smoother(f)
-    mean, marg, loglik = dense_posterior(A, C, Q, R, x0, P0, Y)
-    fmean, fcov = dense_filter(A, C, Q, R, x0, P0, Y)
-    assert np.max(np.abs(s.mean - mean)) < 1e-10
-    assert np.max(np.abs(s.covariance - marg)) < 1e-10
-    assert np.max(np.abs(f.mean - fmean)) < 1e-10
-    assert np.max(np.abs(f.covariance - fcov)) < 1e-10
-    assert f.log_likelihood == pytest.approx(loglik, rel=1e-10)
+    assert_equals_dense_posterior(f, s, A, C, Q, R, x0, P0, Y)
     assert np.isnan(f.innovation[7]).all() and np.isnan(f.innovation[3, 0])
     assert np.array_equal(f.mean[7], f.predicted_mean[7])
 

@@ -204,19 +204,6 @@ def observability_table(vehicle: HalfCar, channels="acc,gyro,vel,disp,angle", *,
             "rtol": rtol, "rows": rows}
 
 
-def _widest_band(frequency, gain_db, tolerance_db):
-    ok = np.abs(gain_db) <= tolerance_db
-    best, start = None, None
-    for i, good in enumerate([*ok, False]):
-        if good and start is None:
-            start = i
-        elif not good and start is not None:
-            if best is None or frequency[i - 1] / frequency[start] > best[1] / best[0]:
-                best = (float(frequency[start]), float(frequency[i - 1]))
-            start = None
-    return best
-
-
 def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCATION_M,
                         speeds_kmh=DEFAULT_SPEEDS_KMH, road_class: str = "C",
                         acc_noise_mps2: float | None = None,
@@ -249,6 +236,7 @@ def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAUL
     import scipy.linalg
 
     from ..kalman import steady_state, steady_state_response
+    from ..metrics import widest_band
     from ..models import discretize, plant
     from ..noise import profile_noise
     from ..pipeline import noise_variances, preparation_gain
@@ -284,7 +272,8 @@ def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAUL
             recovery = np.einsum("fsm,fmt->fst", H[:, [8, 10], :], measured)
             for index, tyre in enumerate(("front", "rear")):
                 gain = recovery[:, index, index]
-                band = _widest_band(frequency / v, 20 * np.log10(np.abs(gain)), tolerance_db)
+                n = frequency / v
+                band = widest_band(n, n, np.abs(20 * np.log10(np.abs(gain))) <= tolerance_db)
                 row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[8 + 2 * index,
                                                                      8 + 2 * index]))
                 row[f"{estimator}_{tyre}_band_cycles_per_m"] = None if band is None else list(band)
