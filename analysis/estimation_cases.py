@@ -20,7 +20,9 @@ error per 200 m (Eq. 61; truth band-limited by the preparation's own high-pass â
 for the exact variant, which has none, both cut to the Table 7 band â€” and, for
 transparency, both cut to the Table 7 band, which also counts the preparation's
 attenuation near 0.15 Hz as error), and the IRI error (Eq. 60, windows of 200 m
-every 10 m). Figures: PSD of the truth and the estimates
+every 10 m). Besides each tyre, the *track*: both tyres' estimates of the one
+wheel path combined by inverse variance (``hcobs.pipeline.combine_tyres``, not
+in the paper). Figures: PSD of the truth and the estimates
 (Fig. 5, Fig. 6) and a stretch of the profile in distance (Fig. 7).
 """
 
@@ -59,7 +61,8 @@ def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):
         seconds = time.perf_counter() - t0
         label = "KF+RTS" if smoother else "KF"
         estimates[label] = est
-        for side, profile in (("front", est.front_profile()), ("rear", est.rear_profile())):
+        for side, profile in (("front", est.front_profile()), ("rear", est.rear_profile()),
+                              ("track", est.track_profile())):
             table7 = (0.15 / speed, 50.0 / speed)
             c7 = compare_profiles(profile, road, speed_mps=speed, band=table7)
             # With no high-pass (the exact variant) nothing was removed but what lies outside

@@ -122,7 +122,9 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
         if r["case"] == "case2_30kmh" and r["estimator"] == "KF+RTS":
             rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} IRI error (%)",
                              "6.9–8.4 (field, Table 8)", r["iri_error_percent"],
-                             "Table 6 model error; paper gives no simulated value"))
+                             "Table 6 model error; paper gives no simulated value"
+                             + ("; track = both tyres combined, not in the paper"
+                                if r["tyre"] == "track" else "")))
             rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} RMS error per 200 m (%)",
                              "mostly < 10 (field, Table 10)", max(r["rms_error_percent"]),
                              "largest segment; truth through the preparation's high-pass"))

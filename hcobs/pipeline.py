@@ -25,6 +25,14 @@ Steps of :func:`estimate_profile`:
    with the GPS speed (linear between fixes, held outside); the front tyre is the
    wheelbase ahead. Both time-domain profiles are interpolated linearly onto a
    common grid every ``dx_m`` (0.05 m), with their standard deviations.
+6. **Track** (beyond the paper): in the pitch half-car both tyres run on one wheel
+   path, so the front and rear estimates at a road distance are two estimates of the
+   same elevation, made a wheelbase apart in time through different dynamic paths.
+   :func:`combine_tyres` weights them by their inverse posterior variances into the
+   *track* estimate (``track_m``). With model error their biases tend to have
+   opposite signs (a wrong ``Lf`` moves response from one axle to the other):
+   Case 2 at 30 km/h, Table 6 model, IRI error front 4.5 %, rear 9.6 %, track 4.1 %
+   (``python -m analysis.estimation_cases``).
 
 Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.
 """
@@ -41,6 +49,7 @@ from .sensors import parse_sensors
 __all__ = [
     "PIPELINE_CHANNELS",
     "ProfileEstimate",
+    "combine_tyres",
     "default_process_noise",
     "estimate_profile",
     "measurement_noise",
@@ -69,6 +78,10 @@ class ProfileEstimate:
     front_std_m, rear_std_m : ndarray of shape (n_grid,)
         Their posterior standard deviations, m (from the filter or smoother
         covariance; NaN where the tyre did not pass).
+    track_m, track_std_m : ndarray of shape (n_grid,)
+        Both tyres' estimates combined (:func:`combine_tyres`): the wheel path's
+        profile and its standard deviation, m; the one tyre's estimate where only
+        one has passed (the first and the last wheelbase).
     time_s : ndarray of shape (n_steps,)
     front_time_m, rear_time_m, front_time_std_m, rear_time_std_m : ndarray of shape (n_steps,)
         The same in time (the estimates of ``yf`` and ``yr`` at each sample).
@@ -94,6 +107,8 @@ class ProfileEstimate:
     rear_m: np.ndarray
     front_std_m: np.ndarray
     rear_std_m: np.ndarray
+    track_m: np.ndarray
+    track_std_m: np.ndarray
     time_s: np.ndarray
     front_time_m: np.ndarray
     rear_time_m: np.ndarray
@@ -124,6 +139,10 @@ class ProfileEstimate:
         """The rear-tyre estimate as a :class:`hcobs.road.Profile` (where it exists)."""
         return self._profile(self.rear_m)
 
+    def track_profile(self):
+        """Both tyres combined (:func:`combine_tyres`) as a :class:`hcobs.road.Profile`."""
+        return self._profile(self.track_m)
+
     def _profile(self, values):
         from .road import Profile
 
@@ -131,9 +150,11 @@ class ProfileEstimate:
         return Profile(self.distance_m[ok], values[ok])
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The CSV columns ``distance_m, front_m, rear_m, front_std_m, rear_std_m``."""
+        """The CSV columns ``distance_m, front_m, rear_m, front_std_m, rear_std_m, track_m,
+        track_std_m``."""
         return {"distance_m": self.distance_m, "front_m": self.front_m, "rear_m": self.rear_m,
-                "front_std_m": self.front_std_m, "rear_std_m": self.rear_std_m}
+                "front_std_m": self.front_std_m, "rear_std_m": self.rear_std_m,
+                "track_m": self.track_m, "track_std_m": self.track_std_m}
 
 
 def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
@@ -334,6 +355,65 @@ def _distance_grid(recording, wheelbase: float, dx: float):
     return rear, grid
 
 
+def combine_tyres(front_m, front_std_m, rear_m, rear_std_m) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse-variance combination of the two tyres' estimates of one wheel path.
+
+    Where both are finite::
+
+        w = σr² / (σf² + σr²),   track = w front + (1 − w) rear,
+        σ_track = σf σr / sqrt(σf² + σr²)
+
+    and where only one is finite, that one (NaN where neither is). The two errors
+    are treated as independent. They are not exactly: the front value at a
+    distance and the rear value there are estimated ``L/V`` apart, and their
+    stationary posterior correlation ``[F^d P]_{yf,yr} / (σf σr)`` (``d`` the
+    delay in samples, ``F`` the smoother gain; for the filter ``(I − KC)A`` in
+    its place) is small — 0.018 smoothed / 0.002 filtered at 30 km/h, 0.07 /
+    0.05 at 130 km/h for the Table 6 model at 1.8 m — so ``σ_track`` is
+    optimistic by at most a few percent.
+
+    Parameters
+    ----------
+    front_m, front_std_m, rear_m, rear_std_m : array_like of shape (n,)
+        The estimates and their standard deviations (≥ 0) on one distance grid, m.
+        A zero standard deviation takes that estimate alone (both zero: the mean).
+
+    Returns
+    -------
+    track_m, track_std_m : ndarray of shape (n,)
+
+    Examples
+    --------
+    >>> t, s = combine_tyres([1.0, 2.0, np.nan], [1.0, 1.0, np.nan],
+    ...                      [3.0, np.nan, 5.0], [1.0, np.nan, 2.0])
+    >>> t.tolist(), s.round(4).tolist()
+    ([2.0, 2.0, 5.0], [0.7071, 1.0, 2.0])
+    """
+    arrays = [np.asarray(a, dtype=float) for a in (front_m, front_std_m, rear_m, rear_std_m)]
+    names = ("front_m", "front_std_m", "rear_m", "rear_std_m")
+    for name, a in zip(names, arrays):
+        if a.shape != arrays[0].shape or a.ndim != 1:
+            raise InputError(f"{name} must be 1-D with the shape of front_m "
+                             f"{arrays[0].shape}; got shape {a.shape}")
+    f, sf, r, sr = arrays
+    if np.any(sf < 0) or np.any(sr < 0):
+        raise InputError("front_std_m and rear_std_m must be >= 0")
+    both = np.isfinite(f) & np.isfinite(sf) & np.isfinite(r) & np.isfinite(sr)
+    only_f = np.isfinite(f) & ~both
+    only_r = np.isfinite(r) & ~both
+    vf = np.maximum(sf[both] ** 2, np.finfo(float).tiny)
+    vr = np.maximum(sr[both] ** 2, np.finfo(float).tiny)
+    w = vr / (vf + vr)
+    track = np.full(f.shape, np.nan)
+    std = np.full(f.shape, np.nan)
+    track[both] = w * f[both] + (1.0 - w) * r[both]
+    h = np.hypot(sf[both], sr[both])
+    std[both] = sf[both] * sr[both] / np.where(h > 0, h, 1.0)
+    track[only_f], std[only_f] = f[only_f], sf[only_f]
+    track[only_r], std[only_r] = r[only_r], sr[only_r]
+    return track, std
+
+
 def _on_grid(position, values, grid):
     """Linear interpolation of values at non-decreasing positions; NaN outside."""
     keep = np.concatenate([[True], np.diff(position) > 0])
@@ -501,12 +581,12 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
 
     rear_distance, grid = _distance_grid(recording, vehicle.L, dx_m)
     front_distance = rear_distance + vehicle.L
+    front_m, front_std_m = _on_grid(front_distance, yf, grid), _on_grid(front_distance, sf, grid)
+    rear_m, rear_std_m = _on_grid(rear_distance, yr, grid), _on_grid(rear_distance, sr, grid)
+    track_m, track_std_m = combine_tyres(front_m, front_std_m, rear_m, rear_std_m)
     return ProfileEstimate(
-        distance_m=grid,
-        front_m=_on_grid(front_distance, yf, grid),
-        rear_m=_on_grid(rear_distance, yr, grid),
-        front_std_m=_on_grid(front_distance, sf, grid),
-        rear_std_m=_on_grid(rear_distance, sr, grid),
+        distance_m=grid, front_m=front_m, rear_m=rear_m, front_std_m=front_std_m,
+        rear_std_m=rear_std_m, track_m=track_m, track_std_m=track_std_m,
         time_s=t, front_time_m=yf, rear_time_m=yr, front_time_std_m=sf, rear_time_std_m=sr,
         rear_distance_m=rear_distance, measurements=Y, channels=tuple(sensor_set.labels),
         location_m=float(location_m), dt_s=dt, dx_m=dx_m, filter=filter, smoothed=smoother,

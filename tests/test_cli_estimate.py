@@ -30,15 +30,18 @@ def test_estimate_writes_profile_and_json(files, capsys):
     report = json.loads(capsys.readouterr().out)
     assert status == 0
     header = out.read_text().splitlines()[0]
-    assert header == "distance_m,front_m,rear_m,front_std_m,rear_std_m"
+    assert header == "distance_m,front_m,rear_m,front_std_m,rear_std_m,track_m,track_std_m"
     data = np.genfromtxt(out, delimiter=",", skip_header=1)
     finite = np.isfinite(data[:, 1])
     assert data[finite, 0][0] == pytest.approx(2.87, abs=0.05)  # front starts a wheelbase on
     assert np.all(data[np.isfinite(data[:, 3]), 3] > 0)
-    assert set(report["iri"]) == {"front", "rear"}
+    # the track covers the whole grid: the rear alone first, the front alone last
+    assert np.all(np.isfinite(data[:, 5]))
+    assert data[0, 5] == data[0, 2] and data[-1, 5] == data[-1, 1]
+    assert set(report["iri"]) == {"front", "rear", "track"}
     assert report["iri"]["front"]["segments"][0]["end_m"] - \
         report["iri"]["front"]["segments"][0]["start_m"] == pytest.approx(200)
-    for side in ("front", "rear"):
+    for side in ("front", "rear", "track"):
         truth = report["truth"][side]
         assert truth["iri_relative_error_percent"] < 15
         assert "preparation" in truth["band_convention"]
@@ -51,6 +54,7 @@ def test_estimate_text_says_how_rms_is_band_limited(files, capsys):
                  "--filter", "steady-state"]) == 0
     text = capsys.readouterr().out
     assert "steady-state filter" in text and "RMS band limiting" in text and "Eq. 60" in text
+    assert "track (both tyres combined): IRI error (Eq. 60)" in text
 
 
 @pytest.mark.parametrize(

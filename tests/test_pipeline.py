@@ -13,7 +13,7 @@ from hcobs.metrics import (
     psd_agreement_band,
     relative_rms_errors,
 )
-from hcobs.pipeline import estimate_profile, measurement_noise, prepare_channels
+from hcobs.pipeline import combine_tyres, estimate_profile, measurement_noise, prepare_channels
 from hcobs.recording import Recording
 from hcobs.road import Profile, generate_iso8608
 from hcobs.signals import SignalWarning
@@ -57,12 +57,47 @@ def test_noisy_drive_with_model_error(noisy_drive, road):
     # high-pass. Bounds: the field test reached IRI errors of 6.9-8.4 % (paper, Table 8) and
     # RMS errors mostly below 10 % (Table 10); simulation must be of that order.
     est = estimate_profile(noisy_drive.recording, preset("table6"))
-    for profile in (est.front_profile(), est.rear_profile()):
+    iri_errors = []
+    for profile in (est.front_profile(), est.rear_profile(), est.track_profile()):
         c = compare_profiles(profile, road, speed_mps=SPEED)
+        iri_errors.append(c.iri_error_percent)
         assert c.iri_error_percent < 12.0
         assert np.all(c.relative_rms_errors < 0.10)
         lo, hi = c.psd_band_cycle_per_m
         assert lo < 0.06 and hi > 1.0  # paper: good from 0.02 to 1 cycle/m
+    # Both tyres combined reach the field test's level (Table 8: 6.9-8.4 %) and beat the
+    # worse tyre: the Table 6 model's biases at the two axles have opposite signs.
+    assert iri_errors[2] < 8.4 and iri_errors[2] < max(iri_errors[:2])
+
+
+def test_track_combines_both_tyres(noisy_drive):
+    est = estimate_profile(noisy_drive.recording, preset("table6"))
+    both = np.isfinite(est.front_m) & np.isfinite(est.rear_m)
+    # inverse-variance combination: never less certain than the better tyre, lies between them
+    assert np.all(est.track_std_m[both] <= np.minimum(est.front_std_m, est.rear_std_m)[both])
+    lo = np.minimum(est.front_m, est.rear_m)[both]
+    hi = np.maximum(est.front_m, est.rear_m)[both]
+    assert np.all((est.track_m[both] >= lo - 1e-15) & (est.track_m[both] <= hi + 1e-15))
+    # one tyre only (the first and the last wheelbase): that tyre's estimate, exactly
+    rear_only = np.isfinite(est.rear_m) & ~both
+    front_only = np.isfinite(est.front_m) & ~both
+    assert rear_only.sum() > 50 and front_only.sum() > 50
+    np.testing.assert_array_equal(est.track_m[rear_only], est.rear_m[rear_only])
+    np.testing.assert_array_equal(est.track_m[front_only], est.front_m[front_only])
+    assert np.all(np.isfinite(est.track_m))
+
+
+def test_combine_tyres_arithmetic():
+    # exact arithmetic: sigma_f = 1, sigma_r = 2 -> weights 4/5 and 1/5, sigma = 2/sqrt(5)
+    t, s = combine_tyres([1.0, 1.0, np.nan, np.nan], [1.0, 0.0, np.nan, np.nan],
+                         [6.0, 6.0, 3.0, np.nan], [2.0, 2.0, 0.5, np.nan])
+    np.testing.assert_allclose(t[:3], [0.8 * 1 + 0.2 * 6, 1.0, 3.0], rtol=1e-15)
+    np.testing.assert_allclose(s[:3], [2 / np.sqrt(5), 0.0, 0.5], rtol=1e-15)
+    assert np.isnan(t[3]) and np.isnan(s[3])
+    with pytest.raises(InputError, match="rear_std_m must be 1-D with the shape of front_m"):
+        combine_tyres([1.0, 2.0], [1.0, 1.0], [1.0, 2.0], [1.0])
+    with pytest.raises(InputError, match=">= 0"):
+        combine_tyres([1.0], [-1.0], [1.0], [1.0])
 
 
 def test_profiles_sit_at_their_road_distance(clean_drive):

@@ -1,4 +1,8 @@
-"""``hcobs estimate``: phone recording + vehicle model -> road profile under both tyres + IRI."""
+"""``hcobs estimate``: phone recording + vehicle model -> road profile under both tyres + IRI.
+
+Reported for each tyre and for the *track*, both tyres' estimates of the one wheel
+path combined by inverse variance (:func:`hcobs.pipeline.combine_tyres`).
+"""
 
 from __future__ import annotations
 
@@ -17,6 +21,16 @@ def _profile_csv(estimate) -> str:
     for row in data:
         lines.append(",".join("" if not np.isfinite(v) else f"{v:.9g}" for v in row))
     return "\n".join(lines) + "\n"
+
+
+def _profiles(estimate):
+    """The three estimates reported: each tyre, and both combined (the wheel path)."""
+    return (("front", estimate.front_profile()), ("rear", estimate.rear_profile()),
+            ("track", estimate.track_profile()))
+
+
+#: How the text output names each estimate.
+_LABELS = {"front": "front", "rear": "rear", "track": "track (both tyres combined)"}
 
 
 def _report(args, estimate, recording, truth) -> dict:
@@ -39,7 +53,7 @@ def _report(args, estimate, recording, truth) -> dict:
         "log_likelihood": estimate.log_likelihood,
         "iri": {},
     }
-    for name, profile in (("front", estimate.front_profile()), ("rear", estimate.rear_profile())):
+    for name, profile in _profiles(estimate):
         try:
             result = iri(profile, segment_m=args.segment_m, step_m=args.step_m)
         except Exception as exc:  # a profile too short for an IRI: say so, keep the estimate
@@ -61,8 +75,7 @@ def _report(args, estimate, recording, truth) -> dict:
         speed = float(np.mean(recording.speed_at_samples()))
         band = "preparation" if args.band is None else tuple(args.band)
         out["truth"] = {"file": args.truth}
-        for name, profile in (("front", estimate.front_profile()),
-                              ("rear", estimate.rear_profile())):
+        for name, profile in _profiles(estimate):
             comparison = compare_profiles(profile, truth, speed_mps=speed, band=band,
                                           highpass_hz=estimate.highpass_hz,
                                           sample_rate_hz=1.0 / estimate.dt_s)
@@ -77,25 +90,25 @@ def _text(report: dict) -> str:
              f"  {report['n_samples']} samples, {report['length_m']:.1f} m at "
              f"{report['mean_speed_kmh']:.1f} km/h mean; high-pass {report['highpass_hz']:g} Hz, "
              f"integration {report['integration']}"]
-    for name in ("front", "rear"):
+    for name, label in _LABELS.items():
         entry = report["iri"][name]
         if "error" in entry:
-            lines.append(f"  {name}: no IRI ({entry['error']})")
+            lines.append(f"  {label}: no IRI ({entry['error']})")
             continue
         segs = entry["segments"]
-        text = f"  {name}: IRI {entry['iri_m_per_km']:.3f} m/km"
+        text = f"  {label}: IRI {entry['iri_m_per_km']:.3f} m/km"
         if segs:
             values = [s["iri_m_per_km"] for s in segs]
             text += (f"; {len(segs)} windows, {min(values):.3f}-{max(values):.3f} m/km")
         lines.append(text)
     if "truth" in report:
         lines.append(f"  against the truth {report['truth']['file']}:")
-        for name in ("front", "rear"):
+        for name, label in _LABELS.items():
             t = report["truth"][name]
             errs = [e["error"] for e in t["relative_rms_error_per_segment"]]
             band = t["psd_agreement_band_cycles_per_m"]
             lines.append(
-                f"    {name}: IRI error (Eq. 60) {t['iri_relative_error_percent']:.2f} % over "
+                f"    {label}: IRI error (Eq. 60) {t['iri_relative_error_percent']:.2f} % over "
                 f"{t['iri_windows']} windows; relative RMS error (Eq. 61) per segment "
                 f"{', '.join(f'{100 * e:.1f} %' for e in errs)}; PSD within 3 dB "
                 + ("nowhere" if band is None else f"{band[0]:.3g}-{band[1]:.3g} cycle/m"))
@@ -185,5 +198,6 @@ def register(subparsers) -> None:
     p.add_argument("--elevation-unit", default=None, help="truth elevation unit if not stated")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument("-o", "--output", default=None, metavar="CSV",
-                   help="profile CSV: distance_m,front_m,rear_m,front_std_m,rear_std_m")
+                   help="profile CSV: distance_m,front_m,rear_m,front_std_m,rear_std_m,"
+                        "track_m,track_std_m")
     p.set_defaults(func=_estimate)
