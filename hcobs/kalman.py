@@ -85,6 +85,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.signal
+from scipy.linalg.blas import idamax as _idamax
+from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dpotrf as _dpotrf
 
 from ._validation import InputError, as_finite_array, check_positive
 
@@ -401,7 +404,8 @@ def model_matrices(sys) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _sym(P: np.ndarray) -> np.ndarray:
-    return 0.5 * (P + P.T)
+    # == 0.5 * (P + P.T) bit for bit; a contiguous copy of P.T adds faster than the view
+    return (P.T.copy() + P) * 0.5
 
 
 def _inverse_scale(P: np.ndarray) -> np.ndarray:
@@ -415,6 +419,21 @@ def _distance(P: np.ndarray, Pref: np.ndarray, inv_scale: np.ndarray) -> float:
     return float(np.max(np.abs(P - Pref) * inv_scale))
 
 
+def _within(P: np.ndarray, Pref: np.ndarray, inv_scale: np.ndarray, tol: float) -> bool:
+    """``_distance(P, Pref, inv_scale) <= tol``, cheaply (called once per loop step).
+
+    The largest scaled difference is found by BLAS ``idamax`` (one call instead of a
+    NumPy reduction); only when it passes is the exact :func:`_distance` evaluated,
+    so NaNs (which ``idamax`` may skip) never count as converged.
+    """
+    d = P - Pref
+    d *= inv_scale  # |a - b| s == |(a - b) s| for s > 0
+    flat = d.ravel()
+    if abs(flat[_idamax(flat)]) > tol:
+        return False
+    return _distance(P, Pref, inv_scale) <= tol
+
+
 def _next_false(mask: np.ndarray) -> np.ndarray:
     """``out[k]`` = smallest ``j >= k`` with ``mask[j]`` False (``len(mask)`` if none)."""
     n = mask.size
@@ -426,9 +445,9 @@ class _Recursion:
     """``z(j) = Φ z(j-1) + b(j)`` for real ``b``, evaluated by first-order IIR filters.
 
     Modal form when the eigenvectors of ``Φ`` are well conditioned
-    (``cond(V) <= 1e6``): ``w = V⁻¹ z`` decouples into one complex first-order
-    filter per eigenvalue (:func:`scipy.signal.lfilter`), and only one of each
-    complex-conjugate pair is filtered (real input: the other is its conjugate).
+    (``cond(V) <= 1e6``): ``w = V⁻¹ z`` decouples into one first-order filter per
+    eigenvalue (:func:`scipy.signal.lfilter`), real for a real eigenvalue, complex
+    for one of each complex-conjugate pair (real input: the other is its conjugate).
     Otherwise the complex Schur form ``Φ = U T Uᴴ`` (unitary, always well
     conditioned) is used: a triangular cascade of first-order filters.
     """
@@ -436,16 +455,30 @@ class _Recursion:
     MAX_CONDITION = 1e6
 
     def __init__(self, Phi: np.ndarray):
+        n = Phi.shape[0]
         lam, V = np.linalg.eig(Phi)
         self.modal = bool(np.isfinite(lam).all() and np.linalg.cond(V) <= self.MAX_CONDITION)
         if self.modal:
-            keep = lam.imag >= 0  # real eigenvalues and one of each conjugate pair
-            Vinv = np.linalg.inv(V)[keep]
-            weight = np.where(lam[keep].imag > 0, 2.0, 1.0)
-            self.lam = lam[keep]
-            self.Vinv_re, self.Vinv_im = Vinv.real.copy(), Vinv.imag.copy()
-            self.Vinv = Vinv
-            self.Vw = V[:, keep] * weight
+            # Real arithmetic throughout: with ``w = V⁻¹ z`` the input of mode i is
+            # ``b @ Re(V⁻¹)_iᵀ (+ 1j b @ Im(V⁻¹)_iᵀ)`` and ``z = Re(Σ_i V_i w_i)``. The
+            # mode inputs and outputs are columns of real (L, n_col) arrays, a complex
+            # mode as an adjacent (re, im) pair (viewed as complex for its filter), and
+            # a real eigenvalue filters real data (its eigenvector is real, so the
+            # imaginary part of its input never reaches z). Complex modes come first.
+            Vinv = np.linalg.inv(V)
+            cplx = np.flatnonzero(lam.imag > 0)  # one of each conjugate pair (weight 2)
+            real = np.flatnonzero(lam.imag == 0)
+            nc, nr = cplx.size, real.size
+            self.lam_c, self.lam_r = lam[cplx], lam[real].real
+            M_in = np.empty((n, 2 * nc + nr))
+            M_in[:, 0:2 * nc:2] = Vinv[cplx].real.T
+            M_in[:, 1:2 * nc:2] = Vinv[cplx].imag.T
+            M_in[:, 2 * nc:] = Vinv[real].real.T
+            M_out = np.empty((2 * nc + nr, n))
+            M_out[0:2 * nc:2] = 2.0 * V[:, cplx].real.T  # Re(2 V w) = 2 (Vr wr − Vi wi)
+            M_out[1:2 * nc:2] = -2.0 * V[:, cplx].imag.T
+            M_out[2 * nc:] = V[:, real].real.T
+            self.M_in, self.M_out = M_in, M_out
         else:
             T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
             self.T, self.U = T, U
@@ -458,13 +491,20 @@ class _Recursion:
         return self._run_schur(b, z_init)
 
     def _run_modal(self, b, z_init):
-        bT = np.ascontiguousarray(b.T)
-        drive = (self.Vinv_re @ bT) + 1j * (self.Vinv_im @ bT)  # (k, L)
+        nc = self.lam_c.size
+        drive = b @ self.M_in  # (L, 2 nc + nr): mode inputs, time first
+        w_init = (np.zeros(drive.shape[1]) if z_init is None
+                  else z_init @ self.M_in)
         W = np.empty_like(drive)
-        w_init = np.zeros(len(self.lam), complex) if z_init is None else self.Vinv @ z_init
-        for i, lam in enumerate(self.lam):
-            W[i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[i], zi=[lam * w_init[i]])
-        return (self.Vw @ W).real.T
+        drive_c, W_c = drive[:, :2 * nc].view(complex), W[:, :2 * nc].view(complex)
+        winit_c = w_init[:2 * nc].view(complex)
+        for i, lam in enumerate(self.lam_c):
+            W_c[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive_c[:, i],
+                                                zi=[lam * winit_c[i]])
+        for i, lam in enumerate(self.lam_r, start=2 * nc):
+            W[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, i],
+                                              zi=[lam * w_init[i]])
+        return W @ self.M_out
 
     def _run_schur(self, b, z_init):
         L, n = b.shape
@@ -609,6 +649,17 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
         logdet_ss = 2.0 * float(np.sum(np.log(np.diag(L_ss))))
         IKC_ss = eye - K_ss @ C
 
+    # The loop below runs until the gains converge (~1250 steps on the 12-state model)
+    # and at every gap, so its per-step cost matters: LAPACK is called directly
+    # (dpotrf, dgesv: no NumPy wrapper), ndarray.dot instead of the matmul ufunc,
+    # and the log-likelihood terms summed at the end.
+    any_obs = observed.any(axis=1)
+    At, Ct = A.T, C.T
+    rhs = np.empty((m, n + 1))  # [C P(k|k-1), e(k)] for a complete row
+    if ss is not None:
+        CPp_ss = C.dot(Pp_ss)
+    quad, logdiag, n_obs = [], [], 0  # loop-step log-likelihood terms
+
     x = P = None
     filtered_stationary = False
     k = 0
@@ -618,13 +669,15 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             xp, Pp = x0, P0
             p_stationary = False
         else:
-            xp = A @ x
+            xp = A.dot(x)
             if filtered_stationary:
                 Pp, p_stationary = Pp_ss, True
             else:
-                Pp = _sym(A @ P @ A.T + Q)
+                Pp = A.dot(P).dot(At)
+                Pp += Q
+                Pp = _sym(Pp)
                 p_stationary = False
-        if ss is not None and not p_stationary and _distance(Pp, Pp_ss, inv_scale) <= tol:
+        if ss is not None and not p_stationary and _within(Pp, Pp_ss, inv_scale, tol):
             Pp, p_stationary = Pp_ss, True
 
         # ---- fast path: a run of complete rows with the stationary gain
@@ -654,44 +707,53 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
         pmean[k] = xp
         if p_stationary:
             pcov.set_stationary(k, k + 1)
-            S_full = S_ss
+            CPp, S_full = CPp_ss, S_ss
             icov.set_stationary(k, k + 1)
         else:
             pcov.set(k, Pp)
-            S_full = _sym(C @ Pp @ C.T + R)
+            CPp = C.dot(Pp)
+            S_full = CPp.dot(Ct)
+            S_full += R
+            S_full = _sym(S_full)
             icov.set(k, S_full)
-        obs = observed[k]
-        if not obs.any():
+        if not any_obs[k]:
             x, P = xp, Pp
         else:
-            Co = C[obs]
-            if obs.all():
-                So, Ro = S_full, R
+            if full[k]:
+                Co, So, Ro, Kf, rhs_k = C, S_full, R, K_ss if fixed_gain else None, rhs
+                e = Y[k] - C.dot(xp)
+                innov[k] = e
             else:
-                So = S_full[np.ix_(obs, obs)]
-                Ro = R[np.ix_(obs, obs)]
-            e = Y[k, obs] - Co @ xp
-            innov[k, obs] = e
-            try:
-                Lo = np.linalg.cholesky(So)
-            except np.linalg.LinAlgError:
+                obs = observed[k]
+                sub = np.ix_(obs, obs)
+                Co, So, Ro, CPp = C[obs], S_full[sub], R[sub], CPp[obs]
+                Kf = K_ss[:, obs] if fixed_gain else None
+                rhs_k = np.empty((CPp.shape[0], n + 1))
+                e = Y[k, obs] - Co.dot(xp)
+                innov[k, obs] = e
+            Lo, info = _dpotrf(So, lower=1)
+            if info != 0:
                 raise np.linalg.LinAlgError(
-                    f"innovation covariance at step {k} is not positive definite") from None
-            CPp = Co @ Pp
-            sol = np.linalg.solve(So, np.column_stack([CPp, e]))
-            if fixed_gain:
-                K = K_ss[:, obs]
-            else:
-                K = sol[:, :n].T
-            x = xp + K @ e
-            IKC = eye - K @ Co
-            P = _sym(IKC @ Pp @ IKC.T + K @ Ro @ K.T)
-            loglik -= 0.5 * (float(e @ sol[:, n]) + obs.sum() * _LOG_2PI
-                             + 2.0 * float(np.sum(np.log(np.diag(Lo)))))
+                    f"innovation covariance at step {k} is not positive definite")
+            rhs_k[:, :n] = CPp
+            rhs_k[:, n] = e
+            _, _, sol, _ = _dgesv(So, rhs_k)  # S⁻¹ [C P(k|k-1), e], LU as np.linalg.solve
+            K = sol[:, :n].T if Kf is None else Kf
+            x = xp + K.dot(e)
+            IKC = eye - K.dot(Co)
+            P = IKC.dot(Pp).dot(IKC.T)
+            P += K.dot(Ro).dot(K.T)
+            P = _sym(P)
+            quad.append(e.dot(sol[:, n]))
+            logdiag.append(Lo.diagonal())
+            n_obs += e.shape[0]
         mean[k] = x
         cov.set(k, P)
         filtered_stationary = False
         k += 1
+    if quad:
+        loglik -= 0.5 * (float(np.sum(quad)) + n_obs * _LOG_2PI
+                         + 2.0 * float(np.sum(np.log(np.concatenate(logdiag)))))
 
     conv = np.flatnonzero(stationary)
     return FilterResult(mean=mean, covariance=cov.build(), predicted_mean=pmean,
@@ -905,14 +967,22 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
     if constant.any():
         recursion = _Recursion(F_ss)
         IFA = eye - F_ss @ A
+        F_ssT = F_ss.T
+    # per-step loops: direct LAPACK (dgesv: the LU solve of DESIGN.md), ndarray.dot
+    Pf_vals, Pf_idx = Pf.values, Pf.index
+    Pp_vals, Pp_idx = Pp.values, Pp.index
     k = N - 2
     while k >= 0:
         if not constant[k]:
-            Pf_k, Pp_next = Pf[k], Pp[k + 1]
-            F = np.linalg.solve(Pp_next, A @ Pf_k).T  # LU solve, DESIGN.md
-            Ps_next = _sym(Pf_k - F @ (Pp_next - Ps_next) @ F.T)
+            Pf_k, Pp_next = Pf_vals[Pf_idx[k]], Pp_vals[Pp_idx[k + 1]]
+            _, _, Ft, info = _dgesv(Pp_next, A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
+            if info > 0:
+                raise np.linalg.LinAlgError("Singular matrix")
+            F = Ft.T
+            Ps_next = Pf_k - F.dot(Pp_next - Ps_next).dot(Ft)
+            Ps_next = _sym(Ps_next)
             Ps.set(k, Ps_next)
-            xs[k] = xf[k] + F @ (xs[k + 1] - xp[k + 1])
+            xs[k] = xf[k] + F.dot(xs[k + 1] - xp[k + 1])
             k -= 1
             continue
         # a run a..k of constant gain: x̂(k) = F x̂(k+1) + (I - F A) x(k|k), backwards
@@ -921,13 +991,14 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
         xs[a:k + 1] = recursion.run(c, xs[k + 1])[::-1]
         j = k
         while j >= a:
-            if cov_stat[j] and _distance(Ps_next, Ps_ss, inv_scale) <= tol:
+            if cov_stat[j] and _within(Ps_next, Ps_ss, inv_scale, tol):
                 start = max(int(cov_start[j]), a)
                 Ps.set_stationary(start, j + 1)
                 Ps_next = Ps_ss
                 j = start - 1
                 continue
-            Ps_next = _sym(Pf[j] - F_ss @ (Pp[j + 1] - Ps_next) @ F_ss.T)
+            Ps_next = Pf_vals[Pf_idx[j]] - F_ss.dot(Pp_vals[Pp_idx[j + 1]] - Ps_next).dot(F_ssT)
+            Ps_next = _sym(Ps_next)
             Ps.set(j, Ps_next)
             j -= 1
         k = a - 1
