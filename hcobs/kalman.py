@@ -62,8 +62,11 @@ deviations). When ``d(k) <= convergence_tolerance`` the covariance is set to
 ``P̄⁻`` and, as long as the measurement rows are complete, the gain stays the
 stationary gain and the mean obeys the constant linear recursion
 ``x(k) = (I − K C) A x(k−1) + K u(k)``. That recursion is evaluated in the
-complex Schur basis of ``(I − K C) A`` as a cascade of first-order IIR filters
-(:func:`scipy.signal.lfilter`), so it costs no Python-level matrix loop per sample.
+eigenvector basis of ``(I − K C) A`` as one first-order IIR filter per mode (real
+arithmetic for a real eigenvalue, one complex filter per conjugate pair;
+:func:`scipy.signal.lfilter`), or in its complex Schur basis as a cascade of such
+filters when the eigenvectors are ill conditioned, so it costs no Python-level matrix
+loop per sample.
 At a missing sample the filter returns to the exact loop and switches back once
 the covariance has re-converged. The smoother does the same backwards with the
 stationary smoother gain and the stationary smoothed covariance.

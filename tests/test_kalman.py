@@ -370,6 +370,27 @@ def test_bad_input_gives_a_clear_error(change, message):
         kalman_filter(args["A"], args["C"], args["Q"], args["R"], args["Y"], P0=args["P0"])
 
 
+def test_failed_innovation_factorisation_names_the_step(monkeypatch):
+    # S = C P C' + R with R positive definite cannot lose definiteness in exact arithmetic,
+    # so the branch is reached by making LAPACK's Cholesky report failure (info > 0) at the
+    # third call: the filter must stop with the step, not continue with a garbage factor.
+    import hcobs.kalman as kalman
+
+    A, C, Q, R, _, P0, Y = small_problem()
+    calls = []
+    real = kalman._dpotrf
+
+    def failing(a, lower=0):
+        calls.append(1)
+        L, info = real(a, lower=lower)
+        return L, (1 if len(calls) == 3 else info)
+
+    monkeypatch.setattr(kalman, "_dpotrf", failing)
+    with pytest.raises(np.linalg.LinAlgError,
+                       match="innovation covariance at step 2 is not positive definite"):
+        kalman_filter(A, C, Q, R, Y, P0=P0, convergence_tolerance=0.0)
+
+
 def test_result_is_frozen():
     A, C, Q, R, _, P0, Y = small_problem()
     f = kalman_filter(A, C, Q, R, Y, P0=P0)
