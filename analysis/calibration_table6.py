@@ -34,6 +34,7 @@ import numpy as np
 from hcobs.calibration import (
     PAPER_TABLE6_ERRORS_PERCENT,
     GAOptions,
+    ObjectiveOptions,
     calibrate,
     measure_record,
     model_spectra,
@@ -75,6 +76,7 @@ def run_case(name, truth, nominal, noise, args, optimizer="ga"):
                        location_m=LOCATION_M, optimizer=optimizer,
                        ga=GAOptions(generations=args.generations, population=args.population),
                        runs=args.runs, refine=True, seed=args.seed,
+                       objective_options=ObjectiveOptions(norm=args.norm),
                        sources=[f"{name} drive {i + 1}" for i in range(len(hds))])
     seconds = time.perf_counter() - t0
     v_ga, s_ga, best_run = ga_alone(result)
@@ -211,6 +213,8 @@ def main(argv=None) -> int:
     parser.add_argument("--cases", default="all",
                         help="comma list of: noise-free, noise5, noise10, off, off-noise5")
     parser.add_argument("--de", action="store_true", help="also DE on the noise-free case")
+    parser.add_argument("--norm", choices=("l1", "l2"), default="l1",
+                        help="misfit norm of Eq. 9 (l1, the default reading; l2, SPEC's)")
     args = parser.parse_args(argv)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)

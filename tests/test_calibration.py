@@ -158,13 +158,38 @@ def _fields(rec):
             "speed_mps": rec.speed_mps}
 
 
+def l1_misfit(model, data):
+    return float(np.sqrt(np.sum(np.abs(model - data)) / np.sum(data)))
+
+
+@pytest.mark.parametrize("norm", ["l1", "l2"])
+def test_objective_is_the_sum_of_both_channels_misfits(drive, norm):
+    # Eq. 9 term by term from the model's and the record's spectra (plain numpy here)
+    car = preset("table3")
+    m = measure_record(drive.recording, options=ObjectiveOptions(norm=norm))
+    pop = np.repeat(unknowns(car), 2, axis=0)
+    pop[1, 1] *= 1.2  # kr + 20 %
+    sa, sg = model_spectra(pop, m, **kw(car), hump=Hump())
+    one = l1_misfit if norm == "l1" else misfit
+    expected = [one(sa[i], m.acc) + one(sg[i], m.gyro) for i in range(2)]
+    np.testing.assert_allclose(objective(pop, m, **kw(car), hump=Hump()), expected, rtol=1e-12)
+    with pytest.raises(InputError, match="norm must be one of"):
+        ObjectiveOptions(norm="l3")
+
+
 def test_objective_at_truth_is_small_and_smoothed_estimator_agrees(drive, measured):
+    # At the truth, what is left is the simulator's piecewise-linear 1 cm hump against the
+    # model's exact transform: a relative misfit of ~0.2 % per channel. Under the L2 norm
+    # J < 6e-3; under the L1 norm each channel's relative L1 misfit (J_channel^2) is below
+    # 3e-3, so J < 2 sqrt(3e-3) = 0.11.
     car = preset("table3")
     J = objective(unknowns(car), measured, **kw(car), hump=Hump())
-    assert J.shape == (1,) and J[0] < 6e-3
+    assert J.shape == (1,) and J[0] < 2 * np.sqrt(3e-3)
+    l2 = measure_record(drive.recording, options=ObjectiveOptions(norm="l2"))
+    assert objective(unknowns(car), l2, **kw(car), hump=Hump())[0] < 6e-3
     sm = measure_record(drive.recording, options=ObjectiveOptions(estimator="smoothed"))
     J2 = objective(unknowns(car), sm, **kw(car), hump=Hump())
-    assert J2[0] < 6e-3
+    assert J2[0] < 2 * np.sqrt(3e-3)
     # a population is evaluated at once, one row per individual
     pop = np.repeat(unknowns(car), 3, axis=0)
     pop[1, -1] *= 1.1

@@ -87,7 +87,7 @@ def _calibrate(args) -> int:
     ga = GAOptions(generations=args.generations, population=args.population)
     objective_options = ObjectiveOptions(band_hz=_pair("--band-hz", args.band_hz),
                                          estimator=args.estimator,
-                                         alias_terms=args.alias_terms)
+                                         alias_terms=args.alias_terms, norm=args.objective_norm)
     screening = Screening(low_max_hz=args.low_max_hz,
                           high_range_hz=_pair("--high-range-hz", args.high_range_hz))
     recordings = [read_recording(path) for path in args.records]
@@ -181,6 +181,9 @@ def register(subparsers) -> None:
     cal.add_argument("--estimator", choices=("periodogram", "smoothed"), default="periodogram")
     cal.add_argument("--alias-terms", type=int, default=1,
                      help="aliased images added to the model spectrum (1)")
+    cal.add_argument("--objective-norm", choices=("l1", "l2"), default="l1",
+                     help="misfit of each spectrum in Eq. 9: l1 sqrt(sum|S^-S|/sum S) "
+                          "(default) or l2 sqrt(sum(S^-S)^2/sum S^2)")
     cal.add_argument("--low-max-hz", type=float, default=2.0,
                      help="screening: 1st and 2nd natural frequencies below (2)")
     cal.add_argument("--high-range-hz", default="5,15",
