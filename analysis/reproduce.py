@@ -98,6 +98,8 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
     cal_args = ["-o", str(out / "table6"), "--cases", "noise-free"]
     if quick:
         cal_args += ["--generations", "40", "--population", "60", "--runs", "1"]
+    else:
+        cal_args += ["--drives", "5"]  # the paper's protocol: 5 drives x 3 GA runs
     calibration_table6.main(cal_args)
     cal = json.loads((out / "table6" / "table6.json").read_text())
     case = cal["cases"][0]

@@ -43,9 +43,10 @@ errors below 10 % with ktf the worst as in the paper, where with L2 it does not
 reading. L1 weighs every bin by its absolute misfit, so the axle-hop band
 (8–10 Hz), small in power next to the body modes, counts for more than under L2,
 which is dominated by the 1–1.5 Hz body peaks (the axle-hop frequencies are what
-sets mf against ktf and mr against ktr). J at the truth is not 0 for a simulated record: the simulator samples
-the hump every 1 cm, the model uses its exact transform, a ~0.2 % relative misfit
-per channel: J ≈ 0.004 (L2), ≈ 0.09 (L1, whose square root magnifies small misfits).
+sets mf against ktf and mr against ktr). J at the truth is not 0 for a simulated
+record: the simulator samples the hump every 1 cm, the model uses its exact
+transform, a ~0.2 % relative misfit per channel: J ≈ 0.004 (L2), ≈ 0.09 (L1, whose
+square root magnifies small misfits).
 
 ``estimator="smoothed"`` applies the same moving average of ``smoothing_bins``
 bins to both spectra before comparing them. Magnitudes only: shifting the hump
@@ -83,16 +84,18 @@ alone). ``optimizer="de"`` runs ``scipy.optimize.differential_evolution`` on the
 same coordinates, objective and screening instead.
 
 Measured (``python -m analysis.calibration_table6 --drives 5 --de``; Table 3 car,
-10 km/h, nominal = truth, 5 drives x 3 runs, seed 0): the GA alone reaches J ≈ 0.08
-(the paper's own Table 6 vehicle scores J = 0.38 on this objective) but its
-parameter errors are not reliably below 10 %: over 15 runs the median run has 5
-of 12 below 10 % and the smallest-J run only 3 (mf, kf, ktf … 20–30 %: a long
-valley where the axle masses, springs and tyres trade off); the speed is within
-1 % in most runs. Differential evolution on the same budget reaches J ≈ 0.015 with
-every error below 2.4 %. The refinement takes either to J ≈ 5e-4 with every
-parameter within 0.3 % (noise-free, also from a ±30 % nominal), within 3.5 % with
-5 % noise and 7 % with 10 % noise. The objective is ~36 ms per generation of 200
-(alias_terms 1) against ~1.7 s for ``control.forced_response`` one by one
+10 km/h, nominal = truth, 5 drives x 3 runs, seed 0; paper's Table 6 in brackets).
+The GA alone, noise-free: 11 of 12 errors below 10 % (paper 11), mH 0.6 (0.8),
+mf 7.9 (6.9), mr 2.2 (0.6), cf 3.8 (8.1), cr 1.5 (2.2), kf 6.3 (9.5), kr 2.6 (8.3),
+ktf 10.5 (13.3), ktr 2.0 (4.0), Iz 0.6 (6.2), Lf 1.1 (5.9), V 0.11 (0.33) %, J 0.27.
+With ``norm="l2"`` the same protocol gives 3 of 12 (J 0.078: a long valley where
+the axle masses, springs and tyres trade off, errors 19–29 %). Differential
+evolution on the same budget: every error below 1.6 %. The refinement takes every
+parameter within 0.12 % noise-free (also from a ±30 % nominal guess, where the GA
+alone has 4 of 12 below 10 %), within 3.4 % with 5 % noise and 6.6 % with 10 %
+noise. The objective is ~0.06 s per generation of 200 (alias_terms 1) against
+~2–4 s for ``control.forced_response`` one by one; a full calibration of one
+drive (150 x 200 x 3 runs + refinement) takes ~33 s
 (``python -m analysis.bench_calibration``).
 """
 
