@@ -37,9 +37,9 @@ as the relative L2 misfit (both the difference and the denominator squared). The
 default here is L1 (an absolute value lost), for two reasons: (1) the denominator
 ``∫ S df`` carries no exponent, and in the same extraction the squares of Eq. 60
 survive as a "2" while Eq. 9 has none anywhere; (2) with L1 the paper's GA alone
-(Table 5, 5 drives x 3 runs, smallest J kept) reproduces Table 6's pattern, most
-errors below 10 % with ktf the worst as in the paper, where with L2 it does not
-(numbers under *Measured* below). ``norm="l2"`` (``--objective-norm l2``) keeps SPEC's
+(Table 5, 5 drives x 3 runs, smallest J kept) reproduced Table 6's "most errors
+below 10 %" at each of the 4 seeds tried, with L2 at 3 of them (numbers under
+*Measured* below). ``norm="l2"`` (``--objective-norm l2``) keeps SPEC's
 reading. L1 weighs every bin by its absolute misfit, so the axle-hop band
 (8–10 Hz), small in power next to the body modes, counts for more than under L2,
 which is dominated by the 1–1.5 Hz body peaks (the axle-hop frequencies are what
@@ -88,10 +88,13 @@ Measured (``python -m analysis.calibration_table6 --drives 5 --de``; Table 3 car
 The GA alone, noise-free: 11 of 12 errors below 10 % (paper 11), mH 0.6 (0.8),
 mf 7.9 (6.9), mr 2.2 (0.6), cf 3.8 (8.1), cr 1.5 (2.2), kf 6.3 (9.5), kr 2.6 (8.3),
 ktf 10.5 (13.3), ktr 2.0 (4.0), Iz 0.6 (6.2), Lf 1.1 (5.9), V 0.11 (0.33) %, J 0.27.
-With ``norm="l2"`` the same protocol gives 3 of 12 (J 0.078: a long valley where
-the axle masses, springs and tyres trade off, errors 19–29 %). Differential
+Over seeds 0–3 (``--seed``) the GA alone has 11, 12, 11, 10 of 12 errors below
+10 % (largest 10.5, 9.7, 10.2, 20.5 %); with ``norm="l2"`` 3, 11, 12, 10 (largest
+29.4, 15.4, 2.3, 13.8 %; at seed 0 it stops in a long valley where the axle masses,
+springs and tyres trade off, J 0.078); the speed is within 0.7 % in all. Differential
 evolution on the same budget: every error below 1.6 %. The refinement takes every
-parameter within 0.12 % noise-free (also from a ±30 % nominal guess, where the GA
+parameter within 0.12 % noise-free (0.51, 0.54, 0.17 % at seeds 1–3; 0.12 % also
+from a ±30 % nominal guess, where the GA
 alone has 4 of 12 below 10 %), within 3.4 % with 5 % noise and 6.6 % with 10 %
 noise. The objective is ~0.06 s per generation of 200 (alias_terms 1) against
 ~2–4 s for ``control.forced_response`` one by one; a full calibration of one
