@@ -94,6 +94,30 @@ def test_de_optimizer_and_toml_to_stdout(capsys, hump_file):
     assert 'calibration_optimizer = "de"' in out
 
 
+@pytest.mark.parametrize(("flag", "norm"), [([], "l1"), (["--objective-norm", "l2"], "l2")])
+def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, flag, norm):
+    status, out, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
+                         "--total-mass-kg", 1098, *SMALL, "--no-refine", *flag,
+                         "--quiet", "--format", "json")
+    assert status == 0
+    data = json.loads(out)
+    # the reported J is Eq. 9 under that norm at the reported parameters
+    from hcobs.calibration import Hump, ObjectiveOptions, measure_record, objective
+    from hcobs.recording import read_recording
+
+    p = data["parameters"]
+    params = np.array([[p[k] for k in ("kf", "kr", "cf", "cr", "ktf", "ktr", "Lf", "mH",
+                                       "mf", "Iz")] + [data["speed_kmh"] / 3.6]])
+    m = measure_record(read_recording(hump_file), options=ObjectiveOptions(norm=norm))
+    J = objective(params, m, total_mass_kg=1098, wheelbase_m=p["L"], location_m=1.8,
+                  hump=Hump())[0]
+    assert J == pytest.approx(data["objective"], rel=1e-9)
+    status, toml, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
+                          "--total-mass-kg", 1098, *SMALL, "--no-refine", *flag, "--quiet",
+                          "-o", "-")
+    assert f'calibration_objective_norm = "{norm}"' in toml
+
+
 def _bad_records(tmp_path, hump_record):
     from hcobs.road import generate_iso8608
     from hcobs.simulate import simulate_drive
