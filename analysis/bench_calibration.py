@@ -38,6 +38,7 @@ from hcobs.calibration import (
     Hump,
     HumpProblem,
     _feasible_draws,
+    _misfit,
     calibrate,
     measure_record,
     objective,
@@ -81,10 +82,7 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     for row, data in ((0, measured.acc), (1, measured.gyro)):
         x = y[row] - np.mean(y[row])
         S = np.abs(np.fft.rfft(x, measured.n_fft)[band] * dt) ** 2
-        if measured.options.norm == "l1":  # the same norm as the batched objective
-            total += np.sqrt(np.sum(np.abs(S - data)) / np.sum(data))
-        else:
-            total += np.sqrt(np.sum((S - data) ** 2) / np.sum(data**2))
+        total += float(_misfit(S, data, measured.options.norm))  # Eq. 9's term, same norm
     return total
 
 

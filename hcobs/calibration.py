@@ -612,7 +612,7 @@ def model_spectra(params, measured: MeasuredSpectra, *, total_mass_kg: float,
     return sa, sg
 
 
-def _misfit(model: np.ndarray, data: np.ndarray, norm: str = "l1") -> np.ndarray:
+def _misfit(model: np.ndarray, data: np.ndarray, norm: str) -> np.ndarray:
     """One channel's term of Eq. 9 per individual (rows of ``model``), dimensionless."""
     if norm == "l1":
         return np.sqrt(np.sum(np.abs(model - data), axis=-1) / np.sum(data))

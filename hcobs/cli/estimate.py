@@ -23,14 +23,14 @@ def _profile_csv(estimate) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _profiles(estimate):
-    """The three estimates reported: each tyre, and both combined (the wheel path)."""
-    return (("front", estimate.front_profile()), ("rear", estimate.rear_profile()),
-            ("track", estimate.track_profile()))
-
-
-#: How the text output names each estimate.
+#: The estimates reported (each tyre, and both combined: the wheel path), as the text
+#: output names them.
 _LABELS = {"front": "front", "rear": "rear", "track": "track (both tyres combined)"}
+
+
+def _profiles(estimate):
+    """``(name, Profile)`` for each of :data:`_LABELS`."""
+    return [(name, getattr(estimate, f"{name}_profile")()) for name in _LABELS]
 
 
 def _report(args, estimate, recording, truth) -> dict:
