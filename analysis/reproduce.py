@@ -124,7 +124,9 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
         if r["case"] == "case2_30kmh" and r["estimator"] == "KF+RTS":
             rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} IRI error (%)",
                              "6.9–8.4 (field, Table 8)", r["iri_error_percent"],
-                             "Table 6 model error; paper gives no simulated value"
+                             "Table 6 model error (cf, cr, kr as read in hcobs.vehicle.preset; "
+                             "python -m analysis.table6_readings for the other readings); "
+                             "paper gives no simulated value"
                              + ("; track = both tyres combined, not in the paper"
                                 if r["tyre"] == "track" else "")))
             rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} RMS error per 200 m (%)",

@@ -31,8 +31,9 @@ Steps of :func:`estimate_profile`:
    :func:`combine_tyres` weights them by their inverse posterior variances into the
    *track* estimate (``track_m``). With model error their biases tend to have
    opposite signs (a wrong ``Lf`` moves response from one axle to the other):
-   Case 2 at 30 km/h, Table 6 model, IRI error front 4.5 %, rear 9.6 %, track 4.1 %
-   (``python -m analysis.estimation_cases``).
+   Case 2 at 30 km/h, Table 6 model, IRI error front 4.5 %, rear 7.7 %, track 3.0 %
+   (``python -m analysis.estimation_cases``; how these depend on the reading of
+   Table 6's unreadable entries: ``python -m analysis.table6_readings``).
 
 Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.
 """

@@ -217,13 +217,9 @@ def _table3() -> HalfCar:
 def _table6() -> HalfCar:
     """Table 6: the vehicle identified by the GA, used as 'model error' in Case 2.
 
-    Printed estimates: mH 833, mf 114, mr 151, kf 21900, ktf 346800, ktr 416000,
-    Iz 1168, Lf 1.48 (L = 2.87 as in Table 3). The estimates of cf, cr and kr are
-    garbled in the paper; they are rebuilt from the printed relative errors against
-    Table 3 with a chosen sign: cf = 2500 (1 − 0.081) = 2297.5, cr = 2500 (1 + 0.022)
-    = 2555, kr = 26000 (1 − 0.083) = 23842.
+    See :func:`preset` for how the three entries that do not match Table 3 are read.
     """
-    return HalfCar(mH=833, mf=114, mr=151, cf=2297.5, cr=2555, kf=21900, kr=23842,
+    return HalfCar(mH=833, mf=114, mr=151, cf=2297.5, cr=2445, kf=21900, kr=28158,
                    ktf=346800, ktr=416000, Iz=1168, Lf=1.48, L=2.87, name="table6")
 
 
@@ -236,16 +232,24 @@ def preset(name: str) -> HalfCar:
     """Return a named vehicle.
 
     ``table3`` is the paper's simulation vehicle (Table 3). ``table6`` is the
-    vehicle the paper's GA identified (Table 6), used as model error in Case 2:
-    its printed estimates mH 833, mf 114, mr 151, kf 21900, ktf 346800, ktr 416000,
-    Iz 1168, Lf 1.48 with L = 2.87; the garbled cf, cr, kr are rebuilt from the
-    printed relative errors with a chosen sign: cf = 2297.5 (−8.1 %),
-    cr = 2555 (+2.2 %), kr = 23842 (−8.3 %).
+    vehicle the paper's GA identified (Table 6), used as model error in Case 2.
+    Eight of its printed estimates are taken as printed: mH 833, mf 114, mr 151,
+    kf 21900, ktf 346800, ktr 416000, Iz 1168, Lf 1.48 (L = 2.87). The other three,
+    cf 368, cr 391 and kr 21660, cannot be estimates of Table 3's 2500, 2500 and
+    26000 (errors of 85 %, 84 % and 17 %; used as printed, Case 2's IRI errors
+    exceed 90 %). They match the printed relative errors, to the printed digits,
+    against round values of another vehicle: 400 (1 − 0.081) = 367.6,
+    400 (1 − 0.022) = 391.2, 20000 (1 + 0.083) = 21660. So the paper's errors were measured against
+    cf = cr = 400 N s/m and kr = 20000 N/m, and they say which way each estimate
+    was off. hcobs applies the printed relative errors, with those signs, to
+    Table 3: cf = 2500 (1 − 0.081) = 2297.5, cr = 2500 (1 − 0.022) = 2445,
+    kr = 26000 (1 + 0.083) = 28158. ``python -m analysis.table6_readings`` shows
+    how much Case 2 depends on these three signs.
 
     Examples
     --------
     >>> preset("table6").cr
-    2555.0
+    2445.0
     """
     if name not in PRESETS:
         raise InputError(f"vehicle preset must be one of {', '.join(PRESETS)}; got {name!r}")

@@ -77,12 +77,18 @@ def test_static_equilibrium_on_a_raised_road(table3):
 
 def test_table6_rebuilt_values():
     car = preset("table6")
-    assert (car.cf, car.cr, car.kr) == (2297.5, 2555.0, 23842.0)
+    assert (car.cf, car.cr, car.kr) == (2297.5, 2445.0, 28158.0)
     # The printed relative errors (Table 6) against Table 3, to their printed digits.
     t3 = preset("table3")
     for key, percent in {"cf": 8.1, "cr": 2.2, "kr": 8.3, "mH": 0.8, "Iz": 6.2}.items():
         err = abs(getattr(car, key) - getattr(t3, key)) / getattr(t3, key) * 100
         assert round(err, 1) == percent
+    # The signs: the printed estimates cf 368, cr 391, kr 21660 are the printed errors
+    # applied to cf = cr = 400 N s/m and kr = 20000 N/m (exact arithmetic, to the printed
+    # digits), and the rebuilt values are off Table 3 in the same directions.
+    for printed, base, percent in ((368, 400, -8.1), (391, 400, -2.2), (21660, 20000, 8.3)):
+        assert round(base * (1 + percent / 100)) == printed
+    assert car.cf < t3.cf and car.cr < t3.cr and car.kr > t3.kr
 
 
 @pytest.mark.parametrize(
