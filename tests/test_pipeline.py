@@ -55,13 +55,15 @@ def test_exact_channels_recover_the_profile(clean_drive, road):
 def test_noisy_drive_with_model_error(noisy_drive, road):
     # Case 2 conditions on a short road: 10 % noise (Eq. 55), the Table 6 model, 0.15 Hz
     # high-pass. Bounds: the field test reached IRI errors of 6.9-8.4 % (paper, Table 8) and
-    # RMS errors mostly below 10 % (Table 10); simulation must be of that order.
+    # RMS errors mostly below 10 % (Table 10); simulation must be of that order. (On 1000 m,
+    # road seeds 1-8, each tyre stays below 8.4 %: python -m analysis.table6_readings; this
+    # 450 m road has fewer IRI windows, so the bound per tyre here is 10 %.)
     est = estimate_profile(noisy_drive.recording, preset("table6"))
     iri_errors = []
     for profile in (est.front_profile(), est.rear_profile(), est.track_profile()):
         c = compare_profiles(profile, road, speed_mps=SPEED)
         iri_errors.append(c.iri_error_percent)
-        assert c.iri_error_percent < 12.0
+        assert c.iri_error_percent < 10.0
         assert np.all(c.relative_rms_errors < 0.10)
         lo, hi = c.psd_band_cycle_per_m
         assert lo < 0.06 and hi > 1.0  # paper: good from 0.02 to 1 cycle/m
