@@ -40,9 +40,9 @@ settle over about ``1 / highpass_hz`` (≈ 7 s) at each end of the record, and t
 posterior standard deviations do not include that error (``R`` assumes stationary
 channels). Measured with the true model and no noise (class C road, 1000 m): at
 30 km/h the ends are as good as the middle (within 1.2 mm RMS, the front's first
-25 m 3.8 mm); at 50 and 70 km/h the last 25 m are off by 10–12 mm RMS against 1.2–1.5 mm
-mid-road, while ``front_std_m`` and ``rear_std_m`` stay below 0.8 mm. Drive a few
-seconds beyond both ends of the stretch to be assessed.
+25 m 3.8 mm); at 50 and 70 km/h the last 25 m are off by 10–12 mm RMS against
+1.2–1.5 mm mid-road, while ``front_std_m`` and ``rear_std_m`` stay below 0.8 mm.
+Drive a few seconds beyond both ends of the stretch to be assessed.
 
 Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.
 """

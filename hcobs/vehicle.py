@@ -239,9 +239,9 @@ def preset(name: str) -> HalfCar:
     26000 (errors of 85 %, 84 % and 17 %; used as printed, Case 2's IRI errors
     exceed 90 %). They match the printed relative errors, to the printed digits,
     against round values of another vehicle: 400 (1 − 0.081) = 367.6,
-    400 (1 − 0.022) = 391.2, 20000 (1 + 0.083) = 21660. So the paper's errors were measured against
-    cf = cr = 400 N s/m and kr = 20000 N/m, and they say which way each estimate
-    was off. hcobs applies the printed relative errors, with those signs, to
+    400 (1 − 0.022) = 391.2, 20000 (1 + 0.083) = 21660. So the paper's errors were
+    measured against cf = cr = 400 N s/m and kr = 20000 N/m, and they say which way
+    each estimate was off. hcobs applies the printed relative errors, with those signs, to
     Table 3: cf = 2500 (1 − 0.081) = 2297.5, cr = 2500 (1 − 0.022) = 2445,
     kr = 26000 (1 + 0.083) = 28158. ``python -m analysis.table6_readings`` shows
     how much Case 2 depends on these three signs.
