@@ -44,7 +44,7 @@ channels). Measured with the true model and no noise (class C road, 1000 m): at
 1.2–1.5 mm mid-road, while ``front_std_m`` and ``rear_std_m`` stay below 0.8 mm.
 The error lies near the cut-off (above 0.5 Hz the last 25 m are within 3.5 mm, above
 1 Hz within 1.7 mm), so the IRI is not affected: at 50 km/h the 200 m windows at
-the ends have the IRI ratio of mid-road windows within 0.3 points. Drive a few
+the ends have the IRI ratio of mid-road windows within 0.2 points. Drive a few
 seconds beyond both ends of a stretch whose profile (not only IRI) is assessed.
 
 Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.
