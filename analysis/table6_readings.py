@@ -31,6 +31,7 @@ import numpy as np
 from hcobs.metrics import compare_profiles
 from hcobs.pipeline import estimate_profile
 from hcobs.road import generate_iso8608
+from hcobs.signals import SignalWarning
 from hcobs.simulate import simulate_drive
 from hcobs.vehicle import preset
 
@@ -55,7 +56,7 @@ def readings():
 
 def _one_seed(args):
     seed, speed_kmh, length_m = args
-    warnings.simplefilter("ignore")  # resampling notices are not what is measured here
+    warnings.simplefilter("ignore", SignalWarning)  # resampling notices: not measured here
     speed = speed_kmh / 3.6
     road = generate_iso8608(length_m=length_m, dx_m=0.05, road_class="C", seed=seed).profile
     drive = simulate_drive(preset("table3"), road, speed_mps=speed, noise_percent=10, seed=2)

@@ -14,7 +14,8 @@ def test_table6_readings_cover_the_sign_choices_and_the_preset():
     t3, t6 = preset("table3"), preset("table6")
     signs = set()
     for _, values in rows[:-1]:
-        # each reading moves cf, cr, kr off Table 3 by the printed 8.1, 2.2 and 8.3 %
+        # each reading moves cf, cr, kr off Table 3 by the relative errors printed in the
+        # paper's Table 6 (8.1, 2.2 and 8.3 %)
         rel = {k: values[k] / getattr(t3, k) - 1 for k in ("cf", "cr", "kr")}
         np.testing.assert_allclose(np.abs(list(rel.values())), [0.081, 0.022, 0.083],
                                    rtol=1e-12)
