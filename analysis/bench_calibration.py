@@ -68,11 +68,16 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     sys = plant(vehicle, "acc,gyro", location_m=LOCATION_M)
     n = record.n_samples
     t = np.arange((n - 1) * substeps + 1) * (record.dt_s / substeps)
-    start = measured.event_start_s          # any time works: the objective has no phase
-    front = hump_elevation(speed * (t - start), shape=hump.shape, length_m=hump.length_m,
-                           height_m=hump.height_m)
-    rear = hump_elevation(speed * (t - start) - vehicle.L, shape=hump.shape,
-                          length_m=hump.length_m, height_m=hump.height_m)
+    start = measured.event_start_s  # any time works: the objective has no phase
+    front = hump_elevation(
+        speed * (t - start), shape=hump.shape, length_m=hump.length_m, height_m=hump.height_m
+    )
+    rear = hump_elevation(
+        speed * (t - start) - vehicle.L,
+        shape=hump.shape,
+        length_m=hump.length_m,
+        height_m=hump.height_m,
+    )
     response = control.forced_response(sys, T=t, U=np.vstack([front, rear]))
     y = np.asarray(response.outputs)[:, ::substeps]
     dt = 1.0 / measured.sample_rate_hz
@@ -94,14 +99,17 @@ def main(argv=None) -> int:
     parser.add_argument("--generations", type=int, default=150)
     parser.add_argument("--population", type=int, default=200)
     parser.add_argument("--runs", type=int, default=3)
-    parser.add_argument("--baseline-substeps", type=int, default=1,
-                        help="forced_response on a grid this many times finer than the record "
-                             "(1: the record's 100 Hz grid)")
+    parser.add_argument(
+        "--baseline-substeps",
+        type=int,
+        default=1,
+        help="forced_response on a grid this many times finer than the record "
+        "(1: the record's 100 Hz grid)",
+    )
     args = parser.parse_args(argv)
 
     car = preset("table3")
-    record = simulate_hump_drive(car, speed_mps=SPEED_MPS, location_m=LOCATION_M,
-                                 seed=1).recording
+    record = simulate_hump_drive(car, speed_mps=SPEED_MPS, location_m=LOCATION_M, seed=1).recording
     measured = measure_record(record)
     hump = Hump()
     space = search_space(car, total_mass_kg=TOTAL_MASS_KG, location_m=LOCATION_M)
@@ -124,9 +132,15 @@ def main(argv=None) -> int:
 
     # 2. the full calibration
     t0 = time.perf_counter()
-    result = calibrate(record, nominal=car, total_mass_kg=TOTAL_MASS_KG, location_m=LOCATION_M,
-                       ga=GAOptions(generations=args.generations, population=args.population),
-                       runs=args.runs, seed=args.seed)
+    result = calibrate(
+        record,
+        nominal=car,
+        total_mass_kg=TOTAL_MASS_KG,
+        location_m=LOCATION_M,
+        ga=GAOptions(generations=args.generations, population=args.population),
+        runs=args.runs,
+        seed=args.seed,
+    )
     full_fast = time.perf_counter() - t0
     ga_seconds = sum(r.seconds for r in result.runs)
     evaluations = sum(r.evaluations for r in result.runs) + result.refine_evaluations
@@ -135,42 +149,51 @@ def main(argv=None) -> int:
 
     # 3. baseline: the same individuals one by one in the time domain
     sub = args.baseline_substeps
-    time_domain_objective(individuals[0], space, record, measured, hump, sub)   # warm-up
+    time_domain_objective(individuals[0], space, record, measured, hump, sub)  # warm-up
     t0 = time.perf_counter()
-    J_slow = np.array([time_domain_objective(p, space, record, measured, hump, sub)
-                       for p in individuals])
+    J_slow = np.array(
+        [time_domain_objective(p, space, record, measured, hump, sub) for p in individuals]
+    )
     base_seconds = time.perf_counter() - t0
     per_individual = base_seconds / individuals.shape[0]
     per_gen_slow = per_individual * args.population
     full_slow = per_individual * evaluations
     J_fast_all = objective(individuals, measured, **kw)
-    rank = np.corrcoef(np.argsort(np.argsort(J_fast_all)),
-                       np.argsort(np.argsort(J_slow)))[0, 1]
+    rank = np.corrcoef(np.argsort(np.argsort(J_fast_all)), np.argsort(np.argsort(J_slow)))[0, 1]
     rel = np.abs(J_slow - J_fast_all) / J_fast_all
 
     print(f"hump drive: {record.describe()}")
-    print(f"GA: {args.generations} generations x {args.population} x {args.runs} runs, "
-          f"{evaluations} objective evaluations ({result.refine_evaluations} in the refinement)")
+    print(
+        f"GA: {args.generations} generations x {args.population} x {args.runs} runs, "
+        f"{evaluations} objective evaluations ({result.refine_evaluations} in the refinement)"
+    )
     print()
     print(f"{'':44}{'seconds':>12}")
     print(f"{'hcobs: objective of one generation (batched)':44}{per_gen_fast:>12.4f}")
     print(f"{'hcobs: one GA generation (all included)':44}{per_gen_ga:>12.4f}")
     print(f"{'hcobs: full calibration incl. refinement':44}{full_fast:>12.2f}")
-    print(f"{'baseline: one individual (forced_response)':44}{per_individual:>12.5f}"
-          f"   (input grid {record.dt_s / sub * 1e3:g} ms)")
+    print(
+        f"{'baseline: one individual (forced_response)':44}{per_individual:>12.5f}"
+        f"   (input grid {record.dt_s / sub * 1e3:g} ms)"
+    )
     print(f"{'baseline: one generation':44}{per_gen_slow:>12.3f}")
-    print(f"{'baseline: full calibration (extrapolated)':44}{full_slow:>12.0f}"
-          f"   ({full_slow / 3600:.2f} h, from {individuals.shape[0]} individuals timed)")
+    print(
+        f"{'baseline: full calibration (extrapolated)':44}{full_slow:>12.0f}"
+        f"   ({full_slow / 3600:.2f} h, from {individuals.shape[0]} individuals timed)"
+    )
     print()
     print(f"speed-up per generation, objective only: {per_gen_slow / per_gen_fast:8.1f}x")
     print(f"speed-up per generation, GA included:    {per_gen_slow / per_gen_ga:8.1f}x")
     print(f"speed-up, full calibration:              {full_slow / full_fast:8.1f}x")
     print()
-    print(f"objective agreement on the {individuals.shape[0]} baseline individuals: "
-          f"median relative difference {np.median(rel):.2e}, 90th percentile "
-          f"{np.quantile(rel, 0.9):.2e}, rank correlation {rank:.4f}")
-    print(f"calibration result: J = {result.objective:.3g}, "
-          f"speed {result.speed_mps * 3.6:.4f} km/h")
+    print(
+        f"objective agreement on the {individuals.shape[0]} baseline individuals: "
+        f"median relative difference {np.median(rel):.2e}, 90th percentile "
+        f"{np.quantile(rel, 0.9):.2e}, rank correlation {rank:.4f}"
+    )
+    print(
+        f"calibration result: J = {result.objective:.3g}, speed {result.speed_mps * 3.6:.4f} km/h"
+    )
     del J_fast
     return 0
 

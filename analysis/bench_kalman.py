@@ -62,8 +62,9 @@ def simulate(A, C, n_steps, seed):
     L = 2.87
     dx = SPEED_MPS * DT_S
     length = (n_steps + 10) * dx + L
-    road = generate_iso8608(length_m=round(length / 0.05) * 0.05 + 0.05, dx_m=0.05,
-                            road_class="C", seed=seed)
+    road = generate_iso8608(
+        length_m=round(length / 0.05) * 0.05 + 0.05, dx_m=0.05, road_class="C", seed=seed
+    )
     d, h = road.profile.distance_m, road.profile.elevation_m
     t = np.arange(n_steps + 1) * DT_S
     yr = np.interp(SPEED_MPS * t, d, h)
@@ -103,10 +104,15 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=156_000)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--repeat", type=int, default=3,
-                        help="runs of each fast hcobs path; the median time is reported")
-    parser.add_argument("--no-loop", action="store_true",
-                        help="skip the pure-loop reference (saves ~20 s)")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        help="runs of each fast hcobs path; the median time is reported",
+    )
+    parser.add_argument(
+        "--no-loop", action="store_true", help="skip the pure-loop reference (saves ~20 s)"
+    )
     args = parser.parse_args(argv)
     N = args.samples
 
@@ -119,8 +125,10 @@ def main(argv=None):
     x_prev = np.zeros(12)
     x0, P0 = A @ x_prev, A @ P_prev @ A.T + Q  # the prior filterpy predicts to
 
-    print(f"model: 12 states, 4 outputs (acc, gyro, disp, angle), dt = {DT_S} s; "
-          f"{N} samples = {N * DT_S * SPEED_MPS / 1000:.1f} km at 30 km/h")
+    print(
+        f"model: 12 states, 4 outputs (acc, gyro, disp, angle), dt = {DT_S} s; "
+        f"{N} samples = {N * DT_S * SPEED_MPS / 1000:.1f} km at 30 km/h"
+    )
 
     def tv():
         f = kalman.kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0)
@@ -136,23 +144,27 @@ def main(argv=None):
 
     (tv_f, tv_s), t_tv = timed(tv, args.repeat)
     (_, st_s), t_st = timed(st, args.repeat)
-    (fp_xf, fp_xs, fp_Ps), t_fp = timed(lambda: filterpy_filter_smoother(A, C, Q, R, Y,
-                                                                         x_prev, P_prev))
-    rows = [("hcobs time-varying (default, fast path)", t_tv),
-            ("hcobs steady-state", t_st)]
+    (fp_xf, fp_xs, fp_Ps), t_fp = timed(
+        lambda: filterpy_filter_smoother(A, C, Q, R, Y, x_prev, P_prev)
+    )
+    rows = [("hcobs time-varying (default, fast path)", t_tv), ("hcobs steady-state", t_st)]
     if not args.no_loop:
         (lp_f, lp_s), t_lp = timed(loop)
         rows.append(("hcobs time-varying, fast path off (loop)", t_lp))
     rows.append(("filterpy batch_filter + rts_smoother", t_fp))
 
-    print(f"\n{'path (filter + smoother)':44s} {'time s':>8s} {'us/sample':>10s} "
-          f"{'speed-up vs filterpy':>21s}")
+    print(
+        f"\n{'path (filter + smoother)':44s} {'time s':>8s} {'us/sample':>10s} "
+        f"{'speed-up vs filterpy':>21s}"
+    )
     for name, t in rows:
         print(f"{name:44s} {t:8.3f} {1e6 * t / N:10.2f} {t_fp / t:20.1f}x")
-    print(f"\ntime-varying filter: stationary from step {tv_f.converged_step} "
-          f"({tv_f.converged_step * DT_S:.2f} s), convergence_tolerance = "
-          f"{tv_f.convergence_tolerance:g}; Riccati residual "
-          f"{tv_f.steady_state.riccati_residual:.1e}")
+    print(
+        f"\ntime-varying filter: stationary from step {tv_f.converged_step} "
+        f"({tv_f.converged_step * DT_S:.2f} s), convergence_tolerance = "
+        f"{tv_f.convergence_tolerance:g}; Riccati residual "
+        f"{tv_f.steady_state.riccati_residual:.1e}"
+    )
 
     std = tv_s.covariance.std()
     fstd = tv_f.covariance.std()
@@ -160,27 +172,40 @@ def main(argv=None):
     def worst(a, b, scale):
         return float(np.max(np.abs(a - b) / scale))
 
-    print("\nlargest differences (in units of each state's std; front/rear profile "
-          "states only in brackets):")
+    print(
+        "\nlargest differences (in units of each state's std; front/rear profile "
+        "states only in brackets):"
+    )
     prof = [8, 10]
-    print(f"  filtered mean, hcobs default vs filterpy:   {worst(tv_f.mean, fp_xf, fstd):.2e} "
-          f"[{worst(tv_f.mean[:, prof], fp_xf[:, prof], fstd[:, prof]):.2e}]")
-    print(f"  smoothed mean, hcobs default vs filterpy:   {worst(tv_s.mean, fp_xs, std):.2e} "
-          f"[{worst(tv_s.mean[:, prof], fp_xs[:, prof], std[:, prof]):.2e}]")
+    print(
+        f"  filtered mean, hcobs default vs filterpy:   {worst(tv_f.mean, fp_xf, fstd):.2e} "
+        f"[{worst(tv_f.mean[:, prof], fp_xf[:, prof], fstd[:, prof]):.2e}]"
+    )
+    print(
+        f"  smoothed mean, hcobs default vs filterpy:   {worst(tv_s.mean, fp_xs, std):.2e} "
+        f"[{worst(tv_s.mean[:, prof], fp_xs[:, prof], std[:, prof]):.2e}]"
+    )
     fp_std = np.sqrt(np.diagonal(fp_Ps, axis1=1, axis2=2))
-    print(f"  smoothed std, hcobs default vs filterpy (relative): "
-          f"{worst(std, fp_std, fp_std):.2e}")
+    print(f"  smoothed std, hcobs default vs filterpy (relative): {worst(std, fp_std, fp_std):.2e}")
     if not args.no_loop:
-        print(f"  filtered mean, default vs loop (tolerance cost): "
-              f"{worst(tv_f.mean, lp_f.mean, fstd):.2e}")
-        print(f"  smoothed mean, default vs loop (tolerance cost): "
-              f"{worst(tv_s.mean, lp_s.mean, std):.2e}")
-    print(f"  smoothed mean, steady-state vs time-varying, after the first 10 s: "
-          f"{worst(st_s.mean[1000:], tv_s.mean[1000:], std[1000:]):.2e}")
+        print(
+            f"  filtered mean, default vs loop (tolerance cost): "
+            f"{worst(tv_f.mean, lp_f.mean, fstd):.2e}"
+        )
+        print(
+            f"  smoothed mean, default vs loop (tolerance cost): "
+            f"{worst(tv_s.mean, lp_s.mean, std):.2e}"
+        )
+    print(
+        f"  smoothed mean, steady-state vs time-varying, after the first 10 s: "
+        f"{worst(st_s.mean[1000:], tv_s.mean[1000:], std[1000:]):.2e}"
+    )
     rms = np.sqrt(np.mean((tv_s.mean[:, prof] - X[:, prof]) ** 2, axis=0))
-    print(f"\nsmoothed profile RMS error front/rear (unfiltered, all wavelengths): "
-          f"{rms[0] * 1000:.2f} / {rms[1] * 1000:.2f} mm "
-          f"(truth RMS {X[:, 8].std() * 1000:.1f} mm)")
+    print(
+        f"\nsmoothed profile RMS error front/rear (unfiltered, all wavelengths): "
+        f"{rms[0] * 1000:.2f} / {rms[1] * 1000:.2f} mm "
+        f"(truth RMS {X[:, 8].std() * 1000:.1f} mm)"
+    )
 
 
 if __name__ == "__main__":

@@ -87,22 +87,26 @@ def main(argv=None) -> int:
     road = generate_iso8608(length_m=length_km * 1000.0, dx_m=dx, seed=1)
     small = 1000.0
     t_fft_small = _best(lambda: generate_iso8608(length_m=small, dx_m=dx, seed=1), args.repeat)
-    t_sum_small = _best(
-        lambda: generate_iso8608(length_m=small, dx_m=dx, seed=1, method="sum"), 1
-    )
+    t_sum_small = _best(lambda: generate_iso8608(length_m=small, dx_m=dx, seed=1, method="sum"), 1)
     a = generate_iso8608(length_m=small, dx_m=dx, seed=1).profile.elevation_m
     b = generate_iso8608(length_m=small, dx_m=dx, seed=1, method="sum").profile.elevation_m
     scale = (length_km * 1000.0 / small) ** 2
     t_sum_big = t_sum_small * scale
     print(f"\nISO 8608 class C, dx = {dx} m:")
-    print(f"  {small / 1000:g} km ({road.n_harmonics // round(length_km * 1000 / small)} "
-          f"harmonics x {a.size} samples):")
-    print(f"    FFT {t_fft_small * 1e3:9.2f} ms   harmonic sum {t_sum_small * 1e3:9.1f} ms   "
-          f"ratio {t_sum_small / t_fft_small:8.0f}x (measured)   "
-          f"max |diff| {np.max(abs(a - b)):.1e} m")
+    print(
+        f"  {small / 1000:g} km ({road.n_harmonics // round(length_km * 1000 / small)} "
+        f"harmonics x {a.size} samples):"
+    )
+    print(
+        f"    FFT {t_fft_small * 1e3:9.2f} ms   harmonic sum {t_sum_small * 1e3:9.1f} ms   "
+        f"ratio {t_sum_small / t_fft_small:8.0f}x (measured)   "
+        f"max |diff| {np.max(abs(a - b)):.1e} m"
+    )
     print(f"  {length_km:g} km ({road.n_harmonics} harmonics x {road.profile.n_samples} samples):")
-    print(f"    FFT {t_fft_big * 1e3:9.2f} ms   harmonic sum ~{t_sum_big:9.0f} s "
-          f"(1 km time x {scale:.0e})   ratio ~{t_sum_big / t_fft_big:.1e}x (extrapolated)")
+    print(
+        f"    FFT {t_fft_big * 1e3:9.2f} ms   harmonic sum ~{t_sum_big:9.0f} s "
+        f"(1 km time x {scale:.0e})   ratio ~{t_sum_big / t_fft_big:.1e}x (extrapolated)"
+    )
 
     # -------------------------------------------------------------------- IRI
     profile = road.profile
@@ -121,8 +125,10 @@ def main(argv=None) -> int:
     print(f"\nIRI (ASTM E1926, dx = {dx} m, 250 mm moving average), {profile.n_samples} samples:")
     print(f"  lfilter (modal) {t_fast * 1e3:8.1f} ms   IRI {result.iri_m_per_km:.4f} m/km")
     print(f"  plain loop      {t_loop_full:8.2f} s  ({how})   ratio {t_loop_full / t_fast:6.0f}x")
-    print(f"  agreement on {n_loop} samples: {fast_prefix:.10f} vs {loop_value:.10f} m/km "
-          f"(rel. diff {abs(fast_prefix - loop_value) / loop_value:.1e})")
+    print(
+        f"  agreement on {n_loop} samples: {fast_prefix:.10f} vs {loop_value:.10f} m/km "
+        f"(rel. diff {abs(fast_prefix - loop_value) / loop_value:.1e})"
+    )
     return 0
 
 

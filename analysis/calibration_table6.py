@@ -46,8 +46,18 @@ from hcobs.vehicle import preset
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8
 ROWS = ("mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz", "Lf", "V")
-OFF_NOMINAL = {"kf": 1.3, "kr": 0.7, "cf": 1.3, "cr": 0.7, "ktf": 1.3, "ktr": 0.7, "Iz": 1.3,
-               "mH": 0.7, "mf": 1.3, "Lf": 1.2}
+OFF_NOMINAL = {
+    "kf": 1.3,
+    "kr": 0.7,
+    "cf": 1.3,
+    "cr": 0.7,
+    "ktf": 1.3,
+    "ktr": 0.7,
+    "Iz": 1.3,
+    "mH": 0.7,
+    "mf": 1.3,
+    "Lf": 1.2,
+}
 
 
 def off_nominal(truth):
@@ -58,9 +68,16 @@ def off_nominal(truth):
 
 def drives(truth, noise_percent, count, seed):
     """``count`` hump drives with independent approaches and noise."""
-    return [simulate_hump_drive(truth, speed_mps=SPEED_MPS, location_m=LOCATION_M,
-                                noise_percent=noise_percent, seed=seed + 101 * i)
-            for i in range(count)]
+    return [
+        simulate_hump_drive(
+            truth,
+            speed_mps=SPEED_MPS,
+            location_m=LOCATION_M,
+            noise_percent=noise_percent,
+            seed=seed + 101 * i,
+        )
+        for i in range(count)
+    ]
 
 
 def ga_alone(result):
@@ -72,22 +89,37 @@ def ga_alone(result):
 def run_case(name, truth, nominal, noise, args, optimizer="ga"):
     hds = drives(truth, noise, args.drives, args.seed + 1)
     t0 = time.perf_counter()
-    result = calibrate([h.recording for h in hds], nominal=nominal, total_mass_kg=1098.0,
-                       location_m=LOCATION_M, optimizer=optimizer,
-                       ga=GAOptions(generations=args.generations, population=args.population),
-                       runs=args.runs, refine=True, seed=args.seed,
-                       objective_options=ObjectiveOptions(norm=args.norm),
-                       sources=[f"{name} drive {i + 1}" for i in range(len(hds))])
+    result = calibrate(
+        [h.recording for h in hds],
+        nominal=nominal,
+        total_mass_kg=1098.0,
+        location_m=LOCATION_M,
+        optimizer=optimizer,
+        ga=GAOptions(generations=args.generations, population=args.population),
+        runs=args.runs,
+        refine=True,
+        seed=args.seed,
+        objective_options=ObjectiveOptions(norm=args.norm),
+        sources=[f"{name} drive {i + 1}" for i in range(len(hds))],
+    )
     seconds = time.perf_counter() - t0
     v_ga, s_ga, best_run = ga_alone(result)
     errors_ga = relative_errors_percent(v_ga, truth, speed_mps=s_ga, true_speed_mps=SPEED_MPS)
     errors_ref = result.relative_errors_percent(truth, SPEED_MPS)
     return {
-        "case": name, "optimizer": optimizer, "noise_percent": noise,
-        "objective_global": best_run.objective, "objective_refined": result.objective,
-        "errors_global": errors_ga, "errors_refined": errors_ref, "seconds": seconds,
-        "drives": len(hds), "runs": [r.to_dict() for r in result.runs],
-        "_result": result, "_drives": hds, "_ga": (v_ga, s_ga, best_run),
+        "case": name,
+        "optimizer": optimizer,
+        "noise_percent": noise,
+        "objective_global": best_run.objective,
+        "objective_refined": result.objective,
+        "errors_global": errors_ga,
+        "errors_refined": errors_ref,
+        "seconds": seconds,
+        "drives": len(hds),
+        "runs": [r.to_dict() for r in result.runs],
+        "_result": result,
+        "_drives": hds,
+        "_ga": (v_ga, s_ga, best_run),
     }
 
 
@@ -108,13 +140,16 @@ def print_table(cases):
     print(line)
     line = f"{'<10 %':6}{sum(v < 10 for v in PAPER_TABLE6_ERRORS_PERCENT.values()):>7}"
     for c in cases:
-        line += (f"{sum(v < 10 for v in c['errors_global'].values()):>11}"
-                 f"{sum(v < 10 for v in c['errors_refined'].values()):>11}")
+        line += (
+            f"{sum(v < 10 for v in c['errors_global'].values()):>11}"
+            f"{sum(v < 10 for v in c['errors_refined'].values()):>11}"
+        )
     print(line)
     line = f"{'max':6}{max(PAPER_TABLE6_ERRORS_PERCENT.values()):>7.2f}"
     for c in cases:
-        line += (f"{max(c['errors_global'].values()):>11.2f}"
-                 f"{max(c['errors_refined'].values()):>11.3f}")
+        line += (
+            f"{max(c['errors_global'].values()):>11.2f}{max(c['errors_refined'].values()):>11.3f}"
+        )
     print(line)
     line = f"{'s':6}{'':>7}" + "".join(f"{c['seconds']:>22.1f}" for c in cases)
     print(line)
@@ -122,8 +157,9 @@ def print_table(cases):
 
 def _aligned_model(vehicle, speed, record, template):
     """Time history of a model over the hump, shifted to best match the measured acc."""
-    hd = simulate_hump_drive(vehicle, speed_mps=speed, location_m=LOCATION_M, approach_m=8.0,
-                             after_m=15.0, seed=0)
+    hd = simulate_hump_drive(
+        vehicle, speed_mps=speed, location_m=LOCATION_M, approach_m=8.0, after_m=15.0, seed=0
+    )
     model = hd.recording
     corr = np.correlate(record.acc_mps2, model.acc_mps2, mode="full")
     lag = int(np.argmax(corr)) - (model.n_samples - 1)
@@ -159,17 +195,41 @@ def figure4(case, path):
         data = measured.acc if j == 0 else measured.gyro
         ax.semilogy(measured.frequency_hz, data, "k", lw=1.2, label="measured")
         for label, (veh, spd) in models.items():
-            p = np.array([[veh.kf, veh.kr, veh.cf, veh.cr, veh.ktf, veh.ktr, veh.Lf, veh.mH,
-                           veh.mf, veh.Iz, spd]])
-            sa, sg = model_spectra(p, measured, total_mass_kg=1098.0, wheelbase_m=veh.L,
-                                   location_m=LOCATION_M, hump=result_hump())
-            ax.semilogy(measured.frequency_hz, (sa if j == 0 else sg)[0], ls="--", lw=0.9,
-                        label=label)
+            p = np.array(
+                [
+                    [
+                        veh.kf,
+                        veh.kr,
+                        veh.cf,
+                        veh.cr,
+                        veh.ktf,
+                        veh.ktr,
+                        veh.Lf,
+                        veh.mH,
+                        veh.mf,
+                        veh.Iz,
+                        spd,
+                    ]
+                ]
+            )
+            sa, sg = model_spectra(
+                p,
+                measured,
+                total_mass_kg=1098.0,
+                wheelbase_m=veh.L,
+                location_m=LOCATION_M,
+                hump=result_hump(),
+            )
+            ax.semilogy(
+                measured.frequency_hz, (sa if j == 0 else sg)[0], ls="--", lw=0.9, label=label
+            )
         ax.set_xlabel("frequency, Hz")
         ax.set_ylabel("energy spectrum")
         ax.legend()
-    fig.suptitle(f"Fig. 4 reproduced: {case['case']} (J global {case['objective_global']:.4f}, "
-                 f"refined {case['objective_refined']:.2e})")
+    fig.suptitle(
+        f"Fig. 4 reproduced: {case['case']} (J global {case['objective_global']:.4f}, "
+        f"refined {case['objective_refined']:.2e})"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -190,9 +250,11 @@ def convergence_figure(cases, path):
     fig, ax = plt.subplots(figsize=(7, 4))
     for c in cases:
         for r in c["_result"].runs:
-            ax.semilogy(r.history, lw=0.8,
-                        label=f"{c['case']} ({c['optimizer']}) run {r.run + 1}" if r.run == 0
-                        else None)
+            ax.semilogy(
+                r.history,
+                lw=0.8,
+                label=f"{c['case']} ({c['optimizer']}) run {r.run + 1}" if r.run == 0 else None,
+            )
     ax.set_xlabel("generation")
     ax.set_ylabel("best J")
     ax.legend(fontsize=7)
@@ -203,18 +265,24 @@ def convergence_figure(cases, path):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("-o", "--output", default="analysis/out/calibration",
-                        help="folder for the figures and JSON")
+    parser.add_argument(
+        "-o", "--output", default="analysis/out/calibration", help="folder for the figures and JSON"
+    )
     parser.add_argument("--drives", type=int, default=1, help="drives per case (1)")
     parser.add_argument("--generations", type=int, default=150)
     parser.add_argument("--population", type=int, default=200)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--cases", default="all",
-                        help="comma list of: noise-free, noise5, noise10, off, off-noise5")
+    parser.add_argument(
+        "--cases", default="all", help="comma list of: noise-free, noise5, noise10, off, off-noise5"
+    )
     parser.add_argument("--de", action="store_true", help="also DE on the noise-free case")
-    parser.add_argument("--norm", choices=("l1", "l2"), default="l1",
-                        help="misfit norm of Eq. 9 (l1, the default reading; l2, SPEC's)")
+    parser.add_argument(
+        "--norm",
+        choices=("l1", "l2"),
+        default="l1",
+        help="misfit norm of Eq. 9 (l1, the default reading; l2, SPEC's)",
+    )
     args = parser.parse_args(argv)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
@@ -232,18 +300,26 @@ def main(argv=None) -> int:
     for key in wanted:
         name, nominal, noise = table[key]
         case = run_case(name, truth, nominal, noise, args)
-        print(f"# {name}: J global {case['objective_global']:.4g}, refined "
-              f"{case['objective_refined']:.4g}, {case['seconds']:.1f} s", flush=True)
+        print(
+            f"# {name}: J global {case['objective_global']:.4g}, refined "
+            f"{case['objective_refined']:.4g}, {case['seconds']:.1f} s",
+            flush=True,
+        )
         cases.append(case)
         if key == "noise-free" and args.de:
             de = run_case(name, truth, nominal, noise, args, optimizer="de")
-            print(f"# {name} DE: J global {de['objective_global']:.4g}, refined "
-                  f"{de['objective_refined']:.4g}, {de['seconds']:.1f} s", flush=True)
+            print(
+                f"# {name} DE: J global {de['objective_global']:.4g}, refined "
+                f"{de['objective_refined']:.4g}, {de['seconds']:.1f} s",
+                flush=True,
+            )
             cases.append(de)
     print()
-    print(f"Relative errors, % (Table 6 of the paper vs hcobs; GA {args.generations} x "
-          f"{args.population} x {args.runs} runs, {args.drives} drive(s) per case, "
-          f"seed {args.seed})")
+    print(
+        f"Relative errors, % (Table 6 of the paper vs hcobs; GA {args.generations} x "
+        f"{args.population} x {args.runs} runs, {args.drives} drive(s) per case, "
+        f"seed {args.seed})"
+    )
     print_table(cases)
     for c in cases:
         if c["case"] in ("noise-free", "noise 10 %") and c["optimizer"] == "ga":
@@ -251,9 +327,17 @@ def main(argv=None) -> int:
             figure4(c, out / f"fig4_{slug}.png")
     convergence_figure(cases, out / "convergence.png")
     clean = [{k: v for k, v in c.items() if not k.startswith("_")} for c in cases]
-    (out / "table6.json").write_text(json.dumps(
-        {"paper_errors_percent": PAPER_TABLE6_ERRORS_PERCENT, "cases": clean,
-         "config": vars(args), "off_nominal_factors": OFF_NOMINAL}, indent=2))
+    (out / "table6.json").write_text(
+        json.dumps(
+            {
+                "paper_errors_percent": PAPER_TABLE6_ERRORS_PERCENT,
+                "cases": clean,
+                "config": vars(args),
+                "off_nominal_factors": OFF_NOMINAL,
+            },
+            indent=2,
+        )
+    )
     print(f"\nfigures and table6.json in {out}")
     return 0
 

@@ -44,12 +44,14 @@ from hcobs.vehicle import preset
 
 def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):
     speed = speed_kmh / 3.6
-    drive = simulate_drive(preset("table3"), road, speed_mps=speed, noise_percent=noise_percent,
-                           seed=2)
+    drive = simulate_drive(
+        preset("table3"), road, speed_mps=speed, noise_percent=noise_percent, seed=2
+    )
     if variant == "exact":
-        recording, kwargs = drive.recording_with_exact(), {"highpass_hz": None,
-                                                           "integration": "exact",
-                                                           "noise_percent": 0.1}
+        recording, kwargs = (
+            drive.recording_with_exact(),
+            {"highpass_hz": None, "integration": "exact", "noise_percent": 0.1},
+        )
     else:
         recording = drive.recording
         kwargs = {"noise_percent": 10.0 if noise_percent else 1.0}
@@ -61,25 +63,35 @@ def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):
         seconds = time.perf_counter() - t0
         label = "KF+RTS" if smoother else "KF"
         estimates[label] = est
-        for side, profile in (("front", est.front_profile()), ("rear", est.rear_profile()),
-                              ("track", est.track_profile())):
+        for side, profile in (
+            ("front", est.front_profile()),
+            ("rear", est.rear_profile()),
+            ("track", est.track_profile()),
+        ):
             table7 = (0.15 / speed, 50.0 / speed)
             c7 = compare_profiles(profile, road, speed_mps=speed, band=table7)
             # With no high-pass (the exact variant) nothing was removed but what lies outside
             # the Table 7 band: compare in that band; otherwise through the preparation's gain.
             c = c7 if variant == "exact" else compare_profiles(profile, road, speed_mps=speed)
             band = c.psd_band_cycle_per_m
-            rows.append({
-                "case": name, "speed_kmh": speed_kmh, "estimator": label, "tyre": side,
-                "psd_band_cycles_per_m": None if band is None else [round(float(b), 4)
-                                                                    for b in band],
-                "rms_error_percent": [round(100 * float(e), 2) for e in c.relative_rms_errors],
-                "rms_band": c.band_convention,
-                "rms_error_table7_band_percent": [round(100 * float(e), 1)
-                                                  for e in c7.relative_rms_errors],
-                "iri_error_percent": round(float(c.iri_error_percent), 2),
-                "seconds": round(seconds, 2),
-            })
+            rows.append(
+                {
+                    "case": name,
+                    "speed_kmh": speed_kmh,
+                    "estimator": label,
+                    "tyre": side,
+                    "psd_band_cycles_per_m": None
+                    if band is None
+                    else [round(float(b), 4) for b in band],
+                    "rms_error_percent": [round(100 * float(e), 2) for e in c.relative_rms_errors],
+                    "rms_band": c.band_convention,
+                    "rms_error_table7_band_percent": [
+                        round(100 * float(e), 1) for e in c7.relative_rms_errors
+                    ],
+                    "iri_error_percent": round(float(c.iri_error_percent), 2),
+                    "seconds": round(seconds, 2),
+                }
+            )
     _figures(name, road, estimates, speed, out)
     return rows
 
@@ -112,8 +124,12 @@ def _figures(name, road, estimates, speed, out):
     fig, ax = plt.subplots(figsize=(11, 3.5))
     est = estimates["KF+RTS"]
     sel = (est.distance_m > 300) & (est.distance_m < 340)
-    ax.plot(est.distance_m[sel], np.interp(est.distance_m[sel], road.distance_m,
-                                           road.elevation_m) * 1e3, "k", label="truth")
+    ax.plot(
+        est.distance_m[sel],
+        np.interp(est.distance_m[sel], road.distance_m, road.elevation_m) * 1e3,
+        "k",
+        label="truth",
+    )
     ax.plot(est.distance_m[sel], est.rear_m[sel] * 1e3, label="rear, KF+RTS")
     ax.plot(est.distance_m[sel], est.front_m[sel] * 1e3, label="front, KF+RTS", alpha=0.8)
     ax.set_xlabel("distance (m)")
@@ -135,22 +151,41 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     road = generate_iso8608(length_m=args.length_m, dx_m=0.05, road_class="C", seed=1).profile
     rows = []
-    rows += run_case("case1_exact", road, speed_kmh=20, noise_percent=0, model="table3",
-                     variant="exact", out=out)
-    rows += run_case("case1_hcobs", road, speed_kmh=20, noise_percent=0, model="table3",
-                     variant="prepared", out=out)
+    rows += run_case(
+        "case1_exact", road, speed_kmh=20, noise_percent=0, model="table3", variant="exact", out=out
+    )
+    rows += run_case(
+        "case1_hcobs",
+        road,
+        speed_kmh=20,
+        noise_percent=0,
+        model="table3",
+        variant="prepared",
+        out=out,
+    )
     for v in (float(s) for s in args.speeds_kmh.split(",")):
-        rows += run_case(f"case2_{v:g}kmh", road, speed_kmh=v, noise_percent=10,
-                         model="table6", variant="prepared", out=out)
+        rows += run_case(
+            f"case2_{v:g}kmh",
+            road,
+            speed_kmh=v,
+            noise_percent=10,
+            model="table6",
+            variant="prepared",
+            out=out,
+        )
     (out / "cases.json").write_text(json.dumps(rows, indent=1))
-    print(f"{'case':<16}{'est':<7}{'tyre':<6}{'PSD ±3 dB (cycle/m)':<22}{'IRI err %':>10}  "
-          f"{'RMS err % per 200 m':<28}{'RMS err % (Table 7 band)'}")
+    print(
+        f"{'case':<16}{'est':<7}{'tyre':<6}{'PSD ±3 dB (cycle/m)':<22}{'IRI err %':>10}  "
+        f"{'RMS err % per 200 m':<28}{'RMS err % (Table 7 band)'}"
+    )
     for r in rows:
         band = r["psd_band_cycles_per_m"]
         band_text = "none" if band is None else f"{band[0]:.3g}-{band[1]:.3g}"
-        print(f"{r['case']:<16}{r['estimator']:<7}{r['tyre']:<6}{band_text:<22}"
-              f"{r['iri_error_percent']:>10.2f}  {r['rms_error_percent']!s:<28}"
-              f"{r['rms_error_table7_band_percent']}")
+        print(
+            f"{r['case']:<16}{r['estimator']:<7}{r['tyre']:<6}{band_text:<22}"
+            f"{r['iri_error_percent']:>10.2f}  {r['rms_error_percent']!s:<28}"
+            f"{r['rms_error_table7_band_percent']}"
+        )
     print(f"figures and cases.json in {out}")
 
 

@@ -34,11 +34,22 @@ from hcobs.vehicle import modal_analysis, preset
 #: Paper, section 3.1: natural frequencies of the Table 3 vehicle, Hz.
 PAPER_FREQUENCIES_HZ = (1.11, 1.46, 8.43, 10.02)
 #: Paper, Table 2 (12-state model): sensor set -> observable.
-PAPER_TABLE2 = {("acc", "gyro"): False, ("gyro", "vel"): False, ("disp", "angle"): True,
-                ("disp",): False, ("angle",): False}
+PAPER_TABLE2 = {
+    ("acc", "gyro"): False,
+    ("gyro", "vel"): False,
+    ("disp", "angle"): True,
+    ("disp",): False,
+    ("angle",): False,
+}
 #: Paper, Table 7: speed (km/h) -> (upper, lower) cycle/m, as printed.
-PAPER_TABLE7 = {10: (18, 0.05), 30: (6, 0.017), 50: (3.6, 0.01), 70: (2.5, 0.007),
-                100: (1.8, 0.005), 130: (1.4, 0.004)}
+PAPER_TABLE7 = {
+    10: (18, 0.05),
+    30: (6, 0.017),
+    50: (3.6, 0.01),
+    70: (2.5, 0.007),
+    100: (1.8, 0.005),
+    130: (1.4, 0.004),
+}
 
 
 def _leading_number(value):
@@ -66,10 +77,14 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
 
     # Table 3's natural frequencies
     freqs = modal_analysis(car).natural_frequencies_hz
-    for label, paper, ours in zip(("bounce", "pitch", "rear axle hop", "front axle hop"),
-                                  PAPER_FREQUENCIES_HZ, freqs):
-        note = ("the paper calls 8.43 Hz the front hop; its mode shape is the rear axle"
-                if label == "rear axle hop" else "")
+    for label, paper, ours in zip(
+        ("bounce", "pitch", "rear axle hop", "front axle hop"), PAPER_FREQUENCIES_HZ, freqs
+    ):
+        note = (
+            "the paper calls 8.43 Hz the front hop; its mode shape is the rear axle"
+            if label == "rear axle hop"
+            else ""
+        )
         rows.append(_row(f"Table 3 vehicle, {label} (Hz)", paper, round(float(ours), 2), note))
 
     # Table 2
@@ -79,18 +94,34 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
     for sensors, paper in PAPER_TABLE2.items():
         key = tuple(sorted(sensors, key=["acc", "gyro", "vel", "disp", "angle"].index))
         ours = by_set[key]
-        rows.append(_row(f"Table 2, {' & '.join(sensors)} observable", "Yes" if paper else "No",
-                         "Yes" if ours["observable"] else "No",
-                         f"rank {ours['rank']}/{ours['n_states']}"))
+        rows.append(
+            _row(
+                f"Table 2, {' & '.join(sensors)} observable",
+                "Yes" if paper else "No",
+                "Yes" if ours["observable"] else "No",
+                f"rank {ours['rank']}/{ours['n_states']}",
+            )
+        )
 
     # Table 7
     for band in spatial_band(sorted(PAPER_TABLE7)):
         upper, lower = PAPER_TABLE7[int(band["speed_kmh"])]
-        rows.append(_row(f"Table 7, {band['speed_kmh']:g} km/h upper (cycle/m)", upper,
-                         round(band["upper_cycles_per_m"], 3), "50 Hz / V"))
-        rows.append(_row(f"Table 7, {band['speed_kmh']:g} km/h lower (cycle/m)", lower,
-                         round(band["lower_cycles_per_m"], 4),
-                         "0.15 Hz / V; the paper's value is truncated"))
+        rows.append(
+            _row(
+                f"Table 7, {band['speed_kmh']:g} km/h upper (cycle/m)",
+                upper,
+                round(band["upper_cycles_per_m"], 3),
+                "50 Hz / V",
+            )
+        )
+        rows.append(
+            _row(
+                f"Table 7, {band['speed_kmh']:g} km/h lower (cycle/m)",
+                lower,
+                round(band["lower_cycles_per_m"], 4),
+                "0.15 Hz / V; the paper's value is truncated",
+            )
+        )
 
     # Table 6 and Fig. 4
     from analysis import calibration_table6
@@ -104,9 +135,14 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
     cal = json.loads((out / "table6" / "table6.json").read_text())
     case = cal["cases"][0]
     for name, paper in cal["paper_errors_percent"].items():
-        rows.append(_row(f"Table 6, {name} error (%), GA alone", paper,
-                         round(case["errors_global"][name], 2),
-                         f"refined: {case['errors_refined'][name]:.3f} %"))
+        rows.append(
+            _row(
+                f"Table 6, {name} error (%), GA alone",
+                paper,
+                round(case["errors_global"][name], 2),
+                f"refined: {case['errors_refined'][name]:.3f} %",
+            )
+        )
 
     # Figs. 5-7: Case 1 and Case 2
     from analysis import estimation_cases
@@ -118,42 +154,78 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
         if r["case"] == "case1_hcobs" and r["tyre"] == "rear":
             paper = "2 (KF)" if r["estimator"] == "KF" else "7 (KF+RTS)"
             ours = r["psd_band_cycles_per_m"]
-            rows.append(_row(f"Fig. 5, Case 1 PSD agreement upper (cycle/m), {r['estimator']}",
-                             paper, "none" if ours is None else round(ours[1], 2),
-                             "±3 dB, rear tyre; 0.15 Hz high-pass, spectral integration"))
+            rows.append(
+                _row(
+                    f"Fig. 5, Case 1 PSD agreement upper (cycle/m), {r['estimator']}",
+                    paper,
+                    "none" if ours is None else round(ours[1], 2),
+                    "±3 dB, rear tyre; 0.15 Hz high-pass, spectral integration",
+                )
+            )
         if r["case"] == "case2_30kmh" and r["estimator"] == "KF+RTS":
-            rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} IRI error (%)",
-                             "6.9–8.4 (field, Table 8)", r["iri_error_percent"],
-                             "Table 6 model error (cf, cr, kr as read in hcobs.vehicle.preset; "
-                             "python -m analysis.table6_readings for the other readings); "
-                             "paper gives no simulated value"
-                             + ("; track = both tyres combined, not in the paper"
-                                if r["tyre"] == "track" else "")))
-            rows.append(_row(f"Case 2, 30 km/h, {r['tyre']} RMS error per 200 m (%)",
-                             "mostly < 10 (field, Table 10)", max(r["rms_error_percent"]),
-                             "largest segment; truth through the preparation's high-pass"))
+            rows.append(
+                _row(
+                    f"Case 2, 30 km/h, {r['tyre']} IRI error (%)",
+                    "6.9–8.4 (field, Table 8)",
+                    r["iri_error_percent"],
+                    "Table 6 model error (cf, cr, kr as read in hcobs.vehicle.preset; "
+                    "python -m analysis.table6_readings for the other readings); "
+                    "paper gives no simulated value"
+                    + (
+                        "; track = both tyres combined, not in the paper"
+                        if r["tyre"] == "track"
+                        else ""
+                    ),
+                )
+            )
+            rows.append(
+                _row(
+                    f"Case 2, 30 km/h, {r['tyre']} RMS error per 200 m (%)",
+                    "mostly < 10 (field, Table 10)",
+                    max(r["rms_error_percent"]),
+                    "largest segment; truth through the preparation's high-pass",
+                )
+            )
 
     # Figs. 8-11: sensitivity
     sens_dir = out / "sensitivity"
-    hcobs_main(["report", "sensitivity", "--location", "2.87,1.8,1.4", "--speed-kmh",
-                "10,20,50", "--format", "md", "-o", str(sens_dir)])
-    report = sensitivity_report(car, locations_m=[2.87, 1.8, 1.4], speeds_kmh=[10.0],
-                                include_series=False)
+    hcobs_main(
+        [
+            "report",
+            "sensitivity",
+            "--location",
+            "2.87,1.8,1.4",
+            "--speed-kmh",
+            "10,20,50",
+            "--format",
+            "md",
+            "-o",
+            str(sens_dir),
+        ]
+    )
+    report = sensitivity_report(
+        car, locations_m=[2.87, 1.8, 1.4], speeds_kmh=[10.0], include_series=False
+    )
     spec_ratio = {2.87: 6.1, 1.8: 3.3, 1.4: 1.3}
     for ratio in report["ratios"]:
         if ratio["channel"] == "acc" and ratio["rear"] == "ktr":
-            rows.append(_row(f"Figs. 8-10, acc ktr/ktf peak ratio at {ratio['location_m']:g} m",
-                             f"{spec_ratio[ratio['location_m']]} (SPEC's measurement)",
-                             round(ratio["ratio"], 2), "paper: 'much larger' above the rear "
-                             "axle, 'similar' near mid-body"))
+            rows.append(
+                _row(
+                    f"Figs. 8-10, acc ktr/ktf peak ratio at {ratio['location_m']:g} m",
+                    f"{spec_ratio[ratio['location_m']]} (SPEC's measurement)",
+                    round(ratio["ratio"], 2),
+                    "paper: 'much larger' above the rear axle, 'similar' near mid-body",
+                )
+            )
     return rows
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="analysis/out/reproduce")
-    parser.add_argument("--quick", action="store_true",
-                        help="smaller GA (40 x 60 x 1) and two Case 2 speeds")
+    parser.add_argument(
+        "--quick", action="store_true", help="smaller GA (40 x 60 x 1) and two Case 2 speeds"
+    )
     args = parser.parse_args(argv)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
@@ -161,9 +233,13 @@ def main(argv=None) -> int:
     rows = reproduce(out, quick=args.quick)
     seconds = time.perf_counter() - t0
     head = ["item", "paper", "hcobs", "difference", "note"]
-    lines = [f"# hcobs reproduction of Zhao, Nagayama & Xue (2019) "
-             f"({'quick' if args.quick else 'full'} configuration, {seconds:.0f} s)", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = [
+        f"# hcobs reproduction of Zhao, Nagayama & Xue (2019) "
+        f"({'quick' if args.quick else 'full'} configuration, {seconds:.0f} s)",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     text = "\n".join(lines) + "\n"
     (out / "summary.md").write_text(text)

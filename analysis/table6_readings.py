@@ -46,8 +46,10 @@ def readings():
     t3 = preset("table3")
     out = []
     for signs in itertools.product((-1, 1), repeat=3):
-        values = {k: getattr(t3, k) * (1 + s * e / 100)
-                  for s, (k, e) in zip(signs, PRINTED_ERRORS.items())}
+        values = {
+            k: getattr(t3, k) * (1 + s * e / 100)
+            for s, (k, e) in zip(signs, PRINTED_ERRORS.items())
+        }
         label = " ".join(f"{k}{'+' if s > 0 else '-'}" for s, k in zip(signs, PRINTED_ERRORS))
         out.append((label, values))
     out.append(("as printed", dict(PRINTED_VALUES)))
@@ -64,9 +66,14 @@ def _one_seed(args):
     for label, values in readings():
         model = dataclasses.replace(preset("table6"), **values)
         est = estimate_profile(drive.recording, model, noise_percent=10.0)
-        errors = {side: float(compare_profiles(p, road, speed_mps=speed).iri_error_percent)
-                  for side, p in (("front", est.front_profile()), ("rear", est.rear_profile()),
-                                  ("track", est.track_profile()))}
+        errors = {
+            side: float(compare_profiles(p, road, speed_mps=speed).iri_error_percent)
+            for side, p in (
+                ("front", est.front_profile()),
+                ("rear", est.rear_profile()),
+                ("track", est.track_profile()),
+            )
+        }
         rows.append({"seed": seed, "reading": label, **values, **errors})
     return rows
 
@@ -88,26 +95,33 @@ def main(argv=None):
     args = parser.parse_args(argv)
     seeds = _seeds(args.seeds)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = [r for chunk in pool.map(_one_seed, [(s, args.speed_kmh, args.length_m)
-                                                    for s in seeds]) for r in chunk]
+        rows = [
+            r
+            for chunk in pool.map(_one_seed, [(s, args.speed_kmh, args.length_m) for s in seeds])
+            for r in chunk
+        ]
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=1))
     default = preset("table6")
-    print(f"Case 2 at {args.speed_kmh:g} km/h, KF+RTS, IRI error % (Eq. 60), "
-          f"road seeds {seeds}: min-max over seeds")
-    print(f"{'reading':<18}{'cf':>8}{'cr':>8}{'kr':>9}   {'front':>11}  {'rear':>11}  "
-          f"{'track':>11}")
+    print(
+        f"Case 2 at {args.speed_kmh:g} km/h, KF+RTS, IRI error % (Eq. 60), "
+        f"road seeds {seeds}: min-max over seeds"
+    )
+    print(
+        f"{'reading':<18}{'cf':>8}{'cr':>8}{'kr':>9}   {'front':>11}  {'rear':>11}  {'track':>11}"
+    )
     for label, values in readings():
         mine = [r for r in rows if r["reading"] == label]
         cells = []
         for side in ("front", "rear", "track"):
             e = np.array([r[side] for r in mine])
             cells.append(f"{e.min():5.2f}-{e.max():5.2f}")
-        mark = " (hcobs)" if all(np.isclose(values[k], getattr(default, k)) for k in values) \
-            else ""
-        print(f"{label:<18}{values['cf']:>8.1f}{values['cr']:>8.1f}{values['kr']:>9.0f}   "
-              f"{cells[0]:>11}  {cells[1]:>11}  {cells[2]:>11}{mark}")
+        mark = " (hcobs)" if all(np.isclose(values[k], getattr(default, k)) for k in values) else ""
+        print(
+            f"{label:<18}{values['cf']:>8.1f}{values['cr']:>8.1f}{values['kr']:>9.0f}   "
+            f"{cells[0]:>11}  {cells[1]:>11}  {cells[2]:>11}{mark}"
+        )
     print(f"rows in {out}")
 
 

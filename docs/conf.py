@@ -39,8 +39,13 @@ extensions = [
     "hcobs_cli",
 ]
 
-exclude_patterns = ["_build", "README.md", "jupyter_execute", ".jupyter_cache",
-                    "**.ipynb_checkpoints"]
+exclude_patterns = [
+    "_build",
+    "README.md",
+    "jupyter_execute",
+    ".jupyter_cache",
+    "**.ipynb_checkpoints",
+]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 root_doc = "index"
 
@@ -48,17 +53,17 @@ root_doc = "index"
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 nb_execution_mode = os.environ.get("HCOBS_DOCS_EXECUTE", "force")
-nb_execution_timeout = 300          # per cell, s; each tutorial runs in well under a minute
+nb_execution_timeout = 300  # per cell, s; each tutorial runs in well under a minute
 nb_execution_raise_on_error = True  # a failing cell fails the build
 nb_execution_show_tb = True
-nb_output_stderr = "warn"           # a cell writing to stderr (a warning) is a build warning
+nb_output_stderr = "warn"  # a cell writing to stderr (a warning) is a build warning
 nb_merge_streams = True
 nb_execution_excludepatterns = []
-nb_execution_in_temp = True        # tutorials run in a temporary folder: they cannot litter docs/
+nb_execution_in_temp = True  # tutorials run in a temporary folder: they cannot litter docs/
 
 # -- autodoc and numpydoc --------------------------------------------------------------------
 autodoc_default_options = {"members": True, "member-order": "bysource"}
-autodoc_typehints = "none"          # the numpydoc Parameters sections carry the types
+autodoc_typehints = "none"  # the numpydoc Parameters sections carry the types
 autodoc_preserve_defaults = True
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
@@ -76,7 +81,7 @@ html_theme_options = {
     "sidebar_width": "240px",
 }
 html_static_path = []
-highlight_language = "none"         # docstring literal blocks are formulas and formats, not code
+highlight_language = "none"  # docstring literal blocks are formulas and formats, not code
 
 
 # -- docstring adjustments -------------------------------------------------------------------
@@ -104,8 +109,13 @@ def _module_sections_to_rubrics(lines: list[str]) -> list[str]:
     while i < len(lines):
         line = lines[i]
         nxt = lines[i + 1] if i + 1 < len(lines) else ""
-        if (line.strip() and not _UNDERLINE.match(line) and _UNDERLINE.match(nxt)
-                and len(nxt.strip()) >= len(line.strip()) - 1 and not line.startswith(" ")):
+        if (
+            line.strip()
+            and not _UNDERLINE.match(line)
+            and _UNDERLINE.match(nxt)
+            and len(nxt.strip()) >= len(line.strip()) - 1
+            and not line.startswith(" ")
+        ):
             out += [f".. rubric:: {line.strip()}", ""]
             i += 2
             continue

@@ -17,7 +17,9 @@ __all__ = [
     "as_finite_array",
     "check_choice",
     "check_finite",
+    "check_int",
     "check_positive",
+    "seed_sequence",
 ]
 
 
@@ -84,3 +86,51 @@ def as_finite_array(name: str, value, *, ndim: int | None = None, shape=None) ->
         bad = int(np.size(array) - np.count_nonzero(np.isfinite(array)))
         raise InputError(f"{name} must be finite, got {bad} non-finite value(s)")
     return array
+
+
+def check_int(name: str, value, *, minimum: int | None = None) -> int:
+    """``value`` as an ``int`` (booleans and non-integral numbers refused), at least ``minimum``.
+
+    Examples
+    --------
+    >>> check_int("runs", 3, minimum=1)
+    3
+    >>> check_int("runs", 0, minimum=1)
+    Traceback (most recent call last):
+    ...
+    hcobs._validation.InputError: runs must be an integer >= 1, got 0
+    """
+    expected = "an integer" if minimum is None else f"an integer >= {minimum}"
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} must be {expected}, got {_describe(value)}")
+    if minimum is not None and value < minimum:
+        raise InputError(f"{name} must be {expected}, got {value!r}")
+    return int(value)
+
+
+def seed_sequence(seed) -> tuple[np.random.SeedSequence, int | None]:
+    """The one seed policy: ``(SeedSequence, recorded seed or None)`` from any accepted seed.
+
+    A non-negative integer is used as it is and recorded; ``None`` draws fresh
+    entropy and records it (so the run can be repeated); a ``SeedSequence`` is
+    used as it is and a ``Generator`` seeds a new sequence from its stream (neither
+    recorded). Independent streams come from ``.spawn(n)`` of the result.
+
+    Examples
+    --------
+    >>> ss, recorded = seed_sequence(7)
+    >>> recorded, ss.entropy
+    (7, 7)
+    """
+    if isinstance(seed, np.random.SeedSequence):
+        return seed, None
+    if isinstance(seed, np.random.Generator):
+        return np.random.SeedSequence(seed.integers(0, 2**63, size=4).tolist()), None
+    if seed is None:
+        fresh = np.random.SeedSequence()
+        return fresh, int(fresh.entropy)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(
+            f"seed must be a non-negative integer, a SeedSequence or a Generator, got {seed!r}"
+        )
+    return np.random.SeedSequence(int(seed)), int(seed)

@@ -148,9 +148,16 @@ UNKNOWNS = ("kf", "kr", "cf", "cr", "ktf", "ktr", "Lf", "mH", "mf", "Iz", "V")
 
 #: Table 4: search range of each parameter as factors of the nominal vehicle's value.
 TABLE4_FACTORS = {
-    "kf": (0.3, 3.0), "kr": (0.3, 3.0), "cf": (0.3, 3.0), "cr": (0.3, 3.0),
-    "ktf": (0.3, 3.0), "ktr": (0.3, 3.0), "Lf": (0.7, 1.3), "mH": (0.5, 2.0),
-    "mf": (0.5, 2.0), "Iz": (0.3, 3.0),
+    "kf": (0.3, 3.0),
+    "kr": (0.3, 3.0),
+    "cf": (0.3, 3.0),
+    "cr": (0.3, 3.0),
+    "ktf": (0.3, 3.0),
+    "ktr": (0.3, 3.0),
+    "Lf": (0.7, 1.3),
+    "mH": (0.5, 2.0),
+    "mf": (0.5, 2.0),
+    "Iz": (0.3, 3.0),
 }
 
 #: Table 4: the speed range, km/h.
@@ -158,8 +165,18 @@ DEFAULT_SPEED_RANGE_KMH = (6.0, 15.0)
 
 #: Table 6 of the paper: relative errors (%) of the GA's estimates (noise-free, 10 km/h).
 PAPER_TABLE6_ERRORS_PERCENT = {
-    "mH": 0.8, "mf": 6.9, "mr": 0.6, "cf": 8.1, "cr": 2.2, "kf": 9.5, "kr": 8.3,
-    "ktf": 13.3, "ktr": 4.0, "Iz": 6.2, "Lf": 5.9, "V": 0.33,
+    "mH": 0.8,
+    "mf": 6.9,
+    "mr": 0.6,
+    "cf": 8.1,
+    "cr": 2.2,
+    "kf": 9.5,
+    "kr": 8.3,
+    "ktf": 13.3,
+    "ktr": 4.0,
+    "Iz": 6.2,
+    "Lf": 5.9,
+    "V": 0.33,
 }
 
 _MASS_NORMALISED = ("kf", "kr", "cf", "cr", "ktf", "ktr", "mH", "mf", "Iz")
@@ -203,8 +220,13 @@ class Hump:
         if self.height_m == 0:
             raise InputError("hump height_m must be non-zero, got 0")
         # validates ramp and circular geometry the same way as the road module
-        hump_elevation([0.0], shape=self.shape, length_m=self.length_m, height_m=self.height_m,
-                       ramp_length_m=self.ramp_length_m)
+        hump_elevation(
+            [0.0],
+            shape=self.shape,
+            length_m=self.length_m,
+            height_m=self.height_m,
+            ramp_length_m=self.ramp_length_m,
+        )
 
     def transform(self, wavenumber_rad_per_m: np.ndarray) -> np.ndarray:
         """Fourier transform along the road, ``Hx(κ) = ∫ h(x) e^{−jκx} dx`` (hump from x = 0).
@@ -262,13 +284,22 @@ def _columns(params: np.ndarray):
     if p.ndim == 1:
         p = p[None, :]
     if p.ndim != 2 or p.shape[1] != len(UNKNOWNS):
-        raise InputError(f"params must have shape (n, {len(UNKNOWNS)}) ({' '.join(UNKNOWNS)}), "
-                         f"got {np.shape(params)}")
+        raise InputError(
+            f"params must have shape (n, {len(UNKNOWNS)}) ({' '.join(UNKNOWNS)}), "
+            f"got {np.shape(params)}"
+        )
     return {name: p[:, i : i + 1] for i, name in enumerate(UNKNOWNS)}
 
 
-def frequency_response(params, frequency_hz, *, total_mass_kg: float, wheelbase_m: float,
-                       location_m: float, hump: Hump | None = None):
+def frequency_response(
+    params,
+    frequency_hz,
+    *,
+    total_mass_kg: float,
+    wheelbase_m: float,
+    location_m: float,
+    hump: Hump | None = None,
+):
     """Acc and gyro spectra of a population driving over a hump (continuous time, no sampling).
 
     ``Ŷ(f) = H(f) Yh(f)`` for every individual and frequency, with the front
@@ -318,15 +349,15 @@ def frequency_response(params, frequency_hz, *, total_mass_kg: float, wheelbase_
     mr = float(total_mass_kg) - c["mH"] - c["mf"]
     zf = c["kf"] + jw * c["cf"]
     zr = c["kr"] + jw * c["cr"]
-    tf = c["ktf"] - w2 * c["mf"]            # real: tyre stiffness less axle inertia
+    tf = c["ktf"] - w2 * c["mf"]  # real: tyre stiffness less axle inertia
     tr = c["ktr"] - w2 * mr
-    gf = zf * c["ktf"] / (zf + tf)           # force on the body per unit front profile
+    gf = zf * c["ktf"] / (zf + tf)  # force on the body per unit front profile
     gr = zr * c["ktr"] / (zr + tr)
-    ef = gf * (tf / c["ktf"])                # = zf tf / Df, the body point's dynamic stiffness
+    ef = gf * (tf / c["ktf"])  # = zf tf / Df, the body point's dynamic stiffness
     er = gr * (tr / c["ktr"])
     V = c["V"]
     yf = np.ones_like(w2, dtype=complex) if hump is None else hump.transform(w / V) / V
-    delay = w * (L / V)                      # rear tyre L/V later: e^{-j w L / V}
+    delay = w * (L / V)  # rear tyre L/V later: e^{-j w L / V}
     Ff = gf * yf
     Fr = gr * yf * (np.cos(delay) - 1j * np.sin(delay))
     a11 = ef + er - w2 * c["mH"]
@@ -342,8 +373,9 @@ def frequency_response(params, frequency_hz, *, total_mass_kg: float, wheelbase_
     return acc, gyro
 
 
-def frequency_response_matrix(vehicle: HalfCar, frequency_hz, *, speed_mps: float,
-                              location_m: float, hump: Hump | None = None):
+def frequency_response_matrix(
+    vehicle: HalfCar, frequency_hz, *, speed_mps: float, location_m: float, hump: Hump | None = None
+):
     """Reference for :func:`frequency_response`: ``(−ω²M + jωC + K)⁻¹ P y`` by linalg.solve.
 
     Returns
@@ -363,7 +395,7 @@ def frequency_response_matrix(vehicle: HalfCar, frequency_hz, *, speed_mps: floa
     w = 2 * np.pi * f
     V = float(speed_mps)
     yf = np.ones_like(w, dtype=complex) if hump is None else hump.transform(w / V) / V
-    y = np.stack([yf, yf * np.exp(-1j * w * vehicle.L / V)], axis=1)      # (n_f, 2)
+    y = np.stack([yf, yf * np.exp(-1j * w * vehicle.L / V)], axis=1)  # (n_f, 2)
     Z = -(w**2)[:, None, None] * M + 1j * w[:, None, None] * C + K
     q = np.linalg.solve(Z, (y @ P.T)[..., None])[..., 0]
     acc = -(w**2) * (q[:, 0] + (location_m - vehicle.Lf) * q[:, 1])
@@ -410,8 +442,9 @@ class ObjectiveOptions:
         try:
             lo, hi = (float(b) for b in self.band_hz)
         except (TypeError, ValueError):
-            raise InputError(f"band_hz must be two numbers (low, high), got {self.band_hz!r}"
-                             ) from None
+            raise InputError(
+                f"band_hz must be two numbers (low, high), got {self.band_hz!r}"
+            ) from None
         if not (0 <= lo < hi and math.isfinite(hi)):
             raise InputError(f"band_hz must satisfy 0 <= low < high, got {self.band_hz!r}")
         object.__setattr__(self, "band_hz", (lo, hi))
@@ -422,8 +455,9 @@ class ObjectiveOptions:
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
                 raise InputError(f"{name} must be a non-negative integer, got {value!r}")
         if self.smoothing_bins < 1 or self.smoothing_bins % 2 == 0:
-            raise InputError(f"smoothing_bins must be a positive odd integer, "
-                             f"got {self.smoothing_bins!r}")
+            raise InputError(
+                f"smoothing_bins must be a positive odd integer, got {self.smoothing_bins!r}"
+            )
         check_positive("resolution_hz", self.resolution_hz)
 
 
@@ -480,14 +514,14 @@ def _smooth(S: np.ndarray, width: int) -> np.ndarray:
     axis = S.ndim - 1
     pad = [(0, 0)] * S.ndim
     pad[axis] = (width // 2, width // 2)
-    num = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="valid"), axis,
-                              np.pad(S, pad))
+    num = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="valid"), axis, np.pad(S, pad))
     den = np.convolve(np.pad(np.ones(S.shape[axis]), width // 2), kernel, mode="valid")
     return num / den
 
 
-def measure_record(recording: Recording, *, options: ObjectiveOptions | None = None,
-                   source: str = "recording") -> MeasuredSpectra:
+def measure_record(
+    recording: Recording, *, options: ObjectiveOptions | None = None, source: str = "recording"
+) -> MeasuredSpectra:
     """Check a hump record and compute its acc and gyro energy spectra.
 
     Checks: uniform sampling; the band below the Nyquist frequency; at least
@@ -525,18 +559,26 @@ def measure_record(recording: Recording, *, options: ObjectiveOptions | None = N
     if not isinstance(recording, Recording):
         raise InputError(f"{source}: expected a Recording, got {type(recording).__name__}")
     if recording.allow_missing and recording.n_missing:
-        raise InputError(f"{source}: the record has {recording.n_missing} missing samples; "
-                         "calibration needs a complete record")
+        raise InputError(
+            f"{source}: the record has {recording.n_missing} missing samples; "
+            "calibration needs a complete record"
+        )
     if not recording.is_uniform:
-        raise InputError(f"{source}: the sampling must be uniform (resample by time stamp "
-                         f"first), got a jittered record ({recording.describe()})")
+        raise InputError(
+            f"{source}: the sampling must be uniform (resample by time stamp "
+            f"first), got a jittered record ({recording.describe()})"
+        )
     fs = recording.sample_rate_hz
     if fs / 2 <= opts.band_hz[1]:
-        raise InputError(f"{source}: the sample rate must exceed twice the band's upper edge "
-                         f"({2 * opts.band_hz[1]:g} Hz), got {fs:g} Hz")
+        raise InputError(
+            f"{source}: the sample rate must exceed twice the band's upper edge "
+            f"({2 * opts.band_hz[1]:g} Hz), got {fs:g} Hz"
+        )
     if recording.duration_s < MIN_DURATION_S:
-        raise InputError(f"{source}: the record is too short: at least {MIN_DURATION_S:g} s "
-                         f"needed, got {recording.duration_s:g} s")
+        raise InputError(
+            f"{source}: the record is too short: at least {MIN_DURATION_S:g} s "
+            f"needed, got {recording.duration_s:g} s"
+        )
     dt = 1.0 / fs
     acc = recording.acc_mps2 - np.mean(recording.acc_mps2)
     gyro = recording.gyro_radps - np.mean(recording.gyro_radps)
@@ -545,23 +587,30 @@ def measure_record(recording: Recording, *, options: ObjectiveOptions | None = N
     peak = float(np.max(dev))
     ratio = math.inf if noise == 0 else peak / noise
     if peak == 0 or ratio < MIN_PEAK_TO_NOISE:
-        raise InputError(f"{source}: no hump found: peak |acc| is {ratio:.3g} noise deviations, "
-                         f"at least {MIN_PEAK_TO_NOISE:g} expected")
+        raise InputError(
+            f"{source}: no hump found: peak |acc| is {ratio:.3g} noise deviations, "
+            f"at least {MIN_PEAK_TO_NOISE:g} expected"
+        )
     loud = np.flatnonzero(dev > max(0.01 * peak, 5 * noise))
     n = acc.size
     if loud[0] == 0:
-        raise InputError(f"{source}: the record starts during the response to the hump; "
-                         "record from before the hump")
+        raise InputError(
+            f"{source}: the record starts during the response to the hump; "
+            "record from before the hump"
+        )
     quiet = (n - 1 - loud[-1]) * dt
     if quiet < QUIET_TAIL_S:
-        raise InputError(f"{source}: the record is too short: it ends {quiet:.3g} s after the "
-                         f"response to the hump; at least {QUIET_TAIL_S:g} s of quiet needed")
+        raise InputError(
+            f"{source}: the record is too short: it ends {quiet:.3g} s after the "
+            f"response to the hump; at least {QUIET_TAIL_S:g} s of quiet needed"
+        )
     n_fft = max(n, math.ceil(fs / opts.resolution_hz - 1e-9))
     freq = np.fft.rfftfreq(n_fft, dt)
     band = (freq > 0) & (freq >= opts.band_hz[0]) & (freq <= opts.band_hz[1] * (1 + 1e-12))
     if np.count_nonzero(band) < 3:
-        raise InputError(f"band_hz {opts.band_hz} holds fewer than 3 bins at "
-                         f"{fs / n_fft:.3g} Hz resolution")
+        raise InputError(
+            f"band_hz {opts.band_hz} holds fewer than 3 bins at {fs / n_fft:.3g} Hz resolution"
+        )
     sa = np.abs(np.fft.rfft(acc, n_fft)[band] * dt) ** 2
     sg = np.abs(np.fft.rfft(gyro, n_fft)[band] * dt) ** 2
     if opts.estimator == "smoothed":
@@ -573,15 +622,30 @@ def measure_record(recording: Recording, *, options: ObjectiveOptions | None = N
     f_band = freq[band]
     f_band.flags.writeable = False
     return MeasuredSpectra(
-        frequency_hz=f_band, acc=sa, gyro=sg, sample_rate_hz=fs, n_samples=n, n_fft=n_fft,
-        event_start_s=float(loud[0] * dt), event_end_s=float(loud[-1] * dt),
-        peak_to_noise=ratio, mean_speed_gps_mps=float(np.mean(recording.gps_speed_mps)),
-        options=opts, source=source,
+        frequency_hz=f_band,
+        acc=sa,
+        gyro=sg,
+        sample_rate_hz=fs,
+        n_samples=n,
+        n_fft=n_fft,
+        event_start_s=float(loud[0] * dt),
+        event_end_s=float(loud[-1] * dt),
+        peak_to_noise=ratio,
+        mean_speed_gps_mps=float(np.mean(recording.gps_speed_mps)),
+        options=opts,
+        source=source,
     )
 
 
-def model_spectra(params, measured: MeasuredSpectra, *, total_mass_kg: float,
-                  wheelbase_m: float, location_m: float, hump: Hump):
+def model_spectra(
+    params,
+    measured: MeasuredSpectra,
+    *,
+    total_mass_kg: float,
+    wheelbase_m: float,
+    location_m: float,
+    hump: Hump,
+):
     """Model energy spectra of a population at the bins of a measured record.
 
     ``Ŝ(f) = Σ_{|m| ≤ alias_terms} |Ŷ(f − m fs)|²`` (see the module docstring),
@@ -601,8 +665,14 @@ def model_spectra(params, measured: MeasuredSpectra, *, total_mass_kg: float,
     terms = measured.options.alias_terms
     shifts = np.arange(-terms, terms + 1) * fs
     grid = (f[None, :] - shifts[:, None]).ravel()
-    acc, gyro = frequency_response(params, grid, total_mass_kg=total_mass_kg,
-                                   wheelbase_m=wheelbase_m, location_m=location_m, hump=hump)
+    acc, gyro = frequency_response(
+        params,
+        grid,
+        total_mass_kg=total_mass_kg,
+        wheelbase_m=wheelbase_m,
+        location_m=location_m,
+        hump=hump,
+    )
     n = acc.shape[0]
     sa = (acc.real**2 + acc.imag**2).reshape(n, shifts.size, f.size).sum(axis=1)
     sg = (gyro.real**2 + gyro.imag**2).reshape(n, shifts.size, f.size).sum(axis=1)
@@ -619,8 +689,15 @@ def _misfit(model: np.ndarray, data: np.ndarray, norm: str) -> np.ndarray:
     return np.sqrt(np.sum((model - data) ** 2, axis=-1) / np.sum(data**2))
 
 
-def objective(params, measured: MeasuredSpectra, *, total_mass_kg: float, wheelbase_m: float,
-              location_m: float, hump: Hump) -> np.ndarray:
+def objective(
+    params,
+    measured: MeasuredSpectra,
+    *,
+    total_mass_kg: float,
+    wheelbase_m: float,
+    location_m: float,
+    hump: Hump,
+) -> np.ndarray:
     """Eq. 9 for a population: ``J = misfit(acc) + misfit(gyro)``.
 
     Each misfit is ``sqrt(Σ|Ŝ − S| / Σ S)`` over the band's bins (``norm="l1"``, the
@@ -649,8 +726,14 @@ def objective(params, measured: MeasuredSpectra, *, total_mass_kg: float, wheelb
     >>> bool(J[0] < 0.11)  # at the truth: the simulated hump's 1 cm sampling, ~0.2 % per channel
     True
     """
-    sa, sg = model_spectra(params, measured, total_mass_kg=total_mass_kg,
-                           wheelbase_m=wheelbase_m, location_m=location_m, hump=hump)
+    sa, sg = model_spectra(
+        params,
+        measured,
+        total_mass_kg=total_mass_kg,
+        wheelbase_m=wheelbase_m,
+        location_m=location_m,
+        hump=hump,
+    )
     norm = measured.options.norm
     return _misfit(sa, measured.acc, norm) + _misfit(sg, measured.gyro, norm)
 
@@ -680,8 +763,9 @@ class Screening:
         try:
             lo, hi = (check_positive("high_range_hz", v) for v in self.high_range_hz)
         except TypeError:
-            raise InputError(f"high_range_hz must be two numbers, got {self.high_range_hz!r}"
-                             ) from None
+            raise InputError(
+                f"high_range_hz must be two numbers, got {self.high_range_hz!r}"
+            ) from None
         if lo > hi:
             raise InputError(f"high_range_hz must have low <= high, got {self.high_range_hz!r}")
         object.__setattr__(self, "high_range_hz", (lo, hi))
@@ -729,8 +813,9 @@ def natural_frequencies(params, *, total_mass_kg: float, wheelbase_m: float) -> 
     return out
 
 
-def feasible(params, *, total_mass_kg: float, wheelbase_m: float,
-             screening: Screening | None = None) -> np.ndarray:
+def feasible(
+    params, *, total_mass_kg: float, wheelbase_m: float, screening: Screening | None = None
+) -> np.ndarray:
     """Which individuals pass the screening (positive mr, natural frequency bands).
 
     Returns
@@ -750,8 +835,12 @@ def feasible(params, *, total_mass_kg: float, wheelbase_m: float,
     f = natural_frequencies(params, total_mass_kg=total_mass_kg, wheelbase_m=wheelbase_m)
     lo, hi = scr.high_range_hz
     with np.errstate(invalid="ignore"):
-        ok = ((f[:, 0] < scr.low_max_hz) & (f[:, 1] < scr.low_max_hz)
-              & (f[:, 2] >= lo) & (f[:, 3] <= hi))
+        ok = (
+            (f[:, 0] < scr.low_max_hz)
+            & (f[:, 1] < scr.low_max_hz)
+            & (f[:, 2] >= lo)
+            & (f[:, 3] <= hi)
+        )
     return ok & np.all(np.isfinite(f), axis=1)
 
 
@@ -783,8 +872,9 @@ class SearchSpace:
     @property
     def scale(self) -> np.ndarray:
         """Factor from normalised ``Gv`` to physical units (m_total or 1), shape (11,)."""
-        return np.array([self.total_mass_kg if name in _MASS_NORMALISED else 1.0
-                         for name in UNKNOWNS])
+        return np.array(
+            [self.total_mass_kg if name in _MASS_NORMALISED else 1.0 for name in UNKNOWNS]
+        )
 
     def to_physical(self, u) -> np.ndarray:
         """Map coordinates ``u`` in [0, 1]^11 to physical unknowns, shape (n, 11)."""
@@ -800,22 +890,43 @@ class SearchSpace:
         """Screening of coordinates ``u`` (inside the box and feasible), shape (n,)."""
         u = np.atleast_2d(u)
         inside = np.all((u >= 0) & (u <= 1), axis=1)
-        return inside & feasible(self.to_physical(u), total_mass_kg=self.total_mass_kg,
-                                 wheelbase_m=self.wheelbase_m, screening=self.screening)
+        return inside & feasible(
+            self.to_physical(u),
+            total_mass_kg=self.total_mass_kg,
+            wheelbase_m=self.wheelbase_m,
+            screening=self.screening,
+        )
 
     def vehicle(self, params, *, name: str = "calibrated", meta=None) -> HalfCar:
         """The HalfCar of one individual (physical unknowns of shape (11,))."""
         p = dict(zip(UNKNOWNS, np.asarray(params, dtype=float).ravel()))
-        return HalfCar(mH=p["mH"], mf=p["mf"], mr=self.total_mass_kg - p["mH"] - p["mf"],
-                       cf=p["cf"], cr=p["cr"], kf=p["kf"], kr=p["kr"], ktf=p["ktf"],
-                       ktr=p["ktr"], Iz=p["Iz"], Lf=p["Lf"], L=self.wheelbase_m, name=name,
-                       meta={} if meta is None else meta)
+        return HalfCar(
+            mH=p["mH"],
+            mf=p["mf"],
+            mr=self.total_mass_kg - p["mH"] - p["mf"],
+            cf=p["cf"],
+            cr=p["cr"],
+            kf=p["kf"],
+            kr=p["kr"],
+            ktf=p["ktf"],
+            ktr=p["ktr"],
+            Iz=p["Iz"],
+            Lf=p["Lf"],
+            L=self.wheelbase_m,
+            name=name,
+            meta={} if meta is None else meta,
+        )
 
 
-def search_space(nominal: HalfCar, *, total_mass_kg: float, location_m: float,
-                 factors: Mapping[str, tuple[float, float]] | None = None,
-                 speed_range_kmh: tuple[float, float] = DEFAULT_SPEED_RANGE_KMH,
-                 screening: Screening | None = None) -> SearchSpace:
+def search_space(
+    nominal: HalfCar,
+    *,
+    total_mass_kg: float,
+    location_m: float,
+    factors: Mapping[str, tuple[float, float]] | None = None,
+    speed_range_kmh: tuple[float, float] = DEFAULT_SPEED_RANGE_KMH,
+    screening: Screening | None = None,
+) -> SearchSpace:
     """Table 4 ranges around a nominal vehicle, normalised by the user-given total mass.
 
     Parameters
@@ -856,21 +967,20 @@ def search_space(nominal: HalfCar, *, total_mass_kg: float, location_m: float,
     table = dict(TABLE4_FACTORS)
     for name, pair in dict(factors or {}).items():
         if name not in table:
-            raise InputError(f"range factors: unknown parameter {name!r} "
-                             f"(expected one of {' '.join(table)})")
+            raise InputError(
+                f"range factors: unknown parameter {name!r} (expected one of {' '.join(table)})"
+            )
         try:
             lo, hi = (check_positive(f"range factor of {name}", v) for v in pair)
         except TypeError:
-            raise InputError(f"range factors of {name} must be (low, high), got {pair!r}"
-                             ) from None
+            raise InputError(f"range factors of {name} must be (low, high), got {pair!r}") from None
         if lo > hi:
             raise InputError(f"range factors of {name} must have low <= high, got {pair!r}")
         table[name] = (lo, hi)
     try:
         vlo, vhi = (check_positive("speed_range_kmh", v) for v in speed_range_kmh)
     except TypeError:
-        raise InputError(f"speed_range_kmh must be (low, high), got {speed_range_kmh!r}"
-                         ) from None
+        raise InputError(f"speed_range_kmh must be (low, high), got {speed_range_kmh!r}") from None
     if vlo >= vhi:
         raise InputError(f"speed_range_kmh must have low < high, got {speed_range_kmh!r}")
     lower, upper = np.empty(11), np.empty(11)
@@ -880,13 +990,22 @@ def search_space(nominal: HalfCar, *, total_mass_kg: float, location_m: float,
         lower[i], upper[i] = norm * table[name][0], norm * table[name][1]
     lower[-1], upper[-1] = vlo / 3.6, vhi / 3.6
     if upper[_IDX["Lf"]] >= nominal.L:
-        raise InputError(f"the Lf range reaches {upper[_IDX['Lf']]:g} m, beyond the wheelbase "
-                         f"L = {nominal.L:g} m; narrow its factors")
+        raise InputError(
+            f"the Lf range reaches {upper[_IDX['Lf']]:g} m, beyond the wheelbase "
+            f"L = {nominal.L:g} m; narrow its factors"
+        )
     scr = Screening() if screening is None else screening
     for array in (lower, upper):
         array.flags.writeable = False
-    return SearchSpace(lower=lower, upper=upper, total_mass_kg=mt, wheelbase_m=nominal.L,
-                       location_m=loc, nominal=nominal, screening=scr)
+    return SearchSpace(
+        lower=lower,
+        upper=upper,
+        total_mass_kg=mt,
+        wheelbase_m=nominal.L,
+        location_m=loc,
+        nominal=nominal,
+        screening=scr,
+    )
 
 
 # ------------------------------------------------------------------------------ optimizers
@@ -941,16 +1060,23 @@ class GAOptions:
         check_choice("mutation_unit", self.mutation_unit, ("bit", "gene"))
         check_choice("crossover_kind", self.crossover_kind, ("one-point", "uniform"))
         check_choice("coding", self.coding, ("binary", "gray"))
-        for name, low in (("generations", 1), ("population", 4), ("bits", 2), ("elite", 0),
-                          ("tournament", 1), ("repair_rounds", 0)):
+        for name, low in (
+            ("generations", 1),
+            ("population", 4),
+            ("bits", 2),
+            ("elite", 0),
+            ("tournament", 1),
+            ("repair_rounds", 0),
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
                 raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
         if self.bits > 30:
             raise InputError(f"bits must be at most 30, got {self.bits!r}")
         if self.elite >= self.population:
-            raise InputError(f"elite must be smaller than population ({self.population}), "
-                             f"got {self.elite}")
+            raise InputError(
+                f"elite must be smaller than population ({self.population}), got {self.elite}"
+            )
         for name in ("crossover", "mutation"):
             value = check_finite(name, getattr(self, name))
             if not 0 <= value <= 1:
@@ -995,11 +1121,17 @@ class RunResult:
 
     def to_dict(self) -> dict:
         """Plain data for JSON."""
-        return {"drive": self.drive, "source": self.source, "run": self.run,
-                "optimizer": self.optimizer, "objective": float(self.objective),
-                "parameters": _param_dict(self.params), "evaluations": int(self.evaluations),
-                "feasible_fraction": float(self.feasible_fraction),
-                "seconds": float(self.seconds)}
+        return {
+            "drive": self.drive,
+            "source": self.source,
+            "run": self.run,
+            "optimizer": self.optimizer,
+            "objective": float(self.objective),
+            "parameters": _param_dict(self.params),
+            "evaluations": int(self.evaluations),
+            "feasible_fraction": float(self.feasible_fraction),
+            "seconds": float(self.seconds),
+        }
 
 
 def _param_dict(params) -> dict:
@@ -1047,10 +1179,14 @@ class HumpProblem:
         ok = self.feasible(u)
         if np.any(ok):
             self.evaluations += int(np.count_nonzero(ok))
-            out[ok] = objective(self.space.to_physical(u[ok]), self.measured,
-                                total_mass_kg=self.space.total_mass_kg,
-                                wheelbase_m=self.space.wheelbase_m,
-                                location_m=self.space.location_m, hump=self.hump)
+            out[ok] = objective(
+                self.space.to_physical(u[ok]),
+                self.measured,
+                total_mass_kg=self.space.total_mass_kg,
+                wheelbase_m=self.space.wheelbase_m,
+                location_m=self.space.location_m,
+                hump=self.hump,
+            )
         return out
 
 
@@ -1103,9 +1239,9 @@ def _breed(genome, J, count, opts: GAOptions, rng):
     a = genome[_tournament(J, n_pairs, opts.tournament, rng)]
     b = genome[_tournament(J, n_pairs, opts.tournament, rng)]
     cross = rng.random(n_pairs) < opts.crossover
-    cut = rng.integers(1, n_par * bits, size=n_pairs)       # cut after bit `cut` of 220
+    cut = rng.integers(1, n_par * bits, size=n_pairs)  # cut after bit `cut` of 220
     param = cut // bits
-    within = cut % bits                                     # high bits of param from the first
+    within = cut % bits  # high bits of param from the first
     low_mask = (np.int64(1) << (bits - within)) - 1
     idx = np.arange(n_par)[None, :]
     first = idx < param[:, None]
@@ -1148,8 +1284,14 @@ def _encode(u: np.ndarray, opts: GAOptions) -> np.ndarray:
     return g ^ (g >> 1) if opts.coding == "gray" else g
 
 
-def run_ga(problem: HumpProblem, *, options: GAOptions | None = None, rng=None,
-           progress: Callable[[str], None] | None = None, label: str = "") -> tuple:
+def run_ga(
+    problem: HumpProblem,
+    *,
+    options: GAOptions | None = None,
+    rng=None,
+    progress: Callable[[str], None] | None = None,
+    label: str = "",
+) -> tuple:
     """One GA run (module docstring: Table 5 configuration, screening, repair).
 
     The initial population is drawn uniformly on the ``bits`` lattice of the box
@@ -1205,8 +1347,15 @@ def run_ga(problem: HumpProblem, *, options: GAOptions | None = None, rng=None,
     return _decode(genome[best], opts), float(J[best]), np.array(history), share
 
 
-def run_de(problem: HumpProblem, *, generations: int = 150, population: int = 200, rng=None,
-           progress: Callable[[str], None] | None = None, label: str = "") -> tuple:
+def run_de(
+    problem: HumpProblem,
+    *,
+    generations: int = 150,
+    population: int = 200,
+    rng=None,
+    progress: Callable[[str], None] | None = None,
+    label: str = "",
+) -> tuple:
     """One ``scipy.optimize.differential_evolution`` run on the same coordinates and objective.
 
     The initial population is the same feasible rejection sample as the GA's;
@@ -1241,23 +1390,41 @@ def run_de(problem: HumpProblem, *, generations: int = 150, population: int = 20
     def callback(intermediate_result):
         history.append(float(intermediate_result.fun))
         if progress is not None and (len(history) % 25 == 0):
-            progress(f"{label}DE generation {len(history)}/{generations}: "
-                     f"best J {intermediate_result.fun:.5g}")
+            progress(
+                f"{label}DE generation {len(history)}/{generations}: "
+                f"best J {intermediate_result.fun:.5g}"
+            )
 
     import inspect
 
     # scipy >= 1.15 takes rng=, older versions seed= (same meaning for a Generator)
     key = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
     res = differential_evolution(
-        func, [(0.0, 1.0)] * n, maxiter=generations, popsize=popsize, init=init, tol=0.0,
-        atol=0.0, polish=False, updating="deferred", vectorized=True, callback=callback,
+        func,
+        [(0.0, 1.0)] * n,
+        maxiter=generations,
+        popsize=popsize,
+        init=init,
+        tol=0.0,
+        atol=0.0,
+        polish=False,
+        updating="deferred",
+        vectorized=True,
+        callback=callback,
         **{key: rng},
     )
     return np.asarray(res.x), float(res.fun), np.array(history), share
 
 
-def _refine(problem: HumpProblem, u0: np.ndarray, J0: float, *, max_evaluations: int = 20000,
-            restart_evaluations: int = 3000, min_gain: float = 1e-4):
+def _refine(
+    problem: HumpProblem,
+    u0: np.ndarray,
+    J0: float,
+    *,
+    max_evaluations: int = 20000,
+    restart_evaluations: int = 3000,
+    min_gain: float = 1e-4,
+):
     """Nelder–Mead polish in [0, 1]^11 from u0.
 
     Nelder–Mead stalls on a collapsed simplex, so it is restarted from its own
@@ -1275,9 +1442,18 @@ def _refine(problem: HumpProblem, u0: np.ndarray, J0: float, *, max_evaluations:
     u, J = np.asarray(u0, dtype=float), float(J0)
     used = 0
     while used < max_evaluations:
-        res = minimize(f, u, method="Nelder-Mead", bounds=[(0.0, 1.0)] * u.size,
-                       options={"maxfev": min(restart_evaluations, max_evaluations - used),
-                                "xatol": 1e-9, "fatol": 1e-12, "adaptive": True})
+        res = minimize(
+            f,
+            u,
+            method="Nelder-Mead",
+            bounds=[(0.0, 1.0)] * u.size,
+            options={
+                "maxfev": min(restart_evaluations, max_evaluations - used),
+                "xatol": 1e-9,
+                "fatol": 1e-12,
+                "adaptive": True,
+            },
+        )
         used += int(res.nfev)
         gain = J - float(res.fun)
         if gain > 0:
@@ -1335,12 +1511,18 @@ class CalibrationResult:
 
     def relative_errors_percent(self, truth: HalfCar, speed_mps: float | None = None) -> dict:
         """``100 |est − true| / true`` per parameter (see :func:`relative_errors_percent`)."""
-        return relative_errors_percent(self.vehicle, truth, speed_mps=self.speed_mps,
-                                       true_speed_mps=speed_mps)
+        return relative_errors_percent(
+            self.vehicle, truth, speed_mps=self.speed_mps, true_speed_mps=speed_mps
+        )
 
 
-def relative_errors_percent(estimate: HalfCar, truth: HalfCar, *, speed_mps: float | None = None,
-                            true_speed_mps: float | None = None) -> dict[str, float]:
+def relative_errors_percent(
+    estimate: HalfCar,
+    truth: HalfCar,
+    *,
+    speed_mps: float | None = None,
+    true_speed_mps: float | None = None,
+) -> dict[str, float]:
     """Relative errors (%) of the Table 6 parameters (mH mf mr cf cr kf kr ktf ktr Iz Lf, V).
 
     Examples
@@ -1447,8 +1629,11 @@ def calibrate(
     records = [recordings] if isinstance(recordings, Recording) else list(recordings)
     if not records:
         raise InputError("recordings must hold at least one hump drive, got none")
-    names = ([f"drive {i + 1}" for i in range(len(records))] if sources is None
-             else [str(s) for s in sources])
+    names = (
+        [f"drive {i + 1}" for i in range(len(records))]
+        if sources is None
+        else [str(s) for s in sources]
+    )
     if len(names) != len(records):
         raise InputError(f"sources must name every recording ({len(records)}), got {len(names)}")
     check_choice("optimizer", optimizer, ("ga", "de"))
@@ -1457,15 +1642,22 @@ def calibrate(
         raise InputError(f"runs must be a positive integer, got {runs!r}")
     entropy = _seed_entropy(seed)
     hump = Hump() if hump is None else hump
-    space = search_space(nominal, total_mass_kg=total_mass_kg, location_m=location_m,
-                         factors=factors, speed_range_kmh=speed_range_kmh, screening=screening)
-    measured = [measure_record(r, options=objective_options, source=s)
-                for r, s in zip(records, names)]
+    space = search_space(
+        nominal,
+        total_mass_kg=total_mass_kg,
+        location_m=location_m,
+        factors=factors,
+        speed_range_kmh=speed_range_kmh,
+        screening=screening,
+    )
+    measured = [
+        measure_record(r, options=objective_options, source=s) for r, s in zip(records, names)
+    ]
     say = progress if progress is not None else (lambda _text: None)
     seeds = np.random.SeedSequence(entropy).spawn(len(records))
     all_runs = []
     refine_evaluations = 0
-    best = None   # (J, J_global, drive, u)
+    best = None  # (J, J_global, drive, u)
     for d, (m, s) in enumerate(zip(measured, names)):
         problem = HumpProblem(space, m, hump)
         drive_best = None
@@ -1474,20 +1666,36 @@ def calibrate(
             t0 = time.perf_counter()
             before = problem.evaluations
             if optimizer == "ga":
-                u, J, hist, share = run_ga(problem, options=opts, rng=np.random.default_rng(child),
-                                           progress=progress, label=label)
+                u, J, hist, share = run_ga(
+                    problem,
+                    options=opts,
+                    rng=np.random.default_rng(child),
+                    progress=progress,
+                    label=label,
+                )
             else:
-                u, J, hist, share = run_de(problem, generations=opts.generations,
-                                           population=opts.population,
-                                           rng=np.random.default_rng(child),
-                                           progress=progress, label=label)
-            run = RunResult(drive=d, source=s, run=r, optimizer=optimizer,
-                            params=space.to_physical(u)[0], objective=J, history=hist,
-                            evaluations=problem.evaluations - before, feasible_fraction=share,
-                            seconds=time.perf_counter() - t0)
+                u, J, hist, share = run_de(
+                    problem,
+                    generations=opts.generations,
+                    population=opts.population,
+                    rng=np.random.default_rng(child),
+                    progress=progress,
+                    label=label,
+                )
+            run = RunResult(
+                drive=d,
+                source=s,
+                run=r,
+                optimizer=optimizer,
+                params=space.to_physical(u)[0],
+                objective=J,
+                history=hist,
+                evaluations=problem.evaluations - before,
+                feasible_fraction=share,
+                seconds=time.perf_counter() - t0,
+            )
             all_runs.append(run)
-            say(f"{label}J = {J:.5g} ({run.seconds:.1f} s, {share:.1%} of uniform draws "
-                "feasible)")
+            say(f"{label}J = {J:.5g} ({run.seconds:.1f} s, {share:.1%} of uniform draws feasible)")
             if drive_best is None or J < drive_best[1]:
                 drive_best = (u, J)
         u, J = drive_best
@@ -1520,7 +1728,15 @@ def calibrate(
         "calibration_runs": int(runs),
     }
     vehicle = space.vehicle(params, name=name, meta=meta)
-    return CalibrationResult(vehicle=vehicle, speed_mps=float(params[-1]), objective=float(J),
-                             objective_global=float(J_global), drive=d, runs=tuple(all_runs),
-                             refined=bool(refine), refine_evaluations=refine_evaluations,
-                             seconds=seconds, space=space)
+    return CalibrationResult(
+        vehicle=vehicle,
+        speed_mps=float(params[-1]),
+        objective=float(J),
+        objective_global=float(J_global),
+        drive=d,
+        runs=tuple(all_runs),
+        refined=bool(refine),
+        refine_evaluations=refine_evaluations,
+        seconds=seconds,
+        space=space,
+    )

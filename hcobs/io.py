@@ -112,9 +112,7 @@ def _unit_factor(name: str, unit: str) -> float:
     key = unit.strip().lower()
     key = _UNIT_ALIASES.get(key, key)
     if key not in LENGTH_UNITS:
-        raise InputError(
-            f"{name} must be one of {', '.join(LENGTH_UNITS)}; got {unit!r}"
-        )
+        raise InputError(f"{name} must be one of {', '.join(LENGTH_UNITS)}; got {unit!r}")
     return LENGTH_UNITS[key]
 
 
@@ -221,9 +219,7 @@ def _read_csv(path, lines):
             f"{Path(path).name}: header must be distance_<unit>,elevation_<unit>, "
             f"got {lines[body_start].strip()!r}"
         )
-    data = _parse_numbers(
-        path, lines[body_start:], body_start + 1, delimiter=",", columns=2
-    )
+    data = _parse_numbers(path, lines[body_start:], body_start + 1, delimiter=",", columns=2)
     return data[:, 0], data[:, 1], stated
 
 
@@ -261,8 +257,7 @@ def _read_erd(path, lines, *, channel: int):
         ) from None
     if n_chan < 1 or n_samp < 1 or not dx > 0:
         raise InputError(
-            f"{name}: line 2 needs NCHAN >= 1, NSAMP >= 1 and DX > 0, got "
-            f"{n_chan}, {n_samp}, {dx}"
+            f"{name}: line 2 needs NCHAN >= 1, NSAMP >= 1 and DX > 0, got {n_chan}, {n_samp}, {dx}"
         )
     keys: dict = {}
     end = None

@@ -312,15 +312,17 @@ def _symmetric(name: str, value, n: int, *, definite: bool, what: str) -> np.nda
         raise InputError(f"{name} must be {n}x{n} ({what}), got {got}")
     scale = max(float(np.max(np.abs(M))), np.finfo(float).tiny)
     if np.max(np.abs(M - M.T)) > 1e-10 * scale:
-        raise InputError(f"{name} must be symmetric, got max |{name} - {name}ᵀ| = "
-                         f"{np.max(np.abs(M - M.T)):.3g}")
+        raise InputError(
+            f"{name} must be symmetric, got max |{name} - {name}ᵀ| = {np.max(np.abs(M - M.T)):.3g}"
+        )
     M = 0.5 * (M + M.T)
     lowest = float(np.linalg.eigvalsh(M)[0])
     if definite and lowest <= 0:
         raise InputError(f"{name} must be positive definite, got smallest eigenvalue {lowest:.3g}")
     if not definite and lowest < -1e-10 * scale:
-        raise InputError(f"{name} must be positive semi-definite, got smallest eigenvalue "
-                         f"{lowest:.3g}")
+        raise InputError(
+            f"{name} must be positive semi-definite, got smallest eigenvalue {lowest:.3g}"
+        )
     return M
 
 
@@ -348,13 +350,17 @@ def _check_measurements(measurements, m: int) -> np.ndarray:
     if Y.ndim == 1 and m == 1:
         Y = Y[:, None]
     if Y.ndim != 2 or Y.shape[1] != m:
-        raise InputError(f"measurements must have shape (n_steps, {m}) (time first, one column "
-                         f"per channel), got {Y.shape}")
+        raise InputError(
+            f"measurements must have shape (n_steps, {m}) (time first, one column "
+            f"per channel), got {Y.shape}"
+        )
     if Y.shape[0] < 1:
         raise InputError("measurements must have at least 1 step, got 0")
     if np.isinf(Y).any():
-        raise InputError(f"measurements must be finite or NaN (missing), got "
-                         f"{int(np.isinf(Y).sum())} infinite value(s)")
+        raise InputError(
+            f"measurements must be finite or NaN (missing), got "
+            f"{int(np.isinf(Y).sum())} infinite value(s)"
+        )
     return Y
 
 
@@ -474,13 +480,13 @@ class _Recursion:
             nc, nr = cplx.size, real.size
             self.lam_c, self.lam_r = lam[cplx], lam[real].real
             M_in = np.empty((n, 2 * nc + nr))
-            M_in[:, 0:2 * nc:2] = Vinv[cplx].real.T
-            M_in[:, 1:2 * nc:2] = Vinv[cplx].imag.T
-            M_in[:, 2 * nc:] = Vinv[real].real.T
+            M_in[:, 0 : 2 * nc : 2] = Vinv[cplx].real.T
+            M_in[:, 1 : 2 * nc : 2] = Vinv[cplx].imag.T
+            M_in[:, 2 * nc :] = Vinv[real].real.T
             M_out = np.empty((2 * nc + nr, n))
-            M_out[0:2 * nc:2] = 2.0 * V[:, cplx].real.T  # Re(2 V w) = 2 (Vr wr − Vi wi)
-            M_out[1:2 * nc:2] = -2.0 * V[:, cplx].imag.T
-            M_out[2 * nc:] = V[:, real].real.T
+            M_out[0 : 2 * nc : 2] = 2.0 * V[:, cplx].real.T  # Re(2 V w) = 2 (Vr wr − Vi wi)
+            M_out[1 : 2 * nc : 2] = -2.0 * V[:, cplx].imag.T
+            M_out[2 * nc :] = V[:, real].real.T
             self.M_in, self.M_out = M_in, M_out
         else:
             T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
@@ -496,17 +502,16 @@ class _Recursion:
     def _run_modal(self, b, z_init):
         nc = self.lam_c.size
         drive = b @ self.M_in  # (L, 2 nc + nr): mode inputs, time first
-        w_init = (np.zeros(drive.shape[1]) if z_init is None
-                  else z_init @ self.M_in)
+        w_init = np.zeros(drive.shape[1]) if z_init is None else z_init @ self.M_in
         W = np.empty_like(drive)
-        drive_c, W_c = drive[:, :2 * nc].view(complex), W[:, :2 * nc].view(complex)
-        winit_c = w_init[:2 * nc].view(complex)
+        drive_c, W_c = drive[:, : 2 * nc].view(complex), W[:, : 2 * nc].view(complex)
+        winit_c = w_init[: 2 * nc].view(complex)
         for i, lam in enumerate(self.lam_c):
-            W_c[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive_c[:, i],
-                                                zi=[lam * winit_c[i]])
+            W_c[:, i], _ = scipy.signal.lfilter(
+                [1.0], [1.0, -lam], drive_c[:, i], zi=[lam * winit_c[i]]
+            )
         for i, lam in enumerate(self.lam_r, start=2 * nc):
-            W[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, i],
-                                              zi=[lam * w_init[i]])
+            W[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, i], zi=[lam * w_init[i]])
         return W @ self.M_out
 
     def _run_schur(self, b, z_init):
@@ -541,11 +546,15 @@ def _steady_state(A, C, Q, R) -> SteadyStateSolution:
     # Solve again in coordinates scaled by the stationary standard deviations: the
     # unscaled solution is accurate relative to max |P| only (small-variance states
     # were off by ~1e-10 of their own std² on the 12-state model; scaled: ~1e-12).
-    d = np.sqrt(np.maximum(np.abs(np.diag(Pp)),
-                           np.finfo(float).eps * max(float(np.abs(np.diag(Pp)).max()), 1e-300)))
+    d = np.sqrt(
+        np.maximum(
+            np.abs(np.diag(Pp)), np.finfo(float).eps * max(float(np.abs(np.diag(Pp)).max()), 1e-300)
+        )
+    )
     scale = np.outer(d, d)
-    Pps = scipy.linalg.solve_discrete_are((A * d[None, :] / d[:, None]).T, (C * d[None, :]).T,
-                                          Q / scale, R)
+    Pps = scipy.linalg.solve_discrete_are(
+        (A * d[None, :] / d[:, None]).T, (C * d[None, :]).T, Q / scale, R
+    )
     Pp = _sym(Pps * scale)
     if not np.all(np.isfinite(Pp)):
         raise np.linalg.LinAlgError("non-finite Riccati solution")
@@ -560,9 +569,16 @@ def _steady_state(A, C, Q, R) -> SteadyStateSolution:
         raise np.linalg.LinAlgError("Riccati solution is not stabilising")
     F = np.linalg.solve(Pp, A @ P).T  # F = P Aᵀ (P⁻)⁻¹, LU solve (DESIGN.md)
     Ps = _sym(scipy.linalg.solve_discrete_lyapunov(F, _sym(P - F @ Pp @ F.T)))
-    return SteadyStateSolution(gain=K, predictor_gain=A @ K, predicted_covariance=Pp,
-                               covariance=P, innovation_covariance=S, smoother_gain=F,
-                               smoothed_covariance=Ps, riccati_residual=rel)
+    return SteadyStateSolution(
+        gain=K,
+        predictor_gain=A @ K,
+        predicted_covariance=Pp,
+        covariance=P,
+        innovation_covariance=S,
+        smoother_gain=F,
+        smoothed_covariance=Ps,
+        riccati_residual=rel,
+    )
 
 
 def steady_state(A, C, Q, R) -> SteadyStateSolution:
@@ -610,9 +626,10 @@ def steady_state(A, C, Q, R) -> SteadyStateSolution:
     try:
         return _steady_state(A, C, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise InputError(f"(A, C, Q, R) has no stabilising Riccati solution ({exc}); the pair "
-                         f"(A, C) must be detectable and every marginal mode of A driven by Q"
-                         ) from None
+        raise InputError(
+            f"(A, C, Q, R) has no stabilising Riccati solution ({exc}); the pair "
+            f"(A, C) must be detectable and every marginal mode of A driven by Q"
+        ) from None
 
 
 def _try_steady_state(A, C, Q, R) -> SteadyStateSolution | None:
@@ -625,8 +642,9 @@ def _try_steady_state(A, C, Q, R) -> SteadyStateSolution | None:
 # --------------------------------------------------------------------------- filter core
 
 
-def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: float,
-                method: str) -> FilterResult:
+def _run_filter(
+    A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: float, method: str
+) -> FilterResult:
     N, m = Y.shape
     n = A.shape[0]
     eye = np.eye(n)
@@ -692,7 +710,7 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             xs = recursion.run(b, None)
             mean[k:end] = xs
             pmean[k] = xp
-            pmean[k + 1:end] = xs[:-1] @ A.T
+            pmean[k + 1 : end] = xs[:-1] @ A.T
             e = Yr - pmean[k:end] @ C.T
             innov[k:end] = e
             cov.set_stationary(k, end)
@@ -737,7 +755,8 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
             Lo, info = _dpotrf(So, lower=1)
             if info != 0:
                 raise np.linalg.LinAlgError(
-                    f"innovation covariance at step {k} is not positive definite")
+                    f"innovation covariance at step {k} is not positive definite"
+                )
             rhs_k[:, :n] = CPp
             rhs_k[:, n] = e
             _, _, sol, _ = _dgesv(So, rhs_k)  # S⁻¹ [C P(k|k-1), e], LU as np.linalg.solve
@@ -755,20 +774,41 @@ def _run_filter(A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: floa
         filtered_stationary = False
         k += 1
     if quad:
-        loglik -= 0.5 * (float(np.sum(quad)) + n_obs * _LOG_2PI
-                         + 2.0 * float(np.sum(np.log(np.concatenate(logdiag)))))
+        loglik -= 0.5 * (
+            float(np.sum(quad))
+            + n_obs * _LOG_2PI
+            + 2.0 * float(np.sum(np.log(np.concatenate(logdiag))))
+        )
 
     conv = np.flatnonzero(stationary)
-    return FilterResult(mean=mean, covariance=cov.build(), predicted_mean=pmean,
-                        predicted_covariance=pcov.build(), innovation=innov,
-                        innovation_covariance=icov.build(),
-                        log_likelihood=float(loglik), stationary=stationary,
-                        converged_step=int(conv[0]) if conv.size else None, steady_state=ss,
-                        transition_matrix=A, method=method, convergence_tolerance=tol)
+    return FilterResult(
+        mean=mean,
+        covariance=cov.build(),
+        predicted_mean=pmean,
+        predicted_covariance=pcov.build(),
+        innovation=innov,
+        innovation_covariance=icov.build(),
+        log_likelihood=float(loglik),
+        stationary=stationary,
+        converged_step=int(conv[0]) if conv.size else None,
+        steady_state=ss,
+        transition_matrix=A,
+        method=method,
+        convergence_tolerance=tol,
+    )
 
 
-def kalman_filter(A, C, Q, R, measurements, *, P0, x0=None,
-                  convergence_tolerance: float = DEFAULT_CONVERGENCE_TOLERANCE) -> FilterResult:
+def kalman_filter(
+    A,
+    C,
+    Q,
+    R,
+    measurements,
+    *,
+    P0,
+    x0=None,
+    convergence_tolerance: float = DEFAULT_CONVERGENCE_TOLERANCE,
+) -> FilterResult:
     """Time-varying Kalman filter (Eq. 33–39) with a converged constant-gain fast path.
 
     For each step ``k`` (indexing: module docstring)::
@@ -836,9 +876,17 @@ def kalman_filter(A, C, Q, R, measurements, *, P0, x0=None,
     return _run_filter(A, C, Q, R, Y, x0, P0, ss, tol, "time-varying")
 
 
-def steady_state_filter(A, C, Q, R, measurements, *, x0=None, P0=None,
-                        convergence_tolerance: float = DEFAULT_CONVERGENCE_TOLERANCE
-                        ) -> FilterResult:
+def steady_state_filter(
+    A,
+    C,
+    Q,
+    R,
+    measurements,
+    *,
+    x0=None,
+    P0=None,
+    convergence_tolerance: float = DEFAULT_CONVERGENCE_TOLERANCE,
+) -> FilterResult:
     """Steady-state Kalman filter: Eq. 37–38 with the constant DARE gain from step 0.
 
     ``x(k|k) = x(k|k-1) + K [u(k) − C x(k|k-1)]``, ``K`` from :func:`steady_state`.
@@ -892,8 +940,9 @@ def steady_state_filter(A, C, Q, R, measurements, *, x0=None, P0=None,
 # --------------------------------------------------------------------------- smoother
 
 
-def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None = None
-                 ) -> SmootherResult:
+def rts_smoother(
+    filtered: FilterResult, *, convergence_tolerance: float | None = None
+) -> SmootherResult:
     """Rauch–Tung–Striebel smoother (Eq. 47–51) of a :class:`FilterResult`.
 
     Backwards from the last step ``N-1``::
@@ -932,8 +981,11 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
     """
     if not isinstance(filtered, FilterResult):
         raise InputError(f"filtered must be a FilterResult, got {type(filtered).__name__}")
-    tol = (filtered.convergence_tolerance if convergence_tolerance is None
-           else _check_tolerance(convergence_tolerance))
+    tol = (
+        filtered.convergence_tolerance
+        if convergence_tolerance is None
+        else _check_tolerance(convergence_tolerance)
+    )
     A = filtered.transition_matrix
     xf, Pf = filtered.mean, filtered.covariance
     xp, Pp = filtered.predicted_mean, filtered.predicted_covariance
@@ -990,8 +1042,8 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
             continue
         # a run a..k of constant gain: x̂(k) = F x̂(k+1) + (I - F A) x(k|k), backwards
         a = int(const_start[k])
-        c = xf[a:k + 1][::-1] @ IFA.T
-        xs[a:k + 1] = recursion.run(c, xs[k + 1])[::-1]
+        c = xf[a : k + 1][::-1] @ IFA.T
+        xs[a : k + 1] = recursion.run(c, xs[k + 1])[::-1]
         j = k
         while j >= a:
             if cov_stat[j] and _within(Ps_next, Ps_ss, inv_scale, tol):
@@ -1005,12 +1057,18 @@ def rts_smoother(filtered: FilterResult, *, convergence_tolerance: float | None 
             Ps.set(j, Ps_next)
             j -= 1
         k = a - 1
-    return SmootherResult(mean=xs, covariance=Ps.build(), stationary=constant, filtered=filtered,
-                          convergence_tolerance=tol)
+    return SmootherResult(
+        mean=xs,
+        covariance=Ps.build(),
+        stationary=constant,
+        filtered=filtered,
+        convergence_tolerance=tol,
+    )
 
 
-def steady_state_response(solution: SteadyStateSolution, A, C, frequency_hz, *, dt_s: float,
-                          smoothed: bool = True) -> np.ndarray:
+def steady_state_response(
+    solution: SteadyStateSolution, A, C, frequency_hz, *, dt_s: float, smoothed: bool = True
+) -> np.ndarray:
     """Frequency response of the steady-state filter or smoother, measurements -> estimate.
 
     The stationary filter is the linear recursion

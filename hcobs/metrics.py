@@ -76,30 +76,35 @@ def _gains(band, *, speed_mps, highpass_hz, sample_rate_hz):
     """(gain for the truth, gain for the estimate, description)."""
     if isinstance(band, str):
         if band != "preparation":
-            raise InputError("band must be 'preparation' or (lower, upper) in cycle/m, "
-                             f"got {band!r}")
+            raise InputError(
+                f"band must be 'preparation' or (lower, upper) in cycle/m, got {band!r}"
+            )
         from .signals import preparation_response
 
         v = check_positive("speed_mps", speed_mps)
         upper = 0.5 * sample_rate_hz / v
 
         def truth_gain(n):
-            gain = preparation_response(n * v, sample_rate_hz=sample_rate_hz, n_integrations=2,
-                                        cutoff_hz=highpass_hz)
+            gain = preparation_response(
+                n * v, sample_rate_hz=sample_rate_hz, n_integrations=2, cutoff_hz=highpass_hz
+            )
             return np.where(n <= upper, gain, 0.0)
 
         def estimate_gain(n):
             return (n <= upper).astype(float)
 
-        text = (f"truth through the preparation's zero-phase high-pass ({highpass_hz:g} Hz, "
-                f"double integration) at {v * 3.6:.4g} km/h; both cut at the Nyquist "
-                f"wavenumber {upper:.4g} cycle/m")
+        text = (
+            f"truth through the preparation's zero-phase high-pass ({highpass_hz:g} Hz, "
+            f"double integration) at {v * 3.6:.4g} km/h; both cut at the Nyquist "
+            f"wavenumber {upper:.4g} cycle/m"
+        )
         return truth_gain, estimate_gain, text
     try:
         lower, upper = (float(b) for b in band)
     except (TypeError, ValueError):
-        raise InputError(f"band must be 'preparation' or (lower, upper) in cycle/m, "
-                         f"got {band!r}") from None
+        raise InputError(
+            f"band must be 'preparation' or (lower, upper) in cycle/m, got {band!r}"
+        ) from None
     if not 0 <= lower < upper:
         raise InputError(f"band must have 0 <= lower < upper (cycle/m), got {band!r}")
 
@@ -109,9 +114,16 @@ def _gains(band, *, speed_mps, highpass_hz, sample_rate_hz):
     return both, both, f"both cut to {lower:.4g}-{upper:.4g} cycle/m (brick-wall)"
 
 
-def relative_rms_errors(estimate, truth, *, segment_m: float = 200.0, band="preparation",
-                        speed_mps: float | None = None, highpass_hz: float = 0.15,
-                        sample_rate_hz: float = 100.0) -> tuple[np.ndarray, np.ndarray, str]:
+def relative_rms_errors(
+    estimate,
+    truth,
+    *,
+    segment_m: float = 200.0,
+    band="preparation",
+    speed_mps: float | None = None,
+    highpass_hz: float = 0.15,
+    sample_rate_hz: float = 100.0,
+) -> tuple[np.ndarray, np.ndarray, str]:
     """Relative RMS error per segment, Eq. 61: ``|rms(est) − rms(true)| / rms(true)``.
 
     Parameters
@@ -139,27 +151,31 @@ def relative_rms_errors(estimate, truth, *, segment_m: float = 200.0, band="prep
     segment_m = check_positive("segment_m", segment_m)
     dx = estimate.spacing_m
     x, est, true = _on_grid(estimate, truth)
-    truth_gain, estimate_gain, text = _gains(band, speed_mps=speed_mps, highpass_hz=highpass_hz,
-                                             sample_rate_hz=sample_rate_hz)
+    truth_gain, estimate_gain, text = _gains(
+        band, speed_mps=speed_mps, highpass_hz=highpass_hz, sample_rate_hz=sample_rate_hz
+    )
     true_b = band_limit(true, dx, truth_gain)
     est_b = band_limit(est, dx, estimate_gain)
     per = round(segment_m / dx)
     count = x.size // per
     if count == 0:
-        raise InputError(f"the profiles overlap over {x[-1] - x[0]:.6g} m, shorter than one "
-                         f"segment of {segment_m:g} m")
+        raise InputError(
+            f"the profiles overlap over {x[-1] - x[0]:.6g} m, shorter than one "
+            f"segment of {segment_m:g} m"
+        )
     starts, errors = [], []
     for i in range(count):
-        a = true_b[i * per:(i + 1) * per]
-        b = est_b[i * per:(i + 1) * per]
+        a = true_b[i * per : (i + 1) * per]
+        b = est_b[i * per : (i + 1) * per]
         rms_true = np.sqrt(np.mean(a**2))
         errors.append(abs(np.sqrt(np.mean(b**2)) - rms_true) / rms_true)
         starts.append(x[i * per])
     return np.array(starts), np.array(errors), text
 
 
-def iri_relative_error(estimate, truth, *, segment_m: float = 200.0, step_m: float = 10.0,
-                       initial: str = "astm") -> tuple[float, np.ndarray, np.ndarray]:
+def iri_relative_error(
+    estimate, truth, *, segment_m: float = 200.0, step_m: float = 10.0, initial: str = "astm"
+) -> tuple[float, np.ndarray, np.ndarray]:
     """IRI relative error, Eq. 60, over windows of ``segment_m`` every ``step_m``.
 
     Both profiles are evaluated on the estimate's grid (the truth interpolated
@@ -176,19 +192,38 @@ def iri_relative_error(estimate, truth, *, segment_m: float = 200.0, step_m: flo
     from .road import Profile
 
     x, est, true = _on_grid(estimate, truth)
-    a = np.array([s.iri_m_per_km for s in iri(Profile(x, est), segment_m=segment_m,
-                                                  step_m=step_m, initial=initial).segments])
-    b = np.array([s.iri_m_per_km for s in iri(Profile(x, true), segment_m=segment_m,
-                                                  step_m=step_m, initial=initial).segments])
+    a = np.array(
+        [
+            s.iri_m_per_km
+            for s in iri(
+                Profile(x, est), segment_m=segment_m, step_m=step_m, initial=initial
+            ).segments
+        ]
+    )
+    b = np.array(
+        [
+            s.iri_m_per_km
+            for s in iri(
+                Profile(x, true), segment_m=segment_m, step_m=step_m, initial=initial
+            ).segments
+        ]
+    )
     if a.size == 0:
-        raise InputError(f"the profiles overlap over {x[-1] - x[0]:.6g} m, shorter than one "
-                         f"IRI window of {segment_m:g} m")
+        raise InputError(
+            f"the profiles overlap over {x[-1] - x[0]:.6g} m, shorter than one "
+            f"IRI window of {segment_m:g} m"
+        )
     return float(100.0 * np.sqrt(np.sum((a - b) ** 2) / np.sum(b**2))), a, b
 
 
-def psd_agreement_band(estimate, truth, *, tolerance_db: float = 3.0,
-                       bins_per_decade: int = 10, segment_length_m: float | None = None
-                       ) -> tuple[float, float] | None:
+def psd_agreement_band(
+    estimate,
+    truth,
+    *,
+    tolerance_db: float = 3.0,
+    bins_per_decade: int = 10,
+    segment_length_m: float | None = None,
+) -> tuple[float, float] | None:
     """Band of wavenumbers where the estimated PSD is within ±``tolerance_db`` of the truth.
 
     Welch PSDs (:func:`hcobs.road.profile_psd`) of both on the estimate's grid are
@@ -208,8 +243,9 @@ def psd_agreement_band(estimate, truth, *, tolerance_db: float = 3.0,
     n = pt.wavenumber_cycle_per_m
     keep = n > 0
     n, se, st = n[keep], pe.psd_m3[keep], pt.psd_m3[keep]
-    exponents = np.arange(np.floor(np.log10(n[0]) * bins_per_decade),
-                          np.ceil(np.log10(n[-1]) * bins_per_decade) + 1)
+    exponents = np.arange(
+        np.floor(np.log10(n[0]) * bins_per_decade), np.ceil(np.log10(n[-1]) * bins_per_decade) + 1
+    )
     edges = 10.0 ** (exponents / bins_per_decade)
     which = np.digitize(n, edges)
     lows, highs, ok = [], [], []
@@ -271,17 +307,35 @@ class ProfileComparison:
         }
 
 
-def compare_profiles(estimate, truth, *, speed_mps: float, band="preparation",
-                     highpass_hz: float = 0.15, sample_rate_hz: float = 100.0,
-                     rms_segment_m: float = 200.0, iri_segment_m: float = 200.0,
-                     iri_step_m: float = 10.0) -> ProfileComparison:
+def compare_profiles(
+    estimate,
+    truth,
+    *,
+    speed_mps: float,
+    band="preparation",
+    highpass_hz: float = 0.15,
+    sample_rate_hz: float = 100.0,
+    rms_segment_m: float = 200.0,
+    iri_segment_m: float = 200.0,
+    iri_step_m: float = 10.0,
+) -> ProfileComparison:
     """Eq. 61 per segment, Eq. 60 over IRI windows and the ±3 dB PSD band, in one result."""
     starts, errors, text = relative_rms_errors(
-        estimate, truth, segment_m=rms_segment_m, band=band, speed_mps=speed_mps,
-        highpass_hz=highpass_hz, sample_rate_hz=sample_rate_hz)
+        estimate,
+        truth,
+        segment_m=rms_segment_m,
+        band=band,
+        speed_mps=speed_mps,
+        highpass_hz=highpass_hz,
+        sample_rate_hz=sample_rate_hz,
+    )
     err, a, b = iri_relative_error(estimate, truth, segment_m=iri_segment_m, step_m=iri_step_m)
     return ProfileComparison(
-        rms_segment_starts_m=starts, relative_rms_errors=errors, band_convention=text,
-        iri_error_percent=err, iri_estimate_m_per_km=a, iri_truth_m_per_km=b,
+        rms_segment_starts_m=starts,
+        relative_rms_errors=errors,
+        band_convention=text,
+        iri_error_percent=err,
+        iri_estimate_m_per_km=a,
+        iri_truth_m_per_km=b,
         psd_band_cycle_per_m=psd_agreement_band(estimate, truth),
     )

@@ -88,10 +88,12 @@ def _outputs(vehicle, sensors, location_m, Ac, Bc):
     C = sensor_set.output_matrix(Ac, vehicle.Lf)
     # Direct feedthrough of the profile: only acc could have one (rows of Bc);
     # it is zero for a body-mounted phone because P has no body rows.
-    D = np.vstack([
-        (Bc[4] + (c.location_m - vehicle.Lf) * Bc[5]) if c.kind == "acc" else np.zeros(2)
-        for c in sensor_set
-    ])
+    D = np.vstack(
+        [
+            (Bc[4] + (c.location_m - vehicle.Lf) * Bc[5]) if c.kind == "acc" else np.zeros(2)
+            for c in sensor_set
+        ]
+    )
     return sensor_set, C, D
 
 
@@ -123,12 +125,25 @@ def plant(vehicle: HalfCar, sensors=PAPER_SENSORS, *, location_m: float = DEFAUL
 
     Ac, Bc = first_order(vehicle)
     sensor_set, C, D = _outputs(vehicle, sensors, location_m, Ac, Bc)
-    return control.ss(Ac, Bc, C, D, states=list(PLANT_STATES), inputs=["yf", "yr"],
-                      outputs=list(sensor_set.signal_names), name=f"{vehicle.name}_plant")
+    return control.ss(
+        Ac,
+        Bc,
+        C,
+        D,
+        states=list(PLANT_STATES),
+        inputs=["yf", "yr"],
+        outputs=list(sensor_set.signal_names),
+        name=f"{vehicle.name}_plant",
+    )
 
 
-def augmented(vehicle: HalfCar, sensors=PAPER_SENSORS, *, n_states: int = 12,
-              location_m: float = DEFAULT_LOCATION_M):
+def augmented(
+    vehicle: HalfCar,
+    sensors=PAPER_SENSORS,
+    *,
+    n_states: int = 12,
+    location_m: float = DEFAULT_LOCATION_M,
+):
     """The augmented model with the road profile in the state (Eq. 15–18 or 40–44).
 
     ``Aca = [[Ac, Bc'], [0, T]]``: for ``n_states=12`` the profile block is
@@ -167,10 +182,10 @@ def augmented(vehicle: HalfCar, sensors=PAPER_SENSORS, *, n_states: int = 12,
     A = np.zeros((n, n))
     A[:8, :8] = Ac
     if n == 12:
-        A[:8, 8] = Bc[:, 0]   # yf drives the front axle
+        A[:8, 8] = Bc[:, 0]  # yf drives the front axle
         A[:8, 10] = Bc[:, 1]  # yr drives the rear axle
-        A[8, 9] = 1.0         # yf' = yf_dot
-        A[10, 11] = 1.0       # yr' = yr_dot
+        A[8, 9] = 1.0  # yf' = yf_dot
+        A[10, 11] = 1.0  # yr' = yr_dot
     else:
         A[:8, 8:10] = Bc
     B = np.zeros((n, 2))
@@ -178,9 +193,16 @@ def augmented(vehicle: HalfCar, sensors=PAPER_SENSORS, *, n_states: int = 12,
     B[n - 1 if n == 12 else 9, 1] = 1.0  # eta_r drives yr_dot (12) or yr (10)
     C = np.zeros((len(sensor_set), n))
     C[:, :8] = C1
-    return control.ss(A, B, C, np.zeros((len(sensor_set), 2)),
-                      states=list(augmented_state_names(n)), inputs=["eta_f", "eta_r"],
-                      outputs=list(sensor_set.signal_names), name=f"{vehicle.name}_augmented{n}")
+    return control.ss(
+        A,
+        B,
+        C,
+        np.zeros((len(sensor_set), 2)),
+        states=list(augmented_state_names(n)),
+        inputs=["eta_f", "eta_r"],
+        outputs=list(sensor_set.signal_names),
+        name=f"{vehicle.name}_augmented{n}",
+    )
 
 
 def discretize(sys, dt: float = DEFAULT_DT_S):

@@ -166,12 +166,15 @@ def _square(name: str, value, n: int | None = None) -> np.ndarray:
 def _psd(name: str, M: np.ndarray) -> np.ndarray:
     scale = max(float(np.max(np.abs(M))), np.finfo(float).tiny)
     if np.max(np.abs(M - M.T)) > 1e-10 * scale:
-        raise InputError(f"{name} must be symmetric, got max asymmetry "
-                         f"{np.max(np.abs(M - M.T)):.3g}")
+        raise InputError(
+            f"{name} must be symmetric, got max asymmetry {np.max(np.abs(M - M.T)):.3g}"
+        )
     M = 0.5 * (M + M.T)
     if M.size and np.linalg.eigvalsh(M)[0] < -1e-10 * scale:
-        raise InputError(f"{name} must be positive semi-definite, got smallest eigenvalue "
-                         f"{np.linalg.eigvalsh(M)[0]:.3g}")
+        raise InputError(
+            f"{name} must be positive semi-definite, got smallest eigenvalue "
+            f"{np.linalg.eigvalsh(M)[0]:.3g}"
+        )
     return M
 
 
@@ -338,15 +341,19 @@ def measurement_covariance_from_percent(responses, percent) -> np.ndarray:
         check_positive(f"percent of channel {i}", value)
     sigma = X.std(axis=0)
     if np.any(sigma == 0):
-        raise InputError(f"responses must vary in every channel, got a constant channel "
-                         f"{int(np.flatnonzero(sigma == 0)[0])}")
+        raise InputError(
+            f"responses must vary in every channel, got a constant channel "
+            f"{int(np.flatnonzero(sigma == 0)[0])}"
+        )
     return np.diag((p / 100.0 * sigma) ** 2)
 
 
 def _gd_n0(road_class, gd_n0_m3) -> float:
     if (road_class is None) == (gd_n0_m3 is None):
-        raise InputError("give exactly one of road_class (ISO 8608 A-H) or gd_n0_m3 (m³), got "
-                         + ("both" if road_class is not None else "neither"))
+        raise InputError(
+            "give exactly one of road_class (ISO 8608 A-H) or gd_n0_m3 (m³), got "
+            + ("both" if road_class is not None else "neither")
+        )
     if gd_n0_m3 is not None:
         return check_positive("gd_n0_m3", gd_n0_m3)
     from .road import iso8608_gd_n0
@@ -392,8 +399,15 @@ def iso8608_rate_intensity(speed_mps, *, road_class=None, gd_n0_m3=None) -> floa
     return 2.0 * np.pi**2 * _ISO_N0**2 * gd * V
 
 
-def profile_noise(speed_mps, dt_s, *, road_class=None, gd_n0_m3=None, model: str = "mixed",
-                  band_hz=(DEFAULT_HIGHPASS_HZ, None)) -> ProfileNoise:
+def profile_noise(
+    speed_mps,
+    dt_s,
+    *,
+    road_class=None,
+    gd_n0_m3=None,
+    model: str = "mixed",
+    band_hz=(DEFAULT_HIGHPASS_HZ, None),
+) -> ProfileNoise:
     """Profile noise ``S`` of the 12-state model matched to an ISO 8608 road and a speed.
 
     ``q_w = 2π² n0² Gd(n0) V`` (:func:`iso8608_rate_intensity`); the three matches of
@@ -454,11 +468,19 @@ def profile_noise(speed_mps, dt_s, *, road_class=None, gd_n0_m3=None, model: str
         q_w, q_eta = 0.0, q_iso * (2 * np.pi * f_match) ** 2
     else:
         q_w, q_eta, f_match = q_iso, 0.0, None
-    track = np.array([[q_w * dt + q_eta * dt**3 / 3, q_eta * dt**2 / 2],
-                      [q_eta * dt**2 / 2, q_eta * dt]])
+    track = np.array(
+        [[q_w * dt + q_eta * dt**3 / 3, q_eta * dt**2 / 2], [q_eta * dt**2 / 2, q_eta * dt]]
+    )
     paper = np.diag([q_w * dt, q_eta * dt])
-    return ProfileNoise(covariance=scipy.linalg.block_diag(track, track),
-                        paper_covariance=scipy.linalg.block_diag(paper, paper),
-                        position_intensity=float(q_w), rate_intensity=float(q_eta),
-                        iso_intensity=float(q_iso), match_frequency_hz=f_match, model=model,
-                        gd_n0_m3=gd, speed_mps=V, dt_s=dt)
+    return ProfileNoise(
+        covariance=scipy.linalg.block_diag(track, track),
+        paper_covariance=scipy.linalg.block_diag(paper, paper),
+        position_intensity=float(q_w),
+        rate_intensity=float(q_eta),
+        iso_intensity=float(q_iso),
+        match_frequency_hz=f_match,
+        model=model,
+        gd_n0_m3=gd,
+        speed_mps=V,
+        dt_s=dt,
+    )

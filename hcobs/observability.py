@@ -297,7 +297,8 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
         # Schur recomputes the eigenvalues: select within a margin of the cluster.
         margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
         T, Z, sdim = scipy.linalg.schur(
-            A_s.astype(complex), output="complex",
+            A_s.astype(complex),
+            output="complex",
             sort=lambda z, c=center, r=margin: abs(z - c) <= r,
         )
         m = group.size
@@ -322,14 +323,16 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
         weights = np.abs(V) ** 2 @ np.ones(m)
         order = np.argsort(weights)[::-1]
         dominant = tuple(state_names[i] for i in order if weights[i] >= 0.25 * weights[order[0]])
-        modes.append(ModeObservability(
-            eigenvalue=complex(center),
-            multiplicity=int(m),
-            unobservable_dimension=n_unobs,
-            singular_values=rel,
-            degree=degree,
-            dominant_states=dominant,
-        ))
+        modes.append(
+            ModeObservability(
+                eigenvalue=complex(center),
+                multiplicity=int(m),
+                unobservable_dimension=n_unobs,
+                singular_values=rel,
+                degree=degree,
+                dominant_states=dominant,
+            )
+        )
         for k in range(observable_count, m):
             null_vectors.append(d * (V @ vh[k].conj()))  # back to the model's coordinates
 
@@ -445,21 +448,30 @@ def describe_direction(vector: np.ndarray, state_names) -> str:
         profile_rates = sorted(nz & rates, key=names.index)
         if profile_values and not profile_rates and not (nz & velocities):
             which = {("yf",): "front profile (yf)", ("yr",): "rear profile (yr)"}.get(
-                tuple(profile_values), "front and rear profiles (" + _format_terms(
-                    vector / vector[idx[profile_values[0]]], names,
-                    [idx[v] for v in profile_values]) + ")")
+                tuple(profile_values),
+                "front and rear profiles ("
+                + _format_terms(
+                    vector / vector[idx[profile_values[0]]], names, [idx[v] for v in profile_values]
+                )
+                + ")",
+            )
             return f"a constant offset of the {which}, with the body and axles settled on it"
         if profile_rates and nz & velocities:
             equal = np.isclose(vector[idx["yf_dot"]], vector[idx["yr_dot"]], rtol=1e-6)
             if set(profile_rates) == rates and equal:
                 moving = [v for v in ("x_dot", "xf_dot", "xr_dot") if v in nz]
                 tilt = "theta_dot" not in nz
-                text = ("a steady ramp of both profiles (yf_dot = yr_dot), with the car rising "
-                        f"with them ({' = '.join(moving)}")
+                text = (
+                    "a steady ramp of both profiles (yf_dot = yr_dot), with the car rising "
+                    f"with them ({' = '.join(moving)}"
+                )
                 text += ", no pitch rate)" if tilt else ")"
                 return text
-            return ("a steady ramp of the profiles (" + _format_terms(
-                vector, names, [idx[r] for r in profile_rates]) + "), with the car following it")
+            return (
+                "a steady ramp of the profiles ("
+                + _format_terms(vector, names, [idx[r] for r in profile_rates])
+                + "), with the car following it"
+            )
     order = np.argsort(-np.abs(vector))
     keep = [i for i in order if abs(vector[i]) > 1e-9 * scale]
     return "the combination " + _format_terms(vector / vector[keep[0]], names, keep)

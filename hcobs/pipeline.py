@@ -165,13 +165,20 @@ class ProfileEstimate:
     def columns(self) -> dict[str, np.ndarray]:
         """The CSV columns ``distance_m, front_m, rear_m, front_std_m, rear_std_m, track_m,
         track_std_m``."""
-        return {"distance_m": self.distance_m, "front_m": self.front_m, "rear_m": self.rear_m,
-                "front_std_m": self.front_std_m, "rear_std_m": self.rear_std_m,
-                "track_m": self.track_m, "track_std_m": self.track_std_m}
+        return {
+            "distance_m": self.distance_m,
+            "front_m": self.front_m,
+            "rear_m": self.rear_m,
+            "front_std_m": self.front_std_m,
+            "rear_std_m": self.rear_std_m,
+            "track_m": self.track_m,
+            "track_std_m": self.track_std_m,
+        }
 
 
-def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
-                     integration: str = "spectral") -> np.ndarray:
+def prepare_channels(
+    recording, channels, *, highpass_hz: float | None = 0.15, integration: str = "spectral"
+) -> np.ndarray:
     """The filter's measurements from a recording, shape (n_steps, len(channels)).
 
     ``acc`` and ``gyro`` are high-passed; ``vel`` and ``disp`` are the single and
@@ -194,8 +201,9 @@ def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
     def integral(x, n):
         if highpass_hz is None:
             raise InputError("highpass_hz=None needs integration='exact' for vel, disp, angle")
-        return integrate(x, sample_rate_hz=fs, n_integrations=n, cutoff_hz=highpass_hz,
-                         method=integration)
+        return integrate(
+            x, sample_rate_hz=fs, n_integrations=n, cutoff_hz=highpass_hz, method=integration
+        )
 
     columns = []
     for kind in channels:
@@ -206,8 +214,10 @@ def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
         elif kind in ("disp", "angle") and integration == "exact":
             exact = recording.disp_m if kind == "disp" else recording.angle_rad
             if exact is None:
-                raise InputError("integration='exact' needs a recording with the exact disp_m "
-                                 "and angle_rad columns (a simulation's)")
+                raise InputError(
+                    "integration='exact' needs a recording with the exact disp_m "
+                    "and angle_rad columns (a simulation's)"
+                )
             columns.append(hp(exact))
         elif kind == "vel":
             if integration == "exact":
@@ -222,9 +232,16 @@ def prepare_channels(recording, channels, *, highpass_hz: float | None = 0.15,
     return np.column_stack(columns)
 
 
-def measurement_noise(recording, channels, *, noise_percent: float = 10.0,
-                      acc_noise_mps2: float | None = None, gyro_noise_radps: float | None = None,
-                      highpass_hz: float | None = 0.15, prepared=None) -> np.ndarray:
+def measurement_noise(
+    recording,
+    channels,
+    *,
+    noise_percent: float = 10.0,
+    acc_noise_mps2: float | None = None,
+    gyro_noise_radps: float | None = None,
+    highpass_hz: float | None = 0.15,
+    prepared=None,
+) -> np.ndarray:
     """Measurement covariance ``R`` (diagonal) of the prepared channels, from the sensor noise.
 
     The sensor noise is white with standard deviation ``σ_acc`` (m/s²) and ``σ_gyro``
@@ -250,28 +267,49 @@ def measurement_noise(recording, channels, *, noise_percent: float = 10.0,
     fs = recording.sample_rate_hz
     pct = check_positive("noise_percent", noise_percent) / 100.0
     sigma = {
-        "acc": (check_positive("acc_noise_mps2", acc_noise_mps2) if acc_noise_mps2 is not None
-                else pct * float(np.std(recording.acc_mps2))),
-        "gyro": (check_positive("gyro_noise_radps", gyro_noise_radps)
-                 if gyro_noise_radps is not None else pct * float(np.std(recording.gyro_radps))),
+        "acc": (
+            check_positive("acc_noise_mps2", acc_noise_mps2)
+            if acc_noise_mps2 is not None
+            else pct * float(np.std(recording.acc_mps2))
+        ),
+        "gyro": (
+            check_positive("gyro_noise_radps", gyro_noise_radps)
+            if gyro_noise_radps is not None
+            else pct * float(np.std(recording.gyro_radps))
+        ),
     }
     if highpass_hz is None:
-        variances = [sigma[_SOURCE[kind][0]] ** 2 if _SOURCE[kind][1] == 0
-                     else (pct * float(np.std(prepared[:, i]))) ** 2
-                     for i, kind in enumerate(channels)]
+        variances = [
+            sigma[_SOURCE[kind][0]] ** 2
+            if _SOURCE[kind][1] == 0
+            else (pct * float(np.std(prepared[:, i]))) ** 2
+            for i, kind in enumerate(channels)
+        ]
         return np.diag(variances)
-    return np.diag(noise_variances(channels, acc_noise_mps2=sigma["acc"],
-                                   gyro_noise_radps=sigma["gyro"], sample_rate_hz=fs,
-                                   highpass_hz=highpass_hz))
+    return np.diag(
+        noise_variances(
+            channels,
+            acc_noise_mps2=sigma["acc"],
+            gyro_noise_radps=sigma["gyro"],
+            sample_rate_hz=fs,
+            highpass_hz=highpass_hz,
+        )
+    )
 
 
 #: Raw sensor and number of integrations behind each prepared channel.
-_SOURCE = {"acc": ("acc", 0), "gyro": ("gyro", 0), "vel": ("acc", 1), "disp": ("acc", 2),
-           "angle": ("gyro", 1)}
+_SOURCE = {
+    "acc": ("acc", 0),
+    "gyro": ("gyro", 0),
+    "vel": ("acc", 1),
+    "disp": ("acc", 2),
+    "angle": ("gyro", 1),
+}
 
 
-def preparation_gain(kind: str, frequency_hz, *, sample_rate_hz: float,
-                     highpass_hz: float = 0.15) -> np.ndarray:
+def preparation_gain(
+    kind: str, frequency_hz, *, sample_rate_hz: float, highpass_hz: float = 0.15
+) -> np.ndarray:
     """Zero-phase gain of a prepared channel relative to the true quantity it stands for.
 
     ``acc`` and ``gyro`` are high-passed once (``|H_b|²``, zero-phase Butterworth of
@@ -295,12 +333,19 @@ def preparation_gain(kind: str, frequency_hz, *, sample_rate_hz: float,
     if p == 0:
         w = (np.abs(f) / highpass_hz) ** (2 * DEFAULT_ORDER)
         return w / (1.0 + w)
-    return preparation_response(np.abs(f), sample_rate_hz=sample_rate_hz, n_integrations=p,
-                                cutoff_hz=highpass_hz)
+    return preparation_response(
+        np.abs(f), sample_rate_hz=sample_rate_hz, n_integrations=p, cutoff_hz=highpass_hz
+    )
 
 
-def noise_variances(channels, *, acc_noise_mps2: float, gyro_noise_radps: float,
-                    sample_rate_hz: float, highpass_hz: float = 0.15) -> np.ndarray:
+def noise_variances(
+    channels,
+    *,
+    acc_noise_mps2: float,
+    gyro_noise_radps: float,
+    sample_rate_hz: float,
+    highpass_hz: float = 0.15,
+) -> np.ndarray:
     """Variance of white sensor noise after each channel's preparation chain.
 
     ``σ² (2 / fs) ∫₀^{fs/2} |G_p(f) / (2π f)^p|² df`` with ``G_p`` the
@@ -310,8 +355,10 @@ def noise_variances(channels, *, acc_noise_mps2: float, gyro_noise_radps: float,
     -------
     ndarray of shape (n_channels,), channel units squared.
     """
-    sigma = {"acc": check_positive("acc_noise_mps2", acc_noise_mps2),
-             "gyro": check_positive("gyro_noise_radps", gyro_noise_radps)}
+    sigma = {
+        "acc": check_positive("acc_noise_mps2", acc_noise_mps2),
+        "gyro": check_positive("gyro_noise_radps", gyro_noise_radps),
+    }
     fs = check_positive("sample_rate_hz", sample_rate_hz)
     f = np.geomspace(1e-5, 0.5 * fs, 20001)
     out = []
@@ -323,8 +370,9 @@ def noise_variances(channels, *, acc_noise_mps2: float, gyro_noise_radps: float,
     return np.array(out)
 
 
-def default_process_noise(vehicle, *, speed_mps: float, dt_s: float, road_class: str,
-                          model_error_percent: float) -> np.ndarray:
+def default_process_noise(
+    vehicle, *, speed_mps: float, dt_s: float, road_class: str, model_error_percent: float
+) -> np.ndarray:
     """Model-error covariance ``Q`` (8 x 8) on the vehicle states.
 
     The paper sets ``Q`` "by reference to the rate of change of the states". hcobs
@@ -406,8 +454,10 @@ def combine_tyres(front_m, front_std_m, rear_m, rear_std_m) -> tuple[np.ndarray,
     names = ("front_m", "front_std_m", "rear_m", "rear_std_m")
     for name, a in zip(names, arrays):
         if a.shape != arrays[0].shape or a.ndim != 1:
-            raise InputError(f"{name} must be 1-D with the shape of front_m "
-                             f"{arrays[0].shape}; got shape {a.shape}")
+            raise InputError(
+                f"{name} must be 1-D with the shape of front_m "
+                f"{arrays[0].shape}; got shape {a.shape}"
+            )
     f, sf, r, sr = arrays
     if np.any(sf < 0) or np.any(sr < 0):
         raise InputError("front_std_m and rear_std_m must be >= 0")
@@ -467,21 +517,41 @@ def uniform_recording(recording, *, max_gap_s: float = 0.1):
     rows = np.clip(np.round((recording.gps_time_s - t[0]) * rate).astype(int), 0, t.size - 1)
     speed[rows] = recording.gps_speed_mps
     if not recording.is_uniform:
-        warnings.warn(f"time stamps were not uniform: resampled to {rate:g} Hz by cubic spline",
-                      SignalWarning, stacklevel=2)
-    return replace(recording, t_s=t, acc_mps2=resampled.values[:, 0],
-                   gyro_radps=resampled.values[:, 1], speed_mps=speed, disp_m=None,
-                   angle_rad=None, allow_missing=False)
+        warnings.warn(
+            f"time stamps were not uniform: resampled to {rate:g} Hz by cubic spline",
+            SignalWarning,
+            stacklevel=2,
+        )
+    return replace(
+        recording,
+        t_s=t,
+        acc_mps2=resampled.values[:, 0],
+        gyro_radps=resampled.values[:, 1],
+        speed_mps=speed,
+        disp_m=None,
+        angle_rad=None,
+        allow_missing=False,
+    )
 
 
-def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
-                     sensors: str = "acc,gyro,disp,angle", filter: str = "time-varying",
-                     smoother: bool = True, highpass_hz: float | None = 0.15,
-                     integration: str = "spectral", noise_percent: float = 10.0,
-                     acc_noise_mps2: float | None = None, gyro_noise_radps: float | None = None,
-                     road_class: str = "C", profile_model: str = "mixed",
-                     model_error_percent: float = 0.0,
-                     dx_m: float = 0.05) -> ProfileEstimate:
+def estimate_profile(
+    recording,
+    vehicle,
+    *,
+    location_m: float = 1.8,
+    sensors: str = "acc,gyro,disp,angle",
+    filter: str = "time-varying",
+    smoother: bool = True,
+    highpass_hz: float | None = 0.15,
+    integration: str = "spectral",
+    noise_percent: float = 10.0,
+    acc_noise_mps2: float | None = None,
+    gyro_noise_radps: float | None = None,
+    road_class: str = "C",
+    profile_model: str = "mixed",
+    model_error_percent: float = 0.0,
+    dx_m: float = 0.05,
+) -> ProfileEstimate:
     """Estimate the road profile under both tyres from a phone recording.
 
     Parameters
@@ -548,8 +618,9 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     kinds = sensor_set.kinds
     for c in sensor_set:
         if c.location_m not in (None, location_m):
-            raise InputError(f"sensors must all be at the phone location {location_m} m; "
-                             f"got {c.label}")
+            raise InputError(
+                f"sensors must all be at the phone location {location_m} m; got {c.label}"
+            )
     for kind in kinds:
         if kind not in PIPELINE_CHANNELS:  # pragma: no cover - parse_sensors checked
             raise InputError(f"sensors must be among {', '.join(PIPELINE_CHANNELS)}")
@@ -560,23 +631,36 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
         raise InputError(
             f"sensors {sensor_set.to_text()} do not make the profile observable (rank "
             f"{obs.rank}/{obs.n_states}); `hcobs design --sensors {sensor_set.to_text()}` "
-            "says what to add")
+            "says what to add"
+        )
     model = discretize(continuous, dt)
     A, C = np.asarray(model.A), np.asarray(model.C)
 
     Y = prepare_channels(recording, kinds, highpass_hz=highpass_hz, integration=integration)
-    R = measurement_noise(recording, kinds, noise_percent=noise_percent,
-                          acc_noise_mps2=acc_noise_mps2, gyro_noise_radps=gyro_noise_radps,
-                          highpass_hz=highpass_hz, prepared=Y)
+    R = measurement_noise(
+        recording,
+        kinds,
+        noise_percent=noise_percent,
+        acc_noise_mps2=acc_noise_mps2,
+        gyro_noise_radps=gyro_noise_radps,
+        highpass_hz=highpass_hz,
+        prepared=Y,
+    )
     gps = recording.gps_speed_mps
     speed = float(np.mean(gps[gps > 0])) if np.any(gps > 0) else float(np.mean(gps))
     if speed <= 0:
-        raise InputError("recording speed_mps must have a positive GPS speed to map time to "
-                         "distance")
+        raise InputError(
+            "recording speed_mps must have a positive GPS speed to map time to distance"
+        )
     profile = profile_noise(speed, dt, road_class=road_class, model=profile_model)
     S = profile.covariance
-    Q8 = default_process_noise(vehicle, speed_mps=speed, dt_s=dt, road_class=road_class,
-                               model_error_percent=model_error_percent)
+    Q8 = default_process_noise(
+        vehicle,
+        speed_mps=speed,
+        dt_s=dt,
+        road_class=road_class,
+        model_error_percent=model_error_percent,
+    )
     Qfull = process_covariance(Q8, S)
 
     stationary = steady_state(A, C, Qfull, R)
@@ -587,8 +671,11 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
         result = steady_state_filter(A, C, Qfull, R, Y)
     final = rts_smoother(result) if smoother else result
     mean = final.mean
-    std = final.covariance.std() if hasattr(final.covariance, "std") else np.sqrt(
-        np.maximum(np.diagonal(np.asarray(final.covariance), axis1=1, axis2=2), 0.0))
+    std = (
+        final.covariance.std()
+        if hasattr(final.covariance, "std")
+        else np.sqrt(np.maximum(np.diagonal(np.asarray(final.covariance), axis1=1, axis2=2), 0.0))
+    )
     yf, yr = mean[:, 8], mean[:, 10]
     sf, sr = std[:, 8], std[:, 10]
 
@@ -598,12 +685,32 @@ def estimate_profile(recording, vehicle, *, location_m: float = 1.8,
     rear_m, rear_std_m = _on_grid(rear_distance, yr, grid), _on_grid(rear_distance, sr, grid)
     track_m, track_std_m = combine_tyres(front_m, front_std_m, rear_m, rear_std_m)
     return ProfileEstimate(
-        distance_m=grid, front_m=front_m, rear_m=rear_m, front_std_m=front_std_m,
-        rear_std_m=rear_std_m, track_m=track_m, track_std_m=track_std_m,
-        time_s=t, front_time_m=yf, rear_time_m=yr, front_time_std_m=sf, rear_time_std_m=sr,
-        rear_distance_m=rear_distance, measurements=Y, channels=tuple(sensor_set.labels),
-        location_m=float(location_m), dt_s=dt, dx_m=dx_m, filter=filter, smoothed=smoother,
-        integration=integration, highpass_hz=float("nan") if highpass_hz is None else highpass_hz,
-        log_likelihood=result.log_likelihood, R=R, Q=Q8, S=S, vehicle_name=vehicle.name,
+        distance_m=grid,
+        front_m=front_m,
+        rear_m=rear_m,
+        front_std_m=front_std_m,
+        rear_std_m=rear_std_m,
+        track_m=track_m,
+        track_std_m=track_std_m,
+        time_s=t,
+        front_time_m=yf,
+        rear_time_m=yr,
+        front_time_std_m=sf,
+        rear_time_std_m=sr,
+        rear_distance_m=rear_distance,
+        measurements=Y,
+        channels=tuple(sensor_set.labels),
+        location_m=float(location_m),
+        dt_s=dt,
+        dx_m=dx_m,
+        filter=filter,
+        smoothed=smoother,
+        integration=integration,
+        highpass_hz=float("nan") if highpass_hz is None else highpass_hz,
+        log_likelihood=result.log_likelihood,
+        R=R,
+        Q=Q8,
+        S=S,
+        vehicle_name=vehicle.name,
         wheelbase_m=vehicle.L,
     )

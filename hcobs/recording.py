@@ -317,8 +317,10 @@ def format_recording(recording: Recording) -> str:
         n for n in _OPTIONAL_COLUMNS if getattr(recording, n) is not None
     ]
     columns = [_column_text(getattr(recording, n)) for n in names]
-    lines = ["# hcobs recording v1",
-             "# speed_mps: GPS fixes only; empty field = no fix on this row (NaN)"]
+    lines = [
+        "# hcobs recording v1",
+        "# speed_mps: GPS fixes only; empty field = no fix on this row (NaN)",
+    ]
     lines += [f"# {key}: {value}" for key, value in recording.metadata.items()]
     lines.append(",".join(names))
     lines += [",".join(row) for row in zip(*columns)]

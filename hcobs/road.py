@@ -578,12 +578,16 @@ def generate_iso8608(
         )
     dn = 1.0 / length
     d_full = m // 2
-    lo = dn if min_wavenumber_cycle_per_m is None else check_positive(
-        "min_wavenumber_cycle_per_m", min_wavenumber_cycle_per_m
+    lo = (
+        dn
+        if min_wavenumber_cycle_per_m is None
+        else check_positive("min_wavenumber_cycle_per_m", min_wavenumber_cycle_per_m)
     )
     nyquist = 0.5 / dx
-    hi = nyquist if max_wavenumber_cycle_per_m is None else check_positive(
-        "max_wavenumber_cycle_per_m", max_wavenumber_cycle_per_m
+    hi = (
+        nyquist
+        if max_wavenumber_cycle_per_m is None
+        else check_positive("max_wavenumber_cycle_per_m", max_wavenumber_cycle_per_m)
     )
     if lo > hi:
         raise InputError(
@@ -735,8 +739,8 @@ def hump(
     dx = check_positive("dx_m", dx_m)
     start = check_positive("start_m", start_m, allow_zero=True)
     ell = check_positive("length_m", length_m)
-    total = 2 * start + ell if road_length_m is None else check_positive(
-        "road_length_m", road_length_m
+    total = (
+        2 * start + ell if road_length_m is None else check_positive("road_length_m", road_length_m)
     )
     if total < start + ell:
         raise InputError(

@@ -113,24 +113,28 @@ class MatrixDerivatives:
 
 def _coupling(Lf, Lr, front, rear, tyre_front, tyre_rear):
     """The K (or C) pattern of Eq. 1; linear in the four coefficients."""
-    return np.array([
-        [front + rear, Lr * rear - Lf * front, -front, -rear],
-        [Lr * rear - Lf * front, Lf**2 * front + Lr**2 * rear, Lf * front, -Lr * rear],
-        [-front, Lf * front, front + tyre_front, 0.0],
-        [-rear, -Lr * rear, 0.0, rear + tyre_rear],
-    ])
+    return np.array(
+        [
+            [front + rear, Lr * rear - Lf * front, -front, -rear],
+            [Lr * rear - Lf * front, Lf**2 * front + Lr**2 * rear, Lf * front, -Lr * rear],
+            [-front, Lf * front, front + tyre_front, 0.0],
+            [-rear, -Lr * rear, 0.0, rear + tyre_rear],
+        ]
+    )
 
 
 def _coupling_dLf(Lf, Lr, front, rear):
     """d/dLf of :func:`_coupling` with Lr = L − Lf (dLr/dLf = −1)."""
     a = -(front + rear)
     b = 2.0 * Lf * front - 2.0 * Lr * rear
-    return np.array([
-        [0.0, a, 0.0, 0.0],
-        [a, b, front, rear],
-        [0.0, front, 0.0, 0.0],
-        [0.0, rear, 0.0, 0.0],
-    ])
+    return np.array(
+        [
+            [0.0, a, 0.0, 0.0],
+            [a, b, front, rear],
+            [0.0, front, 0.0, 0.0],
+            [0.0, rear, 0.0, 0.0],
+        ]
+    )
 
 
 def _check_parameter(parameter) -> str:
@@ -212,8 +216,7 @@ def _z_names():
     from .models import PLANT_STATES
 
     q = PLANT_STATES[:4]
-    return ([f"z_{n}" for n in PLANT_STATES] + [f"z_{n}_ddot" for n in q]
-            + ["z_yf", "z_yr"])
+    return [f"z_{n}" for n in PLANT_STATES] + [f"z_{n}_ddot" for n in q] + ["z_yf", "z_yr"]
 
 
 def sensitivity_name(signal: str, parameter: str, *, relative: bool = False) -> str:
@@ -228,9 +231,15 @@ def sensitivity_name(signal: str, parameter: str, *, relative: bool = False) -> 
     return f"{parameter}*{name}" if relative else name
 
 
-def sensitivity_system(vehicle: HalfCar, parameters=SENSITIVITY_PARAMETERS, sensors="acc,gyro",
-                       *, location_m: float = DEFAULT_LOCATION_M, relative: bool = False,
-                       include_nominal: bool = False):
+def sensitivity_system(
+    vehicle: HalfCar,
+    parameters=SENSITIVITY_PARAMETERS,
+    sensors="acc,gyro",
+    *,
+    location_m: float = DEFAULT_LOCATION_M,
+    relative: bool = False,
+    include_nominal: bool = False,
+):
     """The model cascaded with its differentiated copies: profiles -> output sensitivities.
 
     For each parameter ``a`` a copy of the model, ``M s'' + C s' + K s = f_a``
@@ -288,8 +297,11 @@ def sensitivity_system(vehicle: HalfCar, parameters=SENSITIVITY_PARAMETERS, sens
     # The model with outputs z = [q, q', q'', y].
     Cz = np.vstack([np.eye(8), Ac[4:], np.zeros((2, 8))])
     Dz = np.vstack([np.zeros((8, 2)), Bc[4:], np.eye(2)])
-    systems = [control.ss(Ac, Bc, Cz, Dz, inputs=["yf", "yr"], outputs=z,
-                          states=list(PLANT_STATES), name="model")]
+    systems = [
+        control.ss(
+            Ac, Bc, Cz, Dz, inputs=["yf", "yr"], outputs=z, states=list(PLANT_STATES), name="model"
+        )
+    ]
     # Rows of the channels over the copy's states, and feedthrough of its force.
     C_out = sensor_set.output_matrix(Ac, vehicle.Lf)
     D_force = np.zeros((len(channels), 4))
@@ -311,21 +323,45 @@ def sensitivity_system(vehicle: HalfCar, parameters=SENSITIVITY_PARAMETERS, sens
         der = matrix_derivatives(vehicle, p)
         scale = getattr(vehicle, p) if relative else 1.0
         force_names = [f"f_{n}/{p}" for n in PLANT_STATES[:4]]
-        F = np.hstack([-der.dK, -der.dC, -der.dM, der.dP])        # f_a = F z
-        systems.append(control.ss(np.zeros((0, 0)), np.zeros((0, len(z))),
-                                  np.zeros((4, 0)), F, inputs=z, outputs=force_names,
-                                  name=f"force_{p}"))
+        F = np.hstack([-der.dK, -der.dC, -der.dM, der.dP])  # f_a = F z
+        systems.append(
+            control.ss(
+                np.zeros((0, 0)),
+                np.zeros((0, len(z))),
+                np.zeros((4, 0)),
+                F,
+                inputs=z,
+                outputs=force_names,
+                name=f"force_{p}",
+            )
+        )
         copy_out = [f"copy_{s}/{p}" for s in signals]
-        systems.append(control.ss(Ac, B_force, scale * C_out, scale * D_force,
-                                  inputs=force_names, outputs=copy_out,
-                                  states=[f"d({n})/d({p})" for n in PLANT_STATES],
-                                  name=f"copy_{p}"))
+        systems.append(
+            control.ss(
+                Ac,
+                B_force,
+                scale * C_out,
+                scale * D_force,
+                inputs=force_names,
+                outputs=copy_out,
+                states=[f"d({n})/d({p})" for n in PLANT_STATES],
+                name=f"copy_{p}",
+            )
+        )
         names = [sensitivity_name(s, p, relative=relative) for s in signals]
         if der.d_arm != 0.0 and np.any(arm_rows):
             map_out = [f"map_{s}/{p}" for s in signals]
-            systems.append(control.ss(np.zeros((0, 0)), np.zeros((0, len(z))),
-                                      np.zeros((len(signals), 0)), scale * der.d_arm * arm_rows,
-                                      inputs=z, outputs=map_out, name=f"map_{p}"))
+            systems.append(
+                control.ss(
+                    np.zeros((0, 0)),
+                    np.zeros((0, len(z))),
+                    np.zeros((len(signals), 0)),
+                    scale * der.d_arm * arm_rows,
+                    inputs=z,
+                    outputs=map_out,
+                    name=f"map_{p}",
+                )
+            )
             for s, a, b in zip(names, copy_out, map_out):
                 systems.append(control.summing_junction([a, b], s, name=f"sum_{s}"))
         else:
@@ -338,31 +374,61 @@ def sensitivity_system(vehicle: HalfCar, parameters=SENSITIVITY_PARAMETERS, sens
         # profile feedthrough is zero for a body-mounted phone (P has no body rows).
         nominal = signals
         gain = np.hstack([C_out, np.zeros((len(signals), len(z) - 8))])
-        systems.append(control.ss(np.zeros((0, 0)), np.zeros((0, len(z))),
-                                  np.zeros((len(signals), 0)), gain,
-                                  inputs=z, outputs=signals, name="channels"))
-    cascade = control.interconnect(systems, inputs=["yf", "yr"], outputs=nominal + outputs,
-                                   name=f"{vehicle.name}_sensitivity", check_unused=False)
+        systems.append(
+            control.ss(
+                np.zeros((0, 0)),
+                np.zeros((0, len(z))),
+                np.zeros((len(signals), 0)),
+                gain,
+                inputs=z,
+                outputs=signals,
+                name="channels",
+            )
+        )
+    cascade = control.interconnect(
+        systems,
+        inputs=["yf", "yr"],
+        outputs=nominal + outputs,
+        name=f"{vehicle.name}_sensitivity",
+        check_unused=False,
+    )
     states = list(PLANT_STATES) + [f"d({n})/d({p})" for p in params for n in PLANT_STATES]
-    return control.ss(cascade.A, cascade.B, cascade.C, cascade.D, inputs=["yf", "yr"],
-                      outputs=nominal + outputs, states=states,
-                      name=f"{vehicle.name}_sensitivity")
+    return control.ss(
+        cascade.A,
+        cascade.B,
+        cascade.C,
+        cascade.D,
+        inputs=["yf", "yr"],
+        outputs=nominal + outputs,
+        states=states,
+        name=f"{vehicle.name}_sensitivity",
+    )
 
 
 @functools.lru_cache(maxsize=32)
 def _cached_system(vehicle, params, sensor_set, relative, include_nominal):
     """:func:`sensitivity_system` memoised for the internal simulations (never handed out)."""
-    return sensitivity_system(vehicle, params, sensor_set, relative=relative,
-                              include_nominal=include_nominal)
+    return sensitivity_system(
+        vehicle, params, sensor_set, relative=relative, include_nominal=include_nominal
+    )
 
 
 # ----------------------------------------------------------------- time domain
 
 
-def hump_inputs(vehicle: HalfCar, *, speed_mps: float = _DEFAULT_SPEED_MPS,
-                shape: str = "half-sine", hump_length_m: float = 0.30,
-                hump_height_m: float = 0.05, approach_m: float = 1.0, after_s: float = 3.0,
-                dx_m: float = 0.01, dt_s: float = 0.01, substeps: int | None = None):
+def hump_inputs(
+    vehicle: HalfCar,
+    *,
+    speed_mps: float = _DEFAULT_SPEED_MPS,
+    shape: str = "half-sine",
+    hump_length_m: float = 0.30,
+    hump_height_m: float = 0.05,
+    approach_m: float = 1.0,
+    after_s: float = 3.0,
+    dx_m: float = 0.01,
+    dt_s: float = 0.01,
+    substeps: int | None = None,
+):
     """Profile inputs ``[yf, yr]`` of a hump drive on the internal grid of the FOH integrator.
 
     The road layout is that of :func:`hcobs.simulate.simulate_hump_drive` on a flat
@@ -419,16 +485,25 @@ def hump_inputs(vehicle: HalfCar, *, speed_mps: float = _DEFAULT_SPEED_MPS,
     dt = check_positive("dt_s", dt_s)
     L = vehicle.L
     total = math.ceil((2 * L + approach + ell + after) / dx - 1e-9) * dx
-    profile = hump(shape=shape, length_m=ell, height_m=hump_height_m, start_m=L + approach,
-                   road_length_m=total, dx_m=dx)
+    profile = hump(
+        shape=shape,
+        length_m=ell,
+        height_m=hump_height_m,
+        start_m=L + approach,
+        road_length_m=total,
+        dx_m=dx,
+    )
     travel = float(profile.distance_m[-1] - profile.distance_m[0]) - L
     t_end = travel / v
     n_steps = math.floor(t_end / dt * (1 + 1e-12) + 1e-9) + 1
     if substeps is None:
         N = auto_substeps(profile, v, dt)
     else:
-        if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) \
-                or substeps < 1:
+        if (
+            isinstance(substeps, bool)
+            or not isinstance(substeps, (int, np.integer))
+            or substeps < 1
+        ):
             raise InputError(f"substeps must be a positive integer, got {substeps!r}")
         N = int(substeps)
     h = dt / N
@@ -492,12 +567,22 @@ class HumpSensitivity:
         return names.index(name)
 
 
-def hump_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS, sensors="acc,gyro",
-                     location_m: float = DEFAULT_LOCATION_M,
-                     speed_mps: float = _DEFAULT_SPEED_MPS, shape: str = "half-sine",
-                     hump_length_m: float = 0.30, hump_height_m: float = 0.05,
-                     approach_m: float = 1.0, after_s: float = 3.0, dx_m: float = 0.01,
-                     dt_s: float = 0.01, substeps: int | None = None) -> HumpSensitivity:
+def hump_sensitivity(
+    vehicle: HalfCar,
+    *,
+    parameters=SENSITIVITY_PARAMETERS,
+    sensors="acc,gyro",
+    location_m: float = DEFAULT_LOCATION_M,
+    speed_mps: float = _DEFAULT_SPEED_MPS,
+    shape: str = "half-sine",
+    hump_length_m: float = 0.30,
+    hump_height_m: float = 0.05,
+    approach_m: float = 1.0,
+    after_s: float = 3.0,
+    dx_m: float = 0.01,
+    dt_s: float = 0.01,
+    substeps: int | None = None,
+) -> HumpSensitivity:
     """Time-domain sensitivities of the channels over the calibration hump drive.
 
     Simulates :func:`sensitivity_system` (with the nominal channels) over the inputs
@@ -532,10 +617,18 @@ def hump_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS, sen
 
     params = _check_parameters(parameters)
     sensor_set = parse_sensors(sensors, location_m=location_m)
-    u, N, n_steps = hump_inputs(vehicle, speed_mps=speed_mps, shape=shape,
-                                hump_length_m=hump_length_m, hump_height_m=hump_height_m,
-                                approach_m=approach_m, after_s=after_s, dx_m=dx_m, dt_s=dt_s,
-                                substeps=substeps)
+    u, N, n_steps = hump_inputs(
+        vehicle,
+        speed_mps=speed_mps,
+        shape=shape,
+        hump_length_m=hump_length_m,
+        hump_height_m=hump_height_m,
+        approach_m=approach_m,
+        after_s=after_s,
+        dx_m=dx_m,
+        dt_s=dt_s,
+        substeps=substeps,
+    )
     sys = _cached_system(vehicle, params, sensor_set, False, True)
     res = simulate_foh(sys, u, dt_s=dt_s, substeps=N, recursion="loop")
     n_ch = len(sensor_set)
@@ -547,9 +640,17 @@ def hump_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS, sen
         array.flags.writeable = False
     values = np.array([getattr(vehicle, p) for p in params])
     values.flags.writeable = False
-    return HumpSensitivity(time_s=time, parameters=params, parameter_values=values,
-                           channels=sensor_set.labels, nominal=nominal, sensitivity=sens,
-                           speed_mps=float(speed_mps), dt_s=float(dt_s), substeps=N)
+    return HumpSensitivity(
+        time_s=time,
+        parameters=params,
+        parameter_values=values,
+        channels=sensor_set.labels,
+        nominal=nominal,
+        sensitivity=sens,
+        speed_mps=float(speed_mps),
+        dt_s=float(dt_s),
+        substeps=N,
+    )
 
 
 # ----------------------------------------------------------------- frequency domain
@@ -588,10 +689,15 @@ class FrequencySensitivity:
         return np.max(self.magnitude, axis=0), self.frequency_hz[i]
 
 
-def frequency_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS,
-                          sensors="acc,gyro", location_m: float = DEFAULT_LOCATION_M,
-                          frequencies_hz=None, speed_mps: float | None = None
-                          ) -> FrequencySensitivity:
+def frequency_sensitivity(
+    vehicle: HalfCar,
+    *,
+    parameters=SENSITIVITY_PARAMETERS,
+    sensors="acc,gyro",
+    location_m: float = DEFAULT_LOCATION_M,
+    frequencies_hz=None,
+    speed_mps: float | None = None,
+) -> FrequencySensitivity:
     """Frequency-domain relative sensitivities ``|p ∂H/∂p|`` from each profile input.
 
     ``∂H/∂p (jω)`` is the frequency response of :func:`sensitivity_system`
@@ -635,8 +741,8 @@ def frequency_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS
             raise InputError("frequencies_hz must be a non-empty list of positive frequencies")
     sys = _cached_system(vehicle, params, sensor_set, True, True)
     resp = control.frequency_response(sys, 2 * np.pi * f)
-    H = np.asarray(resp.complex)              # (n_outputs, n_inputs, n_freq)
-    H = np.moveaxis(H, -1, 0)                 # (n_freq, n_outputs, 2)
+    H = np.asarray(resp.complex)  # (n_outputs, n_inputs, n_freq)
+    H = np.moveaxis(H, -1, 0)  # (n_freq, n_outputs, 2)
     inputs = ("yf", "yr")
     if speed_mps is not None:
         v = check_positive("speed_mps", speed_mps)
@@ -648,9 +754,15 @@ def frequency_sensitivity(vehicle: HalfCar, *, parameters=SENSITIVITY_PARAMETERS
     mag = np.abs(H)
     nominal = mag[:, :n_ch, :]
     sens = mag[:, n_ch:, :].reshape(f.size, len(params), n_ch, len(inputs))
-    return FrequencySensitivity(frequency_hz=f, parameters=params, channels=sensor_set.labels,
-                                inputs=inputs, magnitude=sens, nominal_magnitude=nominal,
-                                speed_mps=None if speed_mps is None else float(speed_mps))
+    return FrequencySensitivity(
+        frequency_hz=f,
+        parameters=params,
+        channels=sensor_set.labels,
+        inputs=inputs,
+        magnitude=sens,
+        nominal_magnitude=nominal,
+        speed_mps=None if speed_mps is None else float(speed_mps),
+    )
 
 
 # ----------------------------------------------------------------- identifiability
@@ -701,8 +813,11 @@ class Identifiability:
     def strongest_correlations(self, count: int = 3) -> list[tuple[str, str, float]]:
         """The ``count`` largest ``|correlation|`` pairs, as (p_i, p_j, value)."""
         n = len(self.parameters)
-        pairs = [(self.parameters[i], self.parameters[j], float(self.correlation[i, j]))
-                 for i in range(n) for j in range(i + 1, n)]
+        pairs = [
+            (self.parameters[i], self.parameters[j], float(self.correlation[i, j]))
+            for i in range(n)
+            for j in range(i + 1, n)
+        ]
         pairs.sort(key=lambda t: -abs(t[2]))
         return pairs[:count]
 
@@ -717,17 +832,27 @@ def _noise_for(channels, noise_std):
         elif ch.kind in noise_std:
             value = noise_std[ch.kind]
         else:
-            raise InputError(f"noise_std must give a level for channel {ch.label} "
-                             f"(keys: channel kinds or labels), got keys {sorted(noise_std)}")
+            raise InputError(
+                f"noise_std must give a level for channel {ch.label} "
+                f"(keys: channel kinds or labels), got keys {sorted(noise_std)}"
+            )
         out.append(check_positive(f"noise_std of {ch.label}", value))
     return np.array(out)
 
 
-def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
-                    speed_mps: float = _DEFAULT_SPEED_MPS, sensors=None, noise_std=None,
-                    total_mass_known: bool = True, parameters=SENSITIVITY_PARAMETERS,
-                    sensitivity: HumpSensitivity | None = None, max_condition: float = 1e14,
-                    **drive) -> Identifiability:
+def identifiability(
+    vehicle: HalfCar,
+    *,
+    location_m: float = DEFAULT_LOCATION_M,
+    speed_mps: float = _DEFAULT_SPEED_MPS,
+    sensors=None,
+    noise_std=None,
+    total_mass_known: bool = True,
+    parameters=SENSITIVITY_PARAMETERS,
+    sensitivity: HumpSensitivity | None = None,
+    max_condition: float = 1e14,
+    **drive,
+) -> Identifiability:
     """Fisher information of a hump drive, Cramér–Rao bounds and parameter correlations.
 
     With white Gaussian noise of standard deviation ``σ_c`` on channel ``c`` at every
@@ -789,11 +914,12 @@ def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
         raise InputError("parameters must include mH, mf and mr when the total mass is known")
     sigma = _noise_for(list(sensor_set), noise_std)
     if sensitivity is None:
-        sensitivity = hump_sensitivity(vehicle, parameters=params, sensors=sensor_set,
-                                       speed_mps=speed_mps, **drive)
-    elif (sensitivity.parameters != params or sensitivity.channels != sensor_set.labels):
+        sensitivity = hump_sensitivity(
+            vehicle, parameters=params, sensors=sensor_set, speed_mps=speed_mps, **drive
+        )
+    elif sensitivity.parameters != params or sensitivity.channels != sensor_set.labels:
         raise InputError("sensitivity must be computed for the same parameters and channels")
-    S = sensitivity.relative / sigma[None, None, :]          # (n_steps, n_par, n_ch)
+    S = sensitivity.relative / sigma[None, None, :]  # (n_steps, n_par, n_ch)
     n = len(params)
     if total_mass_known:
         # Relative coordinates: Δmr/mr = −(mH/mr) ΔmH/mH − (mf/mr) Δmf/mf.
@@ -802,7 +928,7 @@ def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
         for name in ("mH", "mf"):
             G[imr, params.index(name)] = -getattr(vehicle, name) / vehicle.mr
         free = [i for i in range(n) if i != imr]
-        G = G[:, free]                                       # (n_par, n_free)
+        G = G[:, free]  # (n_par, n_free)
     else:
         free = list(range(n))
         G = np.eye(n)
@@ -823,9 +949,16 @@ def identifiability(vehicle: HalfCar, *, location_m: float = DEFAULT_LOCATION_M,
     for array in (fisher, crb, corr):
         array.flags.writeable = False
     return Identifiability(
-        parameters=params, estimated=tuple(params[i] for i in free), fisher=fisher,
-        crb_relative=crb, correlation=corr, channels=sensor_set.labels,
-        noise_std=tuple(float(s) for s in sigma), location_m=loc,
-        speed_mps=float(sensitivity.speed_mps), total_mass_known=bool(total_mass_known),
-        condition_number=cond, n_samples=int(sensitivity.time_s.size),
+        parameters=params,
+        estimated=tuple(params[i] for i in free),
+        fisher=fisher,
+        crb_relative=crb,
+        correlation=corr,
+        channels=sensor_set.labels,
+        noise_std=tuple(float(s) for s in sigma),
+        location_m=loc,
+        speed_mps=float(sensitivity.speed_mps),
+        total_mass_known=bool(total_mass_known),
+        condition_number=cond,
+        n_samples=int(sensitivity.time_s.size),
     )

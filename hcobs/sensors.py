@@ -103,8 +103,9 @@ class Channel:
         else:
             if self.location_m is None:
                 raise InputError(f"sensor channel {self.kind} needs a location in metres")
-            object.__setattr__(self, "location_m",
-                               check_finite(f"location of {self.kind} (m)", self.location_m))
+            object.__setattr__(
+                self, "location_m", check_finite(f"location of {self.kind} (m)", self.location_m)
+            )
 
     @property
     def unit(self) -> str:
@@ -127,8 +128,9 @@ class Channel:
 
     def describe(self) -> str:
         """E.g. 'vertical acceleration at 1.80 m behind the front axle (m/s^2)'."""
-        where = ("" if self.location_m is None
-                 else f" at {self.location_m:.2f} m behind the front axle")
+        where = (
+            "" if self.location_m is None else f" at {self.location_m:.2f} m behind the front axle"
+        )
         return f"{_QUANTITY[self.kind]}{where} ({self.unit})"
 
     def row(self, Ac: np.ndarray, Lf: float) -> np.ndarray:

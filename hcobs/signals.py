@@ -94,13 +94,16 @@ def _check_time(time_s) -> np.ndarray:
     if bad.size:
         i = int(bad[0])
         kind = "duplicated" if dt[i] == 0 else "decreasing"
-        raise InputError(f"time_s must be strictly increasing, got a {kind} time stamp at "
-                         f"index {i + 1} ({t[i]!r} s then {t[i + 1]!r} s)")
+        raise InputError(
+            f"time_s must be strictly increasing, got a {kind} time stamp at "
+            f"index {i + 1} ({t[i]!r} s then {t[i + 1]!r} s)"
+        )
     return t
 
 
-def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "cubic",
-                     max_gap_s: float = 0.1) -> ResampledSignal:
+def resample_uniform(
+    time_s, values, *, rate_hz: float = 100.0, method: str = "cubic", max_gap_s: float = 0.1
+) -> ResampledSignal:
     """Resample jittered samples onto a uniform time grid by their time stamps.
 
     The grid is ``t_k = time_s[0] + k / rate_hz`` up to the last stamp. Each channel
@@ -153,8 +156,10 @@ def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "c
     one_d = x.ndim == 1
     X = x[:, None] if one_d else x
     if X.ndim != 2 or X.shape[0] != t.size:
-        raise InputError(f"values must have shape ({t.size},) or ({t.size}, n_channels) "
-                         f"(one row per time stamp), got {x.shape}")
+        raise InputError(
+            f"values must have shape ({t.size},) or ({t.size}, n_channels) "
+            f"(one row per time stamp), got {x.shape}"
+        )
     if np.isinf(X).any():
         raise InputError("values must be finite or NaN (missing), got infinite value(s)")
     ok = ~np.isnan(X).any(axis=1)
@@ -165,13 +170,19 @@ def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "c
     long = np.flatnonzero(gaps > max_gap)
     if long.size:
         i = int(long[0])
-        raise InputError(f"values have a gap of {gaps[i]:.3g} s without valid samples from "
-                         f"t = {tv[i]:.6g} s to {tv[i + 1]:.6g} s; at most max_gap_s = "
-                         f"{max_gap:g} s is interpolated over")
+        raise InputError(
+            f"values have a gap of {gaps[i]:.3g} s without valid samples from "
+            f"t = {tv[i]:.6g} s to {tv[i + 1]:.6g} s; at most max_gap_s = "
+            f"{max_gap:g} s is interpolated over"
+        )
     n_filled = int(np.count_nonzero(gaps > 2.0 / fs))
     if n_filled:
-        warnings.warn(f"interpolated over {n_filled} gap(s) of up to {gaps.max():.3g} s "
-                      f"(missing or NaN samples)", SignalWarning, stacklevel=2)
+        warnings.warn(
+            f"interpolated over {n_filled} gap(s) of up to {gaps.max():.3g} s "
+            f"(missing or NaN samples)",
+            SignalWarning,
+            stacklevel=2,
+        )
     n_out = int(np.floor((tv[-1] - t[0]) * fs + 1e-9)) + 1
     grid = t[0] + np.arange(n_out) / fs
     grid = grid[grid >= tv[0]] if tv[0] > t[0] else grid
@@ -179,8 +190,13 @@ def resample_uniform(time_s, values, *, rate_hz: float = 100.0, method: str = "c
         out = scipy.interpolate.CubicSpline(tv, Xv, axis=0)(grid)
     else:
         out = np.column_stack([np.interp(grid, tv, Xv[:, j]) for j in range(Xv.shape[1])])
-    return ResampledSignal(time_s=grid, values=out[:, 0] if one_d else out, rate_hz=fs,
-                           method=method, n_gaps_filled=n_filled)
+    return ResampledSignal(
+        time_s=grid,
+        values=out[:, 0] if one_d else out,
+        rate_hz=fs,
+        method=method,
+        n_gaps_filled=n_filled,
+    )
 
 
 def _sos(sample_rate_hz, cutoff_hz, order):
@@ -189,16 +205,16 @@ def _sos(sample_rate_hz, cutoff_hz, order):
     if not isinstance(order, int | np.integer) or isinstance(order, bool) or order < 1:
         raise InputError(f"order must be a positive integer, got {order!r}")
     if fc >= fs / 2:
-        raise InputError(f"cutoff_hz must be below the Nyquist frequency {fs / 2:g} Hz, "
-                         f"got {fc:g}")
+        raise InputError(f"cutoff_hz must be below the Nyquist frequency {fs / 2:g} Hz, got {fc:g}")
     return fs, fc, scipy.signal.butter(int(order), fc, btype="highpass", fs=fs, output="sos")
 
 
 def _check_series(name: str, values, fs: float, fc: float) -> np.ndarray:
     x = np.asarray(values, dtype=float)
     if x.ndim not in (1, 2):
-        raise InputError(f"{name} must have shape (n_steps,) or (n_steps, n_channels), "
-                         f"got {x.shape}")
+        raise InputError(
+            f"{name} must have shape (n_steps,) or (n_steps, n_channels), got {x.shape}"
+        )
     if np.isnan(x).any():
         i = int(np.flatnonzero(np.isnan(x).reshape(x.shape[0], -1).any(axis=1))[0])
         raise InputError(f"{name} must not contain NaN (resample first), got NaN at row {i}")
@@ -206,9 +222,11 @@ def _check_series(name: str, values, fs: float, fc: float) -> np.ndarray:
         raise InputError(f"{name} must be finite, got infinite value(s)")
     need = int(np.ceil(MIN_CUTOFF_PERIODS * fs / fc))
     if x.shape[0] < need:
-        raise InputError(f"{name} is too short for a {fc:g} Hz high-pass: need at least "
-                         f"{need} samples ({MIN_CUTOFF_PERIODS:g}/cutoff = "
-                         f"{MIN_CUTOFF_PERIODS / fc:.3g} s), got {x.shape[0]}")
+        raise InputError(
+            f"{name} is too short for a {fc:g} Hz high-pass: need at least "
+            f"{need} samples ({MIN_CUTOFF_PERIODS:g}/cutoff = "
+            f"{MIN_CUTOFF_PERIODS / fc:.3g} s), got {x.shape[0]}"
+        )
     return x
 
 
@@ -226,8 +244,13 @@ def _filtfilt(sos, x, fs, fc):
     return scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="even", padlen=padlen)
 
 
-def highpass(values, *, sample_rate_hz: float, cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-             order: int = DEFAULT_ORDER) -> np.ndarray:
+def highpass(
+    values,
+    *,
+    sample_rate_hz: float,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+) -> np.ndarray:
     """Zero-phase Butterworth high-pass along time (axis 0).
 
     ``scipy.signal.butter(order, cutoff_hz, "highpass", output="sos")`` applied
@@ -266,9 +289,14 @@ def highpass(values, *, sample_rate_hz: float, cutoff_hz: float = DEFAULT_CUTOFF
     return _filtfilt(sos, x, fs, fc)
 
 
-def preparation_response(frequency_hz, *, sample_rate_hz: float, n_integrations: int,
-                         cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-                         order: int = DEFAULT_ORDER) -> np.ndarray:
+def preparation_response(
+    frequency_hz,
+    *,
+    sample_rate_hz: float,
+    n_integrations: int,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+) -> np.ndarray:
     """Gain of :func:`integrate` relative to ideal integration: ``|H_b(f)|^(2 (p + 1))``.
 
     :func:`integrate` high-passes once before and once after each of its ``p``
@@ -310,9 +338,15 @@ def _check_integrations(n):
     return int(n)
 
 
-def integrate(values, *, sample_rate_hz: float, n_integrations: int = 1,
-              cutoff_hz: float = DEFAULT_CUTOFF_HZ, order: int = DEFAULT_ORDER,
-              method: str = "spectral") -> np.ndarray:
+def integrate(
+    values,
+    *,
+    sample_rate_hz: float,
+    n_integrations: int = 1,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+    method: str = "spectral",
+) -> np.ndarray:
     """High-pass, integrate, high-pass again (``n_integrations`` times), along time.
 
     ``y = HP(x)``; then ``n_integrations`` times: ``y = HP(∫ y dt)``. ``HP`` is
@@ -364,8 +398,9 @@ def integrate(values, *, sample_rate_hz: float, n_integrations: int = 1,
     if method == "trapezoid":
         dt = 1.0 / fs
         for _ in range(p):
-            y = np.concatenate([np.zeros((1, *y.shape[1:])),
-                                np.cumsum(0.5 * dt * (y[1:] + y[:-1]), axis=0)])
+            y = np.concatenate(
+                [np.zeros((1, *y.shape[1:])), np.cumsum(0.5 * dt * (y[1:] + y[:-1]), axis=0)]
+            )
             y = _filtfilt(sos, y, fs, fc)
         return y
     n = x.shape[0]
@@ -380,10 +415,14 @@ def integrate(values, *, sample_rate_hz: float, n_integrations: int = 1,
     return scipy.fft.irfft(Y, n=n_fft, axis=0)[:n]
 
 
-def acceleration_to_displacement(acc, *, sample_rate_hz: float,
-                                 cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-                                 order: int = DEFAULT_ORDER, method: str = "spectral"
-                                 ) -> np.ndarray:
+def acceleration_to_displacement(
+    acc,
+    *,
+    sample_rate_hz: float,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+    method: str = "spectral",
+) -> np.ndarray:
     """Vertical acceleration (m/s²) → high-passed vertical displacement (m).
 
     :func:`integrate` with ``n_integrations=2`` (the paper's ``disp`` channel).
@@ -396,12 +435,24 @@ def acceleration_to_displacement(acc, *, sample_rate_hz: float,
     >>> bool(np.abs(d - np.sin(w * t))[2000:-2000].max() < 1e-3)
     True
     """
-    return integrate(acc, sample_rate_hz=sample_rate_hz, n_integrations=2,
-                     cutoff_hz=cutoff_hz, order=order, method=method)
+    return integrate(
+        acc,
+        sample_rate_hz=sample_rate_hz,
+        n_integrations=2,
+        cutoff_hz=cutoff_hz,
+        order=order,
+        method=method,
+    )
 
 
-def angular_rate_to_angle(rate, *, sample_rate_hz: float, cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-                          order: int = DEFAULT_ORDER, method: str = "spectral") -> np.ndarray:
+def angular_rate_to_angle(
+    rate,
+    *,
+    sample_rate_hz: float,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+    method: str = "spectral",
+) -> np.ndarray:
     """Pitch rate (rad/s, the gyro) → high-passed pitch angle (rad).
 
     :func:`integrate` with ``n_integrations=1`` (the paper's ``angle`` channel).
@@ -413,5 +464,11 @@ def angular_rate_to_angle(rate, *, sample_rate_hz: float, cutoff_hz: float = DEF
     >>> bool(np.abs(a - 0.1 * np.sin(t * 2 * np.pi) / (2 * np.pi))[2000:-2000].max() < 1e-4)
     True
     """
-    return integrate(rate, sample_rate_hz=sample_rate_hz, n_integrations=1,
-                     cutoff_hz=cutoff_hz, order=order, method=method)
+    return integrate(
+        rate,
+        sample_rate_hz=sample_rate_hz,
+        n_integrations=1,
+        cutoff_hz=cutoff_hz,
+        order=order,
+        method=method,
+    )

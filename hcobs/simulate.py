@@ -128,8 +128,8 @@ def _foh_step(A, B, h):
     big[n : n + m, n + m :] = np.eye(m) * h
     E = expm(big)
     phi = E[:n, :n]
-    gamma_a = E[:n, n : n + m]          # response to a constant input
-    gamma_b = E[:n, n + m :] / h        # response to the slope (u1 - u0) / h, times h
+    gamma_a = E[:n, n : n + m]  # response to a constant input
+    gamma_b = E[:n, n + m :] / h  # response to the slope (u1 - u0) / h, times h
     return phi, gamma_a - gamma_b, gamma_b
 
 
@@ -170,13 +170,13 @@ def _integrate(A, B, C, D, input_fn, n_steps, *, dt, substeps, x0, recursion):
     n, m = B.shape
     N = substeps
     phi_N, W = _lifted(A, B, dt, N)
-    Wmat = W.transpose(0, 2, 1).reshape((N + 1) * m, n)   # rows: (substep, input)
+    Wmat = W.transpose(0, 2, 1).reshape((N + 1) * m, n)  # rows: (substep, input)
     forcing = np.empty((n_steps - 1, n))
     u_outer = np.empty((n_steps, m))
     u_outer[0] = input_fn(0, 1)[0]
     for k0 in range(0, n_steps - 1, _CHUNK):
         k1 = min(k0 + _CHUNK, n_steps - 1)
-        u = input_fn(k0 * N, k1 * N + 1)                    # fine samples of this chunk
+        u = input_fn(k0 * N, k1 * N + 1)  # fine samples of this chunk
         blocks = np.lib.stride_tricks.sliding_window_view(u, N + 1, axis=0)[::N]
         # blocks: (k1 - k0, m, N + 1) -> (k1 - k0, N + 1, m) flattened
         forcing[k0:k1] = blocks.transpose(0, 2, 1).reshape(k1 - k0, (N + 1) * m) @ Wmat
@@ -206,8 +206,9 @@ def _integrate(A, B, C, D, input_fn, n_steps, *, dt, substeps, x0, recursion):
     return states, outputs, u_outer, used
 
 
-def simulate_foh(sys, inputs, *, dt_s: float, substeps: int, initial_state=None,
-                 recursion: str = "auto") -> FOHSimulation:
+def simulate_foh(
+    sys, inputs, *, dt_s: float, substeps: int, initial_state=None, recursion: str = "auto"
+) -> FOHSimulation:
     """Simulate a continuous LTI system with a first-order hold of a finely sampled input.
 
     The input is given on the internal grid ``t_j = j dt / N`` (N = ``substeps``)
@@ -263,10 +264,14 @@ def simulate_foh(sys, inputs, *, dt_s: float, substeps: int, initial_state=None,
             f"got {u.shape}"
         )
     n_steps = (u.shape[0] - 1) // N + 1
-    x0 = np.zeros(A.shape[0]) if initial_state is None else as_finite_array(
-        "initial_state", initial_state, shape=(A.shape[0],))
-    states, outputs, _, used = _integrate(A, B, C, D, lambda j0, j1: u[j0:j1], n_steps, dt=dt,
-                                          substeps=N, x0=x0, recursion=recursion)
+    x0 = (
+        np.zeros(A.shape[0])
+        if initial_state is None
+        else as_finite_array("initial_state", initial_state, shape=(A.shape[0],))
+    )
+    states, outputs, _, used = _integrate(
+        A, B, C, D, lambda j0, j1: u[j0:j1], n_steps, dt=dt, substeps=N, x0=x0, recursion=recursion
+    )
     return FOHSimulation(states=states, outputs=outputs, dt_s=dt, substeps=N, recursion=used)
 
 
@@ -388,8 +393,11 @@ class DriveSimulation:
     def describe(self) -> str:
         """One line: vehicle, duration, distance, speeds, noise."""
         v = self.speed_mps
-        speed = (f"{v[0] * 3.6:.4g} km/h" if np.ptp(v) == 0
-                 else f"{v.min() * 3.6:.4g}-{v.max() * 3.6:.4g} km/h")
+        speed = (
+            f"{v[0] * 3.6:.4g} km/h"
+            if np.ptp(v) == 0
+            else f"{v.min() * 3.6:.4g}-{v.max() * 3.6:.4g} km/h"
+        )
         return (
             f"{self.vehicle.name} over {self.rear_distance_m[-1] - self.rear_distance_m[0]:.6g} m "
             f"at {speed}: {self.n_steps} samples at {1 / self.dt_s:g} Hz "
@@ -560,8 +568,9 @@ def simulate_drive(
     else:
         x0 = as_finite_array("initial_state", initial_state, shape=(8,))
 
-    states, outputs, u_outer, used = _integrate(A, B, C, D, input_fn, n_steps, dt=dt,
-                                                substeps=N, x0=x0, recursion="auto")
+    states, outputs, u_outer, used = _integrate(
+        A, B, C, D, input_fn, n_steps, dt=dt, substeps=N, x0=x0, recursion="auto"
+    )
     time = np.arange(n_steps) * dt
     rear = np.minimum(speed_profile.distance_at(time), travel_cap) + x_start
     speed = speed_profile.speed_at(time)
@@ -586,10 +595,12 @@ def simulate_drive(
         "vehicle": vehicle.name,
         "location_m": f"{location:g}",
         "sample_rate_hz": f"{1 / dt:g}",
-        "speed": (f"constant {speed_profile.speed_mps[0]:.6g} m/s"
-                  if speed_profile.time_s.size == 1 else
-                  f"profile of {speed_profile.time_s.size} knots, "
-                  f"{speed.min():.6g}-{speed.max():.6g} m/s"),
+        "speed": (
+            f"constant {speed_profile.speed_mps[0]:.6g} m/s"
+            if speed_profile.time_s.size == 1
+            else f"profile of {speed_profile.time_s.size} knots, "
+            f"{speed.min():.6g}-{speed.max():.6g} m/s"
+        ),
         "road": f"{x_start:g}..{x_end:g} m, {profile.n_samples} samples",
         "noise_percent": f"{ep:g}",
         "acc_noise_std_mps2": f"{acc_std:.6g}",
@@ -601,8 +612,9 @@ def simulate_drive(
     }
     if metadata:
         meta.update({str(k): str(v) for k, v in dict(metadata).items()})
-    recording = Recording(t_s=time, acc_mps2=acc_meas, gyro_radps=gyro_meas,
-                          speed_mps=speed_column, metadata=meta)
+    recording = Recording(
+        t_s=time, acc_mps2=acc_meas, gyro_radps=gyro_meas, speed_mps=speed_column, metadata=meta
+    )
     for array in (states, acc, gyro, disp, angle, rear, speed, u_outer):
         array.flags.writeable = False
     front = rear + L
@@ -611,12 +623,28 @@ def simulate_drive(
     gps_t.flags.writeable = False
     gps.flags.writeable = False
     return DriveSimulation(
-        recording=recording, time_s=recording.t_s, rear_distance_m=rear, front_distance_m=front,
-        speed_mps=speed, front_profile_m=u_outer[:, 0], rear_profile_m=u_outer[:, 1],
-        states=states, acc_mps2=acc, gyro_radps=gyro, disp_m=disp, angle_rad=angle,
-        acc_noise_std_mps2=acc_std, gyro_noise_std_radps=gyro_std, gps_time_s=gps_t,
-        gps_speed_mps=gps, vehicle=vehicle, location_m=location, dt_s=dt, substeps=N,
-        recursion=used, seed=recorded,
+        recording=recording,
+        time_s=recording.t_s,
+        rear_distance_m=rear,
+        front_distance_m=front,
+        speed_mps=speed,
+        front_profile_m=u_outer[:, 0],
+        rear_profile_m=u_outer[:, 1],
+        states=states,
+        acc_mps2=acc,
+        gyro_radps=gyro,
+        disp_m=disp,
+        angle_rad=angle,
+        acc_noise_std_mps2=acc_std,
+        gyro_noise_std_radps=gyro_std,
+        gps_time_s=gps_t,
+        gps_speed_mps=gps,
+        vehicle=vehicle,
+        location_m=location,
+        dt_s=dt,
+        substeps=N,
+        recursion=used,
+        seed=recorded,
     )
 
 
@@ -667,8 +695,11 @@ class HumpDriveSimulation:
 
     def describe(self) -> str:
         """One line: hump, road, where and when the tyres meet it."""
-        road = ("a flat road" if self.road_class is None
-                else f"an ISO 8608 class {self.road_class} road")
+        road = (
+            "a flat road"
+            if self.road_class is None
+            else f"an ISO 8608 class {self.road_class} road"
+        )
         return (
             f"{self.shape} hump {self.hump_length_m:g} m x {self.hump_height_m:g} m at "
             f"{self.hump_start_m:.4g} m on {road} of {self.profile.length_m:.4g} m; front tyre "
@@ -768,8 +799,9 @@ def simulate_hump_drive(
     approach_seq, road_seq, noise_seq = seq.spawn(3)
     if approach_m is None:
         try:
-            lo, hi = (check_positive("approach_range_m", a, allow_zero=True)
-                      for a in approach_range_m)
+            lo, hi = (
+                check_positive("approach_range_m", a, allow_zero=True) for a in approach_range_m
+            )
         except TypeError:
             raise InputError(
                 f"approach_range_m must be two numbers (low, high), got {approach_range_m!r}"
@@ -783,15 +815,32 @@ def simulate_hump_drive(
     start = L + approach
     total = math.ceil((2 * L + approach + ell + after) / dx - 1e-9) * dx
     if road_class is None:
-        profile = hump(shape=shape, length_m=ell, height_m=height, start_m=start,
-                       road_length_m=total, dx_m=dx, ramp_length_m=ramp_length_m)
+        profile = hump(
+            shape=shape,
+            length_m=ell,
+            height_m=height,
+            start_m=start,
+            road_length_m=total,
+            dx_m=dx,
+            ramp_length_m=ramp_length_m,
+        )
     else:
-        rough = generate_iso8608(length_m=total, dx_m=dx, road_class=road_class,
-                                 seed=np.random.default_rng(road_seq)).profile
-        profile = add_hump(rough, start_m=start, shape=shape, length_m=ell, height_m=height,
-                           ramp_length_m=ramp_length_m)
-    sp = speed_profile if speed_profile is not None else SpeedProfile(
-        [0.0], [check_positive("speed_mps", speed_mps)])
+        rough = generate_iso8608(
+            length_m=total, dx_m=dx, road_class=road_class, seed=np.random.default_rng(road_seq)
+        ).profile
+        profile = add_hump(
+            rough,
+            start_m=start,
+            shape=shape,
+            length_m=ell,
+            height_m=height,
+            ramp_length_m=ramp_length_m,
+        )
+    sp = (
+        speed_profile
+        if speed_profile is not None
+        else SpeedProfile([0.0], [check_positive("speed_mps", speed_mps)])
+    )
     t_front = sp.time_at_distance(approach)
     t_rear = sp.time_at_distance(approach + L)
     meta = {
@@ -803,16 +852,39 @@ def simulate_hump_drive(
         "truth_rear_hump_time_s": f"{t_rear:.6g}",
     }
     drive = simulate_drive(
-        vehicle, profile, speed_profile=sp, location_m=location_m, dt_s=dt_s, substeps=substeps,
-        noise_percent=noise_percent, acc_noise_mps2=acc_noise_mps2,
-        gyro_noise_radps=gyro_noise_radps, gps_rate_hz=gps_rate_hz, gps_noise_mps=gps_noise_mps,
-        seed=noise_seq, metadata=meta,
+        vehicle,
+        profile,
+        speed_profile=sp,
+        location_m=location_m,
+        dt_s=dt_s,
+        substeps=substeps,
+        noise_percent=noise_percent,
+        acc_noise_mps2=acc_noise_mps2,
+        gyro_noise_radps=gyro_noise_radps,
+        gps_rate_hz=gps_rate_hz,
+        gps_noise_mps=gps_noise_mps,
+        seed=noise_seq,
+        metadata=meta,
     )
     seed_text = "generator" if recorded is None else str(recorded)
-    drive = replace(drive, recording=replace(
-        drive.recording, metadata={**drive.recording.metadata, "seed": seed_text}), seed=recorded)
+    drive = replace(
+        drive,
+        recording=replace(
+            drive.recording, metadata={**drive.recording.metadata, "seed": seed_text}
+        ),
+        seed=recorded,
+    )
     return HumpDriveSimulation(
-        drive=drive, profile=profile, shape=shape, hump_length_m=ell, hump_height_m=height,
-        hump_start_m=start, approach_m=approach, after_m=after, front_hump_time_s=t_front,
-        rear_hump_time_s=t_rear, road_class=road_class, seed=recorded,
+        drive=drive,
+        profile=profile,
+        shape=shape,
+        hump_length_m=ell,
+        hump_height_m=height,
+        hump_start_m=start,
+        approach_m=approach,
+        after_m=after,
+        front_hump_time_s=t_front,
+        rear_hump_time_s=t_rear,
+        road_class=road_class,
+        seed=recorded,
     )

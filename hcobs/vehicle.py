@@ -30,6 +30,7 @@ __all__ = [
     "HalfCar",
     "ModalAnalysis",
     "Mode",
+    "coupling_matrix",
     "load_vehicle",
     "modal_analysis",
     "preset",
@@ -44,8 +45,18 @@ COORDINATES = ("x", "theta", "xf", "xr")
 PARAMETER_NAMES = ("mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz", "Lf", "L")
 
 _UNITS = {
-    "mH": "kg", "mf": "kg", "mr": "kg", "cf": "N s/m", "cr": "N s/m", "kf": "N/m",
-    "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "Iz": "kg m^2", "Lf": "m", "L": "m",
+    "mH": "kg",
+    "mf": "kg",
+    "mr": "kg",
+    "cf": "N s/m",
+    "cr": "N s/m",
+    "kf": "N/m",
+    "kr": "N/m",
+    "ktf": "N/m",
+    "ktr": "N/m",
+    "Iz": "kg m^2",
+    "Lf": "m",
+    "L": "m",
 }
 _DESCRIPTIONS = {
     "mH": "sprung (body) mass",
@@ -64,6 +75,32 @@ _DESCRIPTIONS = {
 
 #: Mode labels, indexed like :data:`COORDINATES` (the coordinate that dominates the mode).
 MODE_LABELS = ("bounce", "pitch", "front axle hop", "rear axle hop")
+
+
+def coupling_matrix(Lf, Lr, front, rear, tyre_front, tyre_rear) -> np.ndarray:
+    """The stiffness (or damping) pattern of Eq. 1 over ``q = [x, theta, xf, xr]``.
+
+    ``front``/``rear`` are the suspension coefficients (kf, kr or cf, cr) and
+    ``tyre_front``/``tyre_rear`` the tyre ones (ktf, ktr; 0 for damping). Linear in
+    the four coefficients. Arguments broadcast: arrays of shape ``s`` give an array
+    of shape ``s + (4, 4)`` (a population of cars at once).
+
+    Examples
+    --------
+    >>> coupling_matrix(1.0, 2.0, 10.0, 20.0, 0.0, 0.0)[1]
+    array([ 30., 90., 10., -40.])
+    """
+    Lf, Lr, f, r, tf, tr = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (Lf, Lr, front, rear, tyre_front, tyre_rear))
+    )
+    zero = np.zeros_like(f)
+    rows = [
+        [f + r, Lr * r - Lf * f, -f, -r],
+        [Lr * r - Lf * f, Lf**2 * f + Lr**2 * r, Lf * f, -Lr * r],
+        [-f, Lf * f, f + tf, zero],
+        [-r, -Lr * r, zero, r + tr],
+    ]
+    return np.moveaxis(np.array(rows), (0, 1), (-2, -1))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,8 +161,9 @@ class HalfCar:
 
     def __post_init__(self):
         for key in PARAMETER_NAMES:
-            value = check_finite(f"vehicle parameter {key} ({_DESCRIPTIONS[key]}, {_UNITS[key]})",
-                                 getattr(self, key))
+            value = check_finite(
+                f"vehicle parameter {key} ({_DESCRIPTIONS[key]}, {_UNITS[key]})", getattr(self, key)
+            )
             object.__setattr__(self, key, value)
         for key in ("mH", "mf", "mr", "kf", "kr", "ktf", "ktr", "Iz", "L"):
             if getattr(self, key) <= 0:
@@ -174,22 +212,13 @@ class HalfCar:
         """M = diag(mH, Iz, mf, mr), ndarray of shape (4, 4)."""
         return np.diag([self.mH, self.Iz, self.mf, self.mr])
 
-    def _coupling(self, front: float, rear: float, tyre_front: float, tyre_rear: float):
-        Lf, Lr = self.Lf, self.Lr
-        return np.array([
-            [front + rear, Lr * rear - Lf * front, -front, -rear],
-            [Lr * rear - Lf * front, Lf**2 * front + Lr**2 * rear, Lf * front, -Lr * rear],
-            [-front, Lf * front, front + tyre_front, 0.0],
-            [-rear, -Lr * rear, 0.0, rear + tyre_rear],
-        ])
-
     def stiffness_matrix(self) -> np.ndarray:
         """K of Eq. 1 (suspension and tyre stiffness), ndarray of shape (4, 4), N/m and N m/rad."""
-        return self._coupling(self.kf, self.kr, self.ktf, self.ktr)
+        return coupling_matrix(self.Lf, self.Lr, self.kf, self.kr, self.ktf, self.ktr)
 
     def damping_matrix(self) -> np.ndarray:
         """C of Eq. 1 (suspension damping; tyres undamped), ndarray of shape (4, 4)."""
-        return self._coupling(self.cf, self.cr, 0.0, 0.0)
+        return coupling_matrix(self.Lf, self.Lr, self.cf, self.cr, 0.0, 0.0)
 
     def input_matrix(self) -> np.ndarray:
         """P of Eq. 1: tyre forces from the profiles [yf, yr], ndarray of shape (4, 2)."""
@@ -197,21 +226,43 @@ class HalfCar:
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, K, P) of Eq. 1."""
-        return (self.mass_matrix(), self.damping_matrix(), self.stiffness_matrix(),
-                self.input_matrix())
+        return (
+            self.mass_matrix(),
+            self.damping_matrix(),
+            self.stiffness_matrix(),
+            self.input_matrix(),
+        )
 
     def to_dict(self) -> dict:
         """Parameters, name and meta as plain data (for JSON reports)."""
-        return {"name": self.name, **self.parameters(), "Lr": self.Lr,
-                "total_mass": self.total_mass}
+        return {
+            "name": self.name,
+            **self.parameters(),
+            "Lr": self.Lr,
+            "total_mass": self.total_mass,
+        }
 
 
 # -- presets ---------------------------------------------------------------------------------
 
+
 def _table3() -> HalfCar:
     """Table 3: the paper's simulation vehicle."""
-    return HalfCar(mH=840, mf=106, mr=152, cf=2500, cr=2500, kf=20000, kr=26000,
-                   ktf=400000, ktr=400000, Iz=1100, Lf=1.4, L=2.87, name="table3")
+    return HalfCar(
+        mH=840,
+        mf=106,
+        mr=152,
+        cf=2500,
+        cr=2500,
+        kf=20000,
+        kr=26000,
+        ktf=400000,
+        ktr=400000,
+        Iz=1100,
+        Lf=1.4,
+        L=2.87,
+        name="table3",
+    )
 
 
 def _table6() -> HalfCar:
@@ -219,8 +270,21 @@ def _table6() -> HalfCar:
 
     See :func:`preset` for how the three entries that do not match Table 3 are read.
     """
-    return HalfCar(mH=833, mf=114, mr=151, cf=2297.5, cr=2445, kf=21900, kr=28158,
-                   ktf=346800, ktr=416000, Iz=1168, Lf=1.48, L=2.87, name="table6")
+    return HalfCar(
+        mH=833,
+        mf=114,
+        mr=151,
+        cf=2297.5,
+        cr=2445,
+        kf=21900,
+        kr=28158,
+        ktf=346800,
+        ktr=416000,
+        Iz=1168,
+        Lf=1.48,
+        L=2.87,
+        name="table6",
+    )
 
 
 #: Named vehicles: ``table3`` (the paper's simulation vehicle) and ``table6`` (the
@@ -258,6 +322,7 @@ def preset(name: str) -> HalfCar:
 
 # -- vehicle files (TOML) --------------------------------------------------------------------
 
+
 def _toml_loads(text: str) -> dict:
     try:
         import tomllib
@@ -277,8 +342,10 @@ def vehicle_from_mapping(data: Mapping, *, source: str = "vehicle") -> HalfCar:
         )
     missing = [key for key in PARAMETER_NAMES if key not in data]
     if missing:
-        raise InputError(f"{source}: missing key {missing[0]!r} ({_DESCRIPTIONS[missing[0]]}, "
-                         f"{_UNITS[missing[0]]})")
+        raise InputError(
+            f"{source}: missing key {missing[0]!r} ({_DESCRIPTIONS[missing[0]]}, "
+            f"{_UNITS[missing[0]]})"
+        )
     values = {}
     for key in PARAMETER_NAMES:
         value = data[key]
@@ -341,8 +408,10 @@ def vehicle_to_toml(vehicle: HalfCar) -> str:
     >>> vehicle_from_mapping(_toml_loads(vehicle_to_toml(car))) == car
     True
     """
-    lines = ["# hcobs vehicle file: SI units (kg, kg m^2, N/m, N s/m, m)",
-             f"name = {_toml_value(vehicle.name)}"]
+    lines = [
+        "# hcobs vehicle file: SI units (kg, kg m^2, N/m, N s/m, m)",
+        f"name = {_toml_value(vehicle.name)}",
+    ]
     for key in PARAMETER_NAMES:
         lines.append(f"{key} = {getattr(vehicle, key)!r}  # {_DESCRIPTIONS[key]}, {_UNITS[key]}")
     if vehicle.meta:
@@ -372,6 +441,7 @@ def load_vehicle(spec) -> HalfCar:
 
 
 # -- modal analysis ----------------------------------------------------------------------------
+
 
 @dataclasses.dataclass(frozen=True)
 class Mode:
@@ -492,13 +562,15 @@ def modal_analysis(vehicle: HalfCar) -> ModalAnalysis:
         dominant = int(np.argmax(fractions[i]))
         if shape[dominant] < 0:
             shape = -shape
-        modes.append(Mode(
-            label=MODE_LABELS[label_of[i]],
-            frequency_hz=float(frequencies[i]),
-            shape=shape,
-            energy_fractions=fractions[i],
-            damped_frequency_hz=abs(pole.imag) / (2 * np.pi),
-            damping_ratio=float(zeta[j]),
-            pole=pole if pole.imag >= 0 else pole.conjugate(),
-        ))
+        modes.append(
+            Mode(
+                label=MODE_LABELS[label_of[i]],
+                frequency_hz=float(frequencies[i]),
+                shape=shape,
+                energy_fractions=fractions[i],
+                damped_frequency_hz=abs(pole.imag) / (2 * np.pi),
+                damping_ratio=float(zeta[j]),
+                pole=pole if pole.imag >= 0 else pole.conjugate(),
+            )
+        )
     return ModalAnalysis(modes=tuple(modes))

@@ -51,8 +51,23 @@ V10 = 10 / 3.6
 
 
 def unknowns(car, speed_mps=V10):
-    return np.array([[car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH,
-                      car.mf, car.Iz, speed_mps]])
+    return np.array(
+        [
+            [
+                car.kf,
+                car.kr,
+                car.cf,
+                car.cr,
+                car.ktf,
+                car.ktr,
+                car.Lf,
+                car.mH,
+                car.mf,
+                car.Iz,
+                speed_mps,
+            ]
+        ]
+    )
 
 
 def kw(car, location_m=1.8):
@@ -125,10 +140,13 @@ def test_model_spectrum_equals_time_domain_simulation_of_the_same_vehicle():
     """Noise-free drives of two vehicles at two speeds, the hump sampled every 1 mm: spectra of
     the simulated record vs the frequency-domain model (with the default 1 cm sampling the
     simulator's piecewise-linear hump alone leaves a ~0.2 % misfit)."""
-    for car, v, d, approach in ((preset("table3"), V10, 1.8, 9.0),
-                                (preset("table6"), 13 / 3.6, 2.5, 6.0)):
-        hd = simulate_hump_drive(car, speed_mps=v, location_m=d, approach_m=approach, seed=3,
-                                 dx_m=0.001)
+    for car, v, d, approach in (
+        (preset("table3"), V10, 1.8, 9.0),
+        (preset("table6"), 13 / 3.6, 2.5, 6.0),
+    ):
+        hd = simulate_hump_drive(
+            car, speed_mps=v, location_m=d, approach_m=approach, seed=3, dx_m=0.001
+        )
         m = measure_record(hd.recording)
         sa, sg = model_spectra(unknowns(car, v), m, **kw(car, d), hump=Hump())
         assert misfit(sa[0], m.acc) < 1e-3
@@ -144,8 +162,9 @@ def test_dc_bin_is_left_out_and_band_is_respected(measured):
     assert measured.frequency_hz[0] > 0
     assert measured.frequency_hz[-1] <= 10.0
     assert measured.n_fft == 2000 and measured.frequency_hz.size == 200
-    narrow = measure_record(Recording(**_fields(measured_record())),
-                            options=ObjectiveOptions(band_hz=(2.0, 6.0)))
+    narrow = measure_record(
+        Recording(**_fields(measured_record())), options=ObjectiveOptions(band_hz=(2.0, 6.0))
+    )
     assert narrow.frequency_hz[0] >= 2.0 and narrow.frequency_hz[-1] <= 6.0
 
 
@@ -154,8 +173,12 @@ def measured_record():
 
 
 def _fields(rec):
-    return {"t_s": rec.t_s, "acc_mps2": rec.acc_mps2, "gyro_radps": rec.gyro_radps,
-            "speed_mps": rec.speed_mps}
+    return {
+        "t_s": rec.t_s,
+        "acc_mps2": rec.acc_mps2,
+        "gyro_radps": rec.gyro_radps,
+        "speed_mps": rec.speed_mps,
+    }
 
 
 def l1_misfit(model, data):
@@ -204,10 +227,8 @@ def test_aliasing_terms_add_the_images_power(measured):
     m0 = measure_record(measured_record(), options=opts0)
     s1, _ = model_spectra(unknowns(car), measured, **kw(car), hump=Hump())
     s0, _ = model_spectra(unknowns(car), m0, **kw(car), hump=Hump())
-    a, _ = frequency_response(unknowns(car), measured.frequency_hz - 100.0, **kw(car),
-                              hump=Hump())
-    b, _ = frequency_response(unknowns(car), measured.frequency_hz + 100.0, **kw(car),
-                              hump=Hump())
+    a, _ = frequency_response(unknowns(car), measured.frequency_hz - 100.0, **kw(car), hump=Hump())
+    b, _ = frequency_response(unknowns(car), measured.frequency_hz + 100.0, **kw(car), hump=Hump())
     np.testing.assert_allclose(s1 - s0, np.abs(a) ** 2 + np.abs(b) ** 2, rtol=1e-6, atol=1e-30)
 
 
@@ -225,8 +246,13 @@ def test_hump_time_shifts_of_two_seconds_change_nothing_beyond_noise():
     shift = 5.56
 
     def spectra(approach, noise, seed):
-        hd = simulate_hump_drive(car, approach_m=approach, after_m=15.0 - (approach - 8.0),
-                                 noise_percent=noise, seed=seed)
+        hd = simulate_hump_drive(
+            car,
+            approach_m=approach,
+            after_m=15.0 - (approach - 8.0),
+            noise_percent=noise,
+            seed=seed,
+        )
         return measure_record(hd.recording), hd.recording.n_samples
 
     ref, n_ref = spectra(8.0, 0, 1)
@@ -253,7 +279,7 @@ def test_natural_frequencies_match_table3_and_scipy_eigh():
 
     car = preset("table3")
     f = natural_frequencies(unknowns(car), total_mass_kg=1098, wheelbase_m=2.87)
-    np.testing.assert_allclose(f[0], [1.11, 1.46, 8.43, 10.02], atol=0.005)   # SPEC Table 3
+    np.testing.assert_allclose(f[0], [1.11, 1.46, 8.43, 10.02], atol=0.005)  # SPEC Table 3
     space = search_space(car, total_mass_kg=1098, location_m=1.8)
     u = np.random.default_rng(4).random((30, 11))
     p = space.to_physical(u)
@@ -275,11 +301,12 @@ def test_feasible_share_of_the_table4_box_is_about_14_percent():
     u = np.random.default_rng(0).random((40000, 11))
     ok = space.feasible_unit(u)
     p = space.to_physical(u)
-    assert 0.12 < ok.mean() < 0.17                      # SPEC section 5: ~14 %
-    assert (1098 - p[:, 7] - p[:, 8] <= 0).mean() > 0.5   # mr <= 0 for more than half
+    assert 0.12 < ok.mean() < 0.17  # SPEC section 5: ~14 %
+    assert (1098 - p[:, 7] - p[:, 8] <= 0).mean() > 0.5  # mr <= 0 for more than half
     # tighter bounds screen more
-    strict = search_space(car, total_mass_kg=1098, location_m=1.8,
-                          screening=Screening(high_range_hz=(7.0, 11.0)))
+    strict = search_space(
+        car, total_mass_kg=1098, location_m=1.8, screening=Screening(high_range_hz=(7.0, 11.0))
+    )
     assert strict.feasible_unit(u).mean() < ok.mean()
 
 
@@ -287,11 +314,11 @@ def test_feasible_checks_each_bound():
     car = preset("table3")
     base = unknowns(car)
     soft = base.copy()
-    soft[0, :2] *= 4                    # stiffer springs: bounce/pitch above 2 Hz
+    soft[0, :2] *= 4  # stiffer springs: bounce/pitch above 2 Hz
     tyres = base.copy()
-    tyres[0, 4:6] *= 4                  # stiff tyres: axle hops above 15 Hz
+    tyres[0, 4:6] *= 4  # stiff tyres: axle hops above 15 Hz
     heavy = base.copy()
-    heavy[0, 7] = 1000.0                # mH + mf > m_total
+    heavy[0, 7] = 1000.0  # mH + mf > m_total
     got = feasible(np.vstack([base, soft, tyres, heavy]), total_mass_kg=1098, wheelbase_m=2.87)
     assert got.tolist() == [True, False, False, False]
     loose = Screening(low_max_hz=3.0)
@@ -299,17 +326,24 @@ def test_feasible_checks_each_bound():
 
 
 def test_ranges_excluding_every_feasible_individual_are_an_input_error(measured):
-    stiff = preset("table3").replace(ktf=8e6, ktr=8e6)     # axle hops >= 25 Hz in the box
+    stiff = preset("table3").replace(ktf=8e6, ktr=8e6)  # axle hops >= 25 Hz in the box
     with pytest.raises(InputError, match="exclude every feasible individual"):
-        calibrate(measured_record(), nominal=stiff, total_mass_kg=1098, location_m=1.8,
-                  ga=GAOptions(generations=2, population=10), runs=1, refine=False)
+        calibrate(
+            measured_record(),
+            nominal=stiff,
+            total_mass_kg=1098,
+            location_m=1.8,
+            ga=GAOptions(generations=2, population=10),
+            runs=1,
+            refine=False,
+        )
 
 
 def test_search_space_normalisation_and_errors():
     car = preset("table3")
     space = search_space(car, total_mass_kg=1098, location_m=1.8)
-    assert space.lower[0] == pytest.approx(0.3 * 20000 / 1098)     # Gv = kf / m_total
-    assert space.lower[6] == pytest.approx(0.7 * 1.4)               # Lf not normalised
+    assert space.lower[0] == pytest.approx(0.3 * 20000 / 1098)  # Gv = kf / m_total
+    assert space.lower[6] == pytest.approx(0.7 * 1.4)  # Lf not normalised
     assert space.upper[-1] == pytest.approx(15 / 3.6)
     np.testing.assert_allclose(space.to_unit(space.to_physical([[0.25] * 11])), 0.25)
     with pytest.raises(InputError, match="unknown parameter"):
@@ -331,20 +365,20 @@ def test_records_without_hump_too_short_or_at_a_wrong_rate_are_rejected(drive):
     with pytest.raises(InputError, match="no hump found"):
         measure_record(rough)
     rec = drive.recording
-    cut = Recording(**{k: v[:500] for k, v in _fields(rec).items()})    # 0.5 s after the response
+    cut = Recording(**{k: v[:500] for k, v in _fields(rec).items()})  # 0.5 s after the response
     with pytest.raises(InputError, match="too short"):
         measure_record(cut)
     tiny = Recording(**{k: v[:150] for k, v in _fields(rec).items()})
     with pytest.raises(InputError, match="too short"):
         measure_record(tiny)
-    slow = Recording(**{k: v[::7] for k, v in _fields(rec).items()})     # 14.3 Hz
+    slow = Recording(**{k: v[::7] for k, v in _fields(rec).items()})  # 14.3 Hz
     with pytest.raises(InputError, match="sample rate"):
         measure_record(slow)
     t = rec.t_s.copy()
     t[10:] += 0.004
     with pytest.raises(InputError, match="uniform"):
         measure_record(Recording(**{**_fields(rec), "t_s": t}))
-    late = Recording(**{k: v[295:] for k, v in _fields(rec).items()})   # starts mid-response
+    late = Recording(**{k: v[295:] for k, v in _fields(rec).items()})  # starts mid-response
     with pytest.raises(InputError, match="starts during"):
         measure_record(late)
 
@@ -377,11 +411,12 @@ def test_breeding_mixes_parents_bits_and_mutates_at_the_given_rate():
         assert bitstring.count("01") + bitstring.count("10") <= 1
     mutated = _breed(np.vstack([zeros, zeros]), J, 2000, GAOptions(mutation=0.01), rng)
     rate = sum(bin(int(v)).count("1") for v in mutated.ravel()) / (2000 * 11 * bits)
-    assert rate == pytest.approx(0.01, rel=0.05)     # binomial: sd 0.5 % of the rate
-    per_gene = _breed(np.vstack([zeros, zeros]), J, 4000,
-                      GAOptions(mutation=0.05, mutation_unit="gene"), rng)
+    assert rate == pytest.approx(0.01, rel=0.05)  # binomial: sd 0.5 % of the rate
+    per_gene = _breed(
+        np.vstack([zeros, zeros]), J, 4000, GAOptions(mutation=0.05, mutation_unit="gene"), rng
+    )
     counts = np.array([bin(int(v)).count("1") for v in per_gene.ravel()])
-    assert counts.max() == 1                          # one bit per mutated gene
+    assert counts.max() == 1  # one bit per mutated gene
     assert counts.mean() == pytest.approx(0.05, rel=0.05)
 
 
@@ -399,8 +434,8 @@ def test_ga_evaluates_only_feasible_individuals_and_is_reproducible(measured):
     opts = GAOptions(generations=6, population=40)
     p = Recorder(space, measured, Hump())
     u1, J1, hist, share = run_ga(p, options=opts, rng=1)
-    assert seen[0] == 40 and all(n == 38 for n in seen[1:])   # 2 elites are not re-evaluated
-    assert np.all(np.diff(hist) <= 0)                          # elitism: never worse
+    assert seen[0] == 40 and all(n == 38 for n in seen[1:])  # 2 elites are not re-evaluated
+    assert np.all(np.diff(hist) <= 0)  # elitism: never worse
     assert 0.10 < share < 0.20
     u2, J2, _, _ = run_ga(HumpProblem(space, measured, Hump()), options=opts, rng=1)
     np.testing.assert_array_equal(u1, u2)
@@ -424,8 +459,15 @@ def test_ga_options_are_validated():
 def test_refined_calibration_recovers_every_parameter_within_one_percent(measured, drive):
     """Noise-free, nominal = truth (Table 4 ranges): a short GA then Nelder-Mead."""
     car = preset("table3")
-    res = calibrate(drive.recording, nominal=car, total_mass_kg=1098, location_m=1.8,
-                    ga=GAOptions(generations=15, population=60), runs=1, seed=0)
+    res = calibrate(
+        drive.recording,
+        nominal=car,
+        total_mass_kg=1098,
+        location_m=1.8,
+        ga=GAOptions(generations=15, population=60),
+        runs=1,
+        seed=0,
+    )
     errors = res.relative_errors_percent(car, V10)
     assert max(errors.values()) < 1.0, errors
     assert res.objective < res.objective_global
@@ -447,10 +489,19 @@ def read_vehicle_toml_text(text):
 
 def test_several_drives_keep_the_smallest_objective_and_seed_reproduces():
     car = preset("table3")
-    recs = [simulate_hump_drive(car, approach_m=7.0, noise_percent=10, seed=5).recording,
-            simulate_hump_drive(car, approach_m=9.0, seed=6).recording]
-    kwargs = dict(nominal=car, total_mass_kg=1098, location_m=1.8,
-                  ga=GAOptions(generations=4, population=30), runs=2, refine=False, seed=7)
+    recs = [
+        simulate_hump_drive(car, approach_m=7.0, noise_percent=10, seed=5).recording,
+        simulate_hump_drive(car, approach_m=9.0, seed=6).recording,
+    ]
+    kwargs = dict(
+        nominal=car,
+        total_mass_kg=1098,
+        location_m=1.8,
+        ga=GAOptions(generations=4, population=30),
+        runs=2,
+        refine=False,
+        seed=7,
+    )
     res = calibrate(recs, sources=["a.csv", "b.csv"], **kwargs)
     assert len(res.runs) == 4 and [r.drive for r in res.runs] == [0, 0, 1, 1]
     best = min(res.runs, key=lambda r: r.objective)
@@ -465,8 +516,16 @@ def test_several_drives_keep_the_smallest_objective_and_seed_reproduces():
 
 def test_differential_evolution_on_the_same_objective(measured, drive):
     car = preset("table3")
-    kwargs = dict(nominal=car, total_mass_kg=1098, location_m=1.8, optimizer="de",
-                  ga=GAOptions(generations=5, population=33), runs=1, refine=False, seed=3)
+    kwargs = dict(
+        nominal=car,
+        total_mass_kg=1098,
+        location_m=1.8,
+        optimizer="de",
+        ga=GAOptions(generations=5, population=33),
+        runs=1,
+        refine=False,
+        seed=3,
+    )
     res = calibrate(drive.recording, **kwargs)
     run = res.runs[0]
     assert run.optimizer == "de" and math.isfinite(run.objective)
@@ -477,8 +536,9 @@ def test_differential_evolution_on_the_same_objective(measured, drive):
 
 
 def test_relative_errors_against_the_paper_vehicle():
-    e = relative_errors_percent(preset("table6"), preset("table3"), speed_mps=1.01,
-                                true_speed_mps=1.0)
+    e = relative_errors_percent(
+        preset("table6"), preset("table3"), speed_mps=1.01, true_speed_mps=1.0
+    )
     # table6 is built from the paper's Table 6 errors for cf, cr, kr (vehicle.py)
     assert e["cf"] == pytest.approx(8.1) and e["cr"] == pytest.approx(2.2)
     assert e["kr"] == pytest.approx(8.3) and e["V"] == pytest.approx(1.0)
@@ -491,10 +551,16 @@ def test_calibration_is_unchanged_by_two_second_shifts_of_the_hump():
     car = preset("table3")
     estimates = []
     for approach in (8.0 - 5.56, 8.0, 8.0 + 5.56):
-        hd = simulate_hump_drive(car, approach_m=approach, after_m=15.0 - (approach - 8.0),
-                                 seed=1)
-        res = calibrate(hd.recording, nominal=car, total_mass_kg=1098, location_m=1.8,
-                        ga=GAOptions(generations=15, population=60), runs=1, seed=0)
+        hd = simulate_hump_drive(car, approach_m=approach, after_m=15.0 - (approach - 8.0), seed=1)
+        res = calibrate(
+            hd.recording,
+            nominal=car,
+            total_mass_kg=1098,
+            location_m=1.8,
+            ga=GAOptions(generations=15, population=60),
+            runs=1,
+            seed=0,
+        )
         assert max(res.relative_errors_percent(car, V10).values()) < 1.0
         estimates.append(np.array(list(res.parameters.values())))
     spread = np.ptp(estimates, axis=0) / np.abs(np.mean(estimates, axis=0))

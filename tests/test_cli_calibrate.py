@@ -21,7 +21,6 @@ from tests._cli import run
 SMALL = ("--generations", 4, "--population", 30, "--runs", 1)
 
 
-
 @pytest.fixture(scope="module")
 def hump_record():
     return simulate_hump_drive(preset("table3"), approach_m=8.0, seed=1).recording
@@ -34,18 +33,40 @@ def hump_file(tmp_path, hump_record):
     return path
 
 
-def test_calibrate_writes_the_library_result_as_a_vehicle_file(capsys, tmp_path, hump_file,
-                                                               hump_record):
+def test_calibrate_writes_the_library_result_as_a_vehicle_file(
+    capsys, tmp_path, hump_file, hump_record
+):
     out_path = tmp_path / "fitted.toml"
-    status, out, err = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                           "--total-mass-kg", 1098, "--location", 1.8, *SMALL, "--no-refine",
-                           "--seed", 3, "-o", out_path)
+    status, out, err = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        "--location",
+        1.8,
+        *SMALL,
+        "--no-refine",
+        "--seed",
+        3,
+        "-o",
+        out_path,
+    )
     assert status == 0
     assert "generation 4/4" in err and "vehicle ->" in err
     fitted = load_vehicle(out_path)
-    direct = calibrate(hump_record, nominal=preset("table3"), total_mass_kg=1098,
-                       location_m=1.8, ga=GAOptions(generations=4, population=30), runs=1,
-                       refine=False, seed=3)
+    direct = calibrate(
+        hump_record,
+        nominal=preset("table3"),
+        total_mass_kg=1098,
+        location_m=1.8,
+        ga=GAOptions(generations=4, population=30),
+        runs=1,
+        refine=False,
+        seed=3,
+    )
     for name, value in direct.vehicle.parameters().items():
         assert getattr(fitted, name) == pytest.approx(value, rel=1e-12)
     meta = fitted.meta
@@ -57,17 +78,36 @@ def test_calibrate_writes_the_library_result_as_a_vehicle_file(capsys, tmp_path,
 
 
 def test_json_report_with_truth_and_quiet(capsys, tmp_path, hump_file):
-    status, out, err = run(capsys, "calibrate", hump_file, hump_file, "--nominal", "table3",
-                           "--total-mass-kg", 1098, *SMALL, "--no-refine", "--truth", "table3",
-                           "--quiet", "--format", "json")
+    status, out, err = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "--no-refine",
+        "--truth",
+        "table3",
+        "--quiet",
+        "--format",
+        "json",
+    )
     assert status == 0 and err == ""
     data = json.loads(out)
-    assert set(data) >= {"parameters", "speed_kmh", "objective", "runs",
-                         "relative_errors_percent", "seconds"}
+    assert set(data) >= {
+        "parameters",
+        "speed_kmh",
+        "objective",
+        "runs",
+        "relative_errors_percent",
+        "seconds",
+    }
     assert len(data["runs"]) == 2 and {r["drive"] for r in data["runs"]} == {0, 1}
     errors = data["relative_errors_percent"]
-    assert set(errors) == {"mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz", "Lf",
-                           "V"}
+    assert set(errors) == {"mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz", "Lf", "V"}
     truth = preset("table3")
     assert errors["mH"] == pytest.approx(100 * abs(data["parameters"]["mH"] - 840) / 840)
     # truth speed from the simulator's metadata ("constant 2.77778 m/s", 6 digits)
@@ -76,19 +116,43 @@ def test_json_report_with_truth_and_quiet(capsys, tmp_path, hump_file):
 
 
 def test_text_report_with_truth_lists_paper_errors(capsys, hump_file):
-    status, out, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                         "--total-mass-kg", 1098, *SMALL, "--no-refine", "--truth", "table3",
-                         "--quiet")
+    status, out, _ = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "--no-refine",
+        "--truth",
+        "table3",
+        "--quiet",
+    )
     assert status == 0
     assert "paper %" in out
     row = next(line for line in out.splitlines() if line.startswith("ktf"))
-    assert row.split()[-1] == "13.30"        # Table 6 of the paper
+    assert row.split()[-1] == "13.30"  # Table 6 of the paper
 
 
 def test_de_optimizer_and_toml_to_stdout(capsys, hump_file):
-    status, out, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                         "--total-mass-kg", 1098, *SMALL, "--no-refine", "--optimizer", "de",
-                         "--quiet", "-o", "-")
+    status, out, _ = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "--no-refine",
+        "--optimizer",
+        "de",
+        "--quiet",
+        "-o",
+        "-",
+    )
     assert status == 0
     assert out.startswith("# hcobs vehicle file")
     assert 'calibration_optimizer = "de"' in out
@@ -96,9 +160,21 @@ def test_de_optimizer_and_toml_to_stdout(capsys, hump_file):
 
 @pytest.mark.parametrize(("flag", "norm"), [([], "l1"), (["--objective-norm", "l2"], "l2")])
 def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, flag, norm):
-    status, out, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                         "--total-mass-kg", 1098, *SMALL, "--no-refine", *flag,
-                         "--quiet", "--format", "json")
+    status, out, _ = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "--no-refine",
+        *flag,
+        "--quiet",
+        "--format",
+        "json",
+    )
     assert status == 0
     data = json.loads(out)
     # the reported J is Eq. 9 under that norm at the reported parameters
@@ -106,15 +182,30 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
     from hcobs.recording import read_recording
 
     p = data["parameters"]
-    params = np.array([[p[k] for k in ("kf", "kr", "cf", "cr", "ktf", "ktr", "Lf", "mH",
-                                       "mf", "Iz")] + [data["speed_kmh"] / 3.6]])
+    params = np.array(
+        [
+            [p[k] for k in ("kf", "kr", "cf", "cr", "ktf", "ktr", "Lf", "mH", "mf", "Iz")]
+            + [data["speed_kmh"] / 3.6]
+        ]
+    )
     m = measure_record(read_recording(hump_file), options=ObjectiveOptions(norm=norm))
-    J = objective(params, m, total_mass_kg=1098, wheelbase_m=p["L"], location_m=1.8,
-                  hump=Hump())[0]
+    J = objective(params, m, total_mass_kg=1098, wheelbase_m=p["L"], location_m=1.8, hump=Hump())[0]
     assert J == pytest.approx(data["objective"], rel=1e-9)
-    status, toml, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                          "--total-mass-kg", 1098, *SMALL, "--no-refine", *flag, "--quiet",
-                          "-o", "-")
+    status, toml, _ = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "--no-refine",
+        *flag,
+        "--quiet",
+        "-o",
+        "-",
+    )
     assert f'calibration_objective_norm = "{norm}"' in toml
 
 
@@ -122,8 +213,12 @@ def _bad_records(tmp_path, hump_record):
     from hcobs.road import generate_iso8608
     from hcobs.simulate import simulate_drive
 
-    fields = {"t_s": hump_record.t_s, "acc_mps2": hump_record.acc_mps2,
-              "gyro_radps": hump_record.gyro_radps, "speed_mps": hump_record.speed_mps}
+    fields = {
+        "t_s": hump_record.t_s,
+        "acc_mps2": hump_record.acc_mps2,
+        "gyro_radps": hump_record.gyro_radps,
+        "speed_mps": hump_record.speed_mps,
+    }
     road = generate_iso8608(length_m=40.0, road_class="C", seed=2).profile
     files = {
         "flat": simulate_drive(preset("table3"), road, speed_mps=10 / 3.6, seed=2).recording,
@@ -140,39 +235,85 @@ def _bad_records(tmp_path, hump_record):
     return paths
 
 
-@pytest.mark.parametrize("case, word", [
-    ("flat", "no hump found"),
-    ("short", "too short"),
-    ("slow", "sample rate"),
-    ("stiff", "exclude every feasible individual"),
-    ("missing", "No such file"),
-    ("mass", "--total-mass-kg must be positive"),
-])
-def test_bad_input_exits_2_with_one_line_and_no_output(capsys, tmp_path, hump_record,
-                                                       hump_file, case, word):
+@pytest.mark.parametrize(
+    "case, word",
+    [
+        ("flat", "no hump found"),
+        ("short", "too short"),
+        ("slow", "sample rate"),
+        ("stiff", "exclude every feasible individual"),
+        ("missing", "No such file"),
+        ("mass", "--total-mass-kg must be positive"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_and_no_output(
+    capsys, tmp_path, hump_record, hump_file, case, word
+):
     paths = _bad_records(tmp_path, hump_record)
-    record = {"flat": paths["flat"], "short": paths["short"], "slow": paths["slow"],
-              "missing": tmp_path / "nope.csv"}.get(case, hump_file)
+    record = {
+        "flat": paths["flat"],
+        "short": paths["short"],
+        "slow": paths["slow"],
+        "missing": tmp_path / "nope.csv",
+    }.get(case, hump_file)
     nominal = paths["stiff"] if case == "stiff" else "table3"
     mass = -5 if case == "mass" else 1098
     out_path = tmp_path / "fitted.toml"
-    status, _, err = run(capsys, "calibrate", record, "--nominal", nominal,
-                           "--total-mass-kg", mass, *SMALL, "--quiet", "-o", out_path)
+    status, _, err = run(
+        capsys,
+        "calibrate",
+        record,
+        "--nominal",
+        nominal,
+        "--total-mass-kg",
+        mass,
+        *SMALL,
+        "--quiet",
+        "-o",
+        out_path,
+    )
     assert status == 2
     assert err.count("\n") == 1 and word in err and "Traceback" not in err
     assert not out_path.exists()
 
 
 def test_output_into_a_missing_folder_fails_before_work(capsys, tmp_path, hump_file):
-    status, _, err = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                         "--total-mass-kg", 1098, *SMALL, "-o", tmp_path / "no" / "f.toml")
+    status, _, err = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        *SMALL,
+        "-o",
+        tmp_path / "no" / "f.toml",
+    )
     assert status == 2 and "does not exist" in err and "generation" not in err
 
 
 def test_refined_cli_calibration_is_within_one_percent(capsys, tmp_path, hump_file):
-    status, out, _ = run(capsys, "calibrate", hump_file, "--nominal", "table3",
-                         "--total-mass-kg", 1098, "--generations", 10, "--population", 50,
-                         "--runs", 1, "--truth", "table3", "--quiet", "--format", "json")
+    status, out, _ = run(
+        capsys,
+        "calibrate",
+        hump_file,
+        "--nominal",
+        "table3",
+        "--total-mass-kg",
+        1098,
+        "--generations",
+        10,
+        "--population",
+        50,
+        "--runs",
+        1,
+        "--truth",
+        "table3",
+        "--quiet",
+        "--format",
+        "json",
+    )
     assert status == 0
     errors = json.loads(out)["relative_errors_percent"]
     assert max(errors.values()) < 1.0, errors

@@ -19,10 +19,18 @@ def test_design_json_contract(capsys):
     assert keys <= set(report)
     # Paper: Table 3 frequencies; Table 2 (four channels observable); Table 7 formulas.
     assert [round(f, 2) for f in report["natural_frequencies_hz"]] == [1.11, 1.46, 8.43, 10.02]
-    assert [m["label"] for m in report["modes"]] == ["bounce", "pitch", "rear axle hop",
-                                                      "front axle hop"]
-    assert set(report["modes"][0]) >= {"label", "frequency_hz", "damped_frequency_hz",
-                                        "damping_ratio"}
+    assert [m["label"] for m in report["modes"]] == [
+        "bounce",
+        "pitch",
+        "rear axle hop",
+        "front axle hop",
+    ]
+    assert set(report["modes"][0]) >= {
+        "label",
+        "frequency_hz",
+        "damped_frequency_hz",
+        "damping_ratio",
+    }
     obs = report["observability"]
     assert (obs["rank"], obs["n_states"], obs["observable"]) == (12, 12, True)
     assert obs["unobservable_directions"] == []
@@ -37,8 +45,14 @@ def test_design_table7_to_printed_precision(capsys):
     # Paper, Table 7. SPEC section 6: the printed values are truncated or rounded (30 km/h gives
     # 0.018 by the formula, printed 0.017; 70 km/h 0.0077, printed 0.007), so compare them to
     # their printed precision: within 10 % of our value.
-    printed = {10: (18, 0.05), 30: (6, 0.017), 50: (3.6, 0.01), 70: (2.5, 0.007),
-               100: (1.8, 0.005), 130: (1.4, 0.004)}
+    printed = {
+        10: (18, 0.05),
+        30: (6, 0.017),
+        50: (3.6, 0.01),
+        70: (2.5, 0.007),
+        100: (1.8, 0.005),
+        130: (1.4, 0.004),
+    }
     _, out, _ = run(capsys, "design", "--sensors", "acc,gyro,disp,angle", "--format", "json")
     for row in json.loads(out)["spatial_band"]:
         upper, lower = printed[int(row["speed_kmh"])]
@@ -59,8 +73,9 @@ def test_design_unobservable_set_explains_and_suggests(capsys):
 
 def test_design_markdown_and_output_file(capsys, tmp_path):
     target = tmp_path / "design.md"
-    status, out, _ = run(capsys, "design", "--sensors", "acc@0.43,acc@2.47,gyro", "--format", "md",
-                         "-o", str(target))
+    status, out, _ = run(
+        capsys, "design", "--sensors", "acc@0.43,acc@2.47,gyro", "--format", "md", "-o", str(target)
+    )
     assert status == 0 and out == ""
     text = target.read_text()
     assert text.startswith("# hcobs design: acc@0.43, acc@2.47, gyro") and "| bounce |" in text
@@ -71,16 +86,30 @@ def test_report_observability_reproduces_table2(capsys):
     rows = {tuple(r["sensors"]): r for r in json.loads(out)["rows"]}
     assert status == 0 and len(rows) == 31  # every non-empty subset of five channels
     # Paper, Table 2.
-    expected = {("acc", "gyro"): False, ("gyro", "vel"): False, ("disp", "angle"): True,
-                ("disp",): False, ("angle",): False}
+    expected = {
+        ("acc", "gyro"): False,
+        ("gyro", "vel"): False,
+        ("disp", "angle"): True,
+        ("disp",): False,
+        ("angle",): False,
+    }
     for key, observable in expected.items():
         assert rows[key]["observable"] is observable
         assert set(rows[key]) == {"sensors", "location_m", "rank", "n_states", "observable"}
 
 
 def test_report_observability_ten_state_model(capsys):
-    _, out, _ = run(capsys, "report", "observability", "--model", "10", "--sensors", "disp,angle",
-                    "--format", "json")
+    _, out, _ = run(
+        capsys,
+        "report",
+        "observability",
+        "--model",
+        "10",
+        "--sensors",
+        "disp,angle",
+        "--format",
+        "json",
+    )
     assert [r["n_states"] for r in json.loads(out)["rows"]] == [10, 10, 10]
 
 
@@ -120,7 +149,11 @@ def test_failed_run_keeps_existing_output(capsys, tmp_path):
 
 def test_console_script_has_no_traceback():
     # The installed entry point: a real process, exit 2, one line, no traceback.
-    proc = subprocess.run([sys.executable, "-m", "hcobs", "design", "--sensors", "acc,baro"],
-                          capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hcobs", "design", "--sensors", "acc,baro"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

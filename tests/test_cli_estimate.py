@@ -14,10 +14,44 @@ from hcobs.cli import main
 def files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("estimate")
     road, drive = folder / "road.csv", folder / "drive.csv"
-    assert main(["road", "generate", "--class", "C", "--length-m", "300", "--dx-m", "0.05",
-                 "--seed", "3", "-o", str(road)]) == 0
-    assert main(["simulate", "--road", str(road), "--speed-kmh", "30", "--noise-percent", "10",
-                 "--seed", "4", "--quiet", "-o", str(drive)]) == 0
+    assert (
+        main(
+            [
+                "road",
+                "generate",
+                "--class",
+                "C",
+                "--length-m",
+                "300",
+                "--dx-m",
+                "0.05",
+                "--seed",
+                "3",
+                "-o",
+                str(road),
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "simulate",
+                "--road",
+                str(road),
+                "--speed-kmh",
+                "30",
+                "--noise-percent",
+                "10",
+                "--seed",
+                "4",
+                "--quiet",
+                "-o",
+                str(drive),
+            ]
+        )
+        == 0
+    )
     return folder, road, drive
 
 
@@ -25,8 +59,20 @@ def test_estimate_writes_profile_and_json(files, capsys):
     folder, road, drive = files
     out = folder / "profile.csv"
     capsys.readouterr()
-    status = main(["estimate", str(drive), "--vehicle", "table6", "--truth", str(road),
-                   "--format", "json", "-o", str(out)])
+    status = main(
+        [
+            "estimate",
+            str(drive),
+            "--vehicle",
+            "table6",
+            "--truth",
+            str(road),
+            "--format",
+            "json",
+            "-o",
+            str(out),
+        ]
+    )
     report = json.loads(capsys.readouterr().out)
     assert status == 0
     header = out.read_text().splitlines()[0]
@@ -39,8 +85,9 @@ def test_estimate_writes_profile_and_json(files, capsys):
     assert np.all(np.isfinite(data[:, 5]))
     assert data[0, 5] == data[0, 2] and data[-1, 5] == data[-1, 1]
     assert set(report["iri"]) == {"front", "rear", "track"}
-    assert report["iri"]["front"]["segments"][0]["end_m"] - \
-        report["iri"]["front"]["segments"][0]["start_m"] == pytest.approx(200)
+    assert report["iri"]["front"]["segments"][0]["end_m"] - report["iri"]["front"]["segments"][0][
+        "start_m"
+    ] == pytest.approx(200)
     for side in ("front", "rear", "track"):
         truth = report["truth"][side]
         assert truth["iri_relative_error_percent"] < 15
@@ -50,8 +97,20 @@ def test_estimate_writes_profile_and_json(files, capsys):
 def test_estimate_text_says_how_rms_is_band_limited(files, capsys):
     _, road, drive = files
     capsys.readouterr()
-    assert main(["estimate", str(drive), "--truth", str(road), "--no-smoother",
-                 "--filter", "steady-state"]) == 0
+    assert (
+        main(
+            [
+                "estimate",
+                str(drive),
+                "--truth",
+                str(road),
+                "--no-smoother",
+                "--filter",
+                "steady-state",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "steady-state filter" in text and "RMS band limiting" in text and "Eq. 60" in text
     assert "track (both tyres combined): IRI error (Eq. 60)" in text

@@ -32,27 +32,54 @@ def road_file(tmp_path):
 
 def test_simulate_writes_the_library_recording(capsys, tmp_path, road_file):
     out_path = tmp_path / "drive.csv"
-    status, out, err = run(capsys, "simulate", "--vehicle", "table3", "--road", road_file,
-                           "--speed-kmh", 30, "--location", 1.8, "--noise-percent", 10,
-                           "--seed", 1, "-o", out_path)
+    status, out, err = run(
+        capsys,
+        "simulate",
+        "--vehicle",
+        "table3",
+        "--road",
+        road_file,
+        "--speed-kmh",
+        30,
+        "--location",
+        1.8,
+        "--noise-percent",
+        10,
+        "--seed",
+        1,
+        "-o",
+        out_path,
+    )
     assert status == 0 and out == ""
     assert err.startswith("hcobs simulate: table3 over") and err.count("\n") == 1
     rec = read_recording(out_path)
     from hcobs.io import read_profile
 
-    direct = simulate_drive(preset("table3"), read_profile(road_file), speed_mps=30 / 3.6,
-                            noise_percent=10, seed=1)
+    direct = simulate_drive(
+        preset("table3"), read_profile(road_file), speed_mps=30 / 3.6, noise_percent=10, seed=1
+    )
     np.testing.assert_allclose(rec.acc_mps2, direct.recording.acc_mps2, rtol=1e-9, atol=1e-15)
-    np.testing.assert_allclose(rec.gyro_radps, direct.recording.gyro_radps, rtol=1e-9,
-                               atol=1e-15)
+    np.testing.assert_allclose(rec.gyro_radps, direct.recording.gyro_radps, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(rec.gps_speed_mps, 30 / 3.6, rtol=1e-9)
     assert rec.metadata["seed"] == "1" and rec.metadata["noise_percent"] == "10"
 
 
 def test_simulate_to_stdout_with_truth_and_exact_columns(capsys, tmp_path, road_file):
     truth = tmp_path / "truth.csv"
-    status, out, err = run(capsys, "simulate", "--road", road_file, "--seed", 2,
-                           "--exact-disp-angle", "--truth", truth, "--quiet", "--duration-s", 2)
+    status, out, err = run(
+        capsys,
+        "simulate",
+        "--road",
+        road_file,
+        "--seed",
+        2,
+        "--exact-disp-angle",
+        "--truth",
+        truth,
+        "--quiet",
+        "--duration-s",
+        2,
+    )
     assert status == 0 and err == ""
     assert "t_s,acc_mps2,gyro_radps,speed_mps,disp_m,angle_rad" in out
     lines = truth.read_text().splitlines()
@@ -64,28 +91,64 @@ def test_speed_profile_option(capsys, tmp_path, road_file):
     speed = tmp_path / "speed.csv"
     speed.write_text("t_s,speed_kmh\n0,20\n2,40\n")
     out_path = tmp_path / "drive.csv"
-    status, _, _ = run(capsys, "simulate", "--road", road_file, "--speed-profile", speed,
-                       "--gps-rate-hz", 2, "-o", out_path, "--quiet")
+    status, _, _ = run(
+        capsys,
+        "simulate",
+        "--road",
+        road_file,
+        "--speed-profile",
+        speed,
+        "--gps-rate-hz",
+        2,
+        "-o",
+        out_path,
+        "--quiet",
+    )
     assert status == 0
     rec = read_recording(out_path)
-    np.testing.assert_allclose(rec.gps_speed_mps[:5], np.array([20, 25, 30, 35, 40]) / 3.6,
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        rec.gps_speed_mps[:5], np.array([20, 25, 30, 35, 40]) / 3.6, rtol=1e-9
+    )
 
 
 def test_simulate_hump_is_reproducible_and_hides_the_hump_in_truth_keys(capsys, tmp_path):
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     for path in (a, b):
-        status, _, err = run(capsys, "simulate-hump", "--speed-kmh", 10, "--noise-percent", 5,
-                             "--seed", 1, "-o", path)
+        status, _, err = run(
+            capsys,
+            "simulate-hump",
+            "--speed-kmh",
+            10,
+            "--noise-percent",
+            5,
+            "--seed",
+            1,
+            "-o",
+            path,
+        )
         assert status == 0 and "half-sine hump 0.3 m x 0.05 m" in err
     assert a.read_text() == b.read_text()
     rec = read_recording(a)
     direct = simulate_hump_drive(preset("table3"), noise_percent=5, seed=1)
     np.testing.assert_allclose(rec.acc_mps2, direct.recording.acc_mps2, rtol=1e-9, atol=1e-15)
     assert float(rec.metadata["truth_front_hump_time_s"]) == pytest.approx(
-        direct.front_hump_time_s, rel=1e-5)
-    status, _, _ = run(capsys, "simulate-hump", "--road-class", "A", "--approach-m", 4,
-                       "--hump-shape", "trapezoid", "--seed", 3, "-o", b, "--quiet")
+        direct.front_hump_time_s, rel=1e-5
+    )
+    status, _, _ = run(
+        capsys,
+        "simulate-hump",
+        "--road-class",
+        "A",
+        "--approach-m",
+        4,
+        "--hump-shape",
+        "trapezoid",
+        "--seed",
+        3,
+        "-o",
+        b,
+        "--quiet",
+    )
     assert status == 0
     assert read_recording(b).metadata["road_under_hump"] == "ISO 8608 class A"
 
@@ -95,8 +158,7 @@ def test_simulate_hump_is_reproducible_and_hides_the_hump_in_truth_keys(capsys, 
     [
         (["simulate", "--road", "missing.csv"], "No such file"),
         (["simulate", "--road", "ROAD", "--speed-kmh", -3], "--speed-kmh must be positive"),
-        (["simulate", "--road", "ROAD", "--speed-kmh", 30, "--speed-profile", "SPEED"],
-         "not both"),
+        (["simulate", "--road", "ROAD", "--speed-kmh", 30, "--speed-profile", "SPEED"], "not both"),
         (["simulate", "--road", "ROAD", "--noise-percent", -1], "noise_percent"),
         (["simulate", "--road", "ROAD", "--vehicle", "nope"], "vehicle must be a preset"),
         (["simulate", "--road", "ROAD", "--duration-s", 1000], "duration_s must be at most"),
@@ -128,14 +190,27 @@ def test_bad_input_exits_2_with_one_line_and_no_output(capsys, tmp_path, road_fi
 def test_failed_run_keeps_an_existing_output(capsys, tmp_path, road_file):
     out_path = tmp_path / "drive.csv"
     out_path.write_text("precious\n")
-    status, _, _ = run(capsys, "simulate", "--road", road_file, "--noise-percent", -1,
-                       "-o", out_path)
+    status, _, _ = run(
+        capsys, "simulate", "--road", road_file, "--noise-percent", -1, "-o", out_path
+    )
     assert status == 2 and out_path.read_text() == "precious\n"
 
 
 def test_entry_point_runs_without_traceback(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "hcobs", "simulate-hump", "--hump-height-m",
-                           "nan", "-o", str(tmp_path / "h.csv")],
-                          capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hcobs",
+            "simulate-hump",
+            "--hump-height-m",
+            "nan",
+            "-o",
+            str(tmp_path / "h.csv"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 2 and "hump_height_m must be a finite number" in proc.stderr
     assert "Traceback" not in proc.stderr and not (tmp_path / "h.csv").exists()

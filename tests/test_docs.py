@@ -30,11 +30,16 @@ TIMEOUT_S = 300
 
 
 def _docs_extra():
-    missing = [name for name in ("jupytext", "nbclient", "ipykernel")
-               if importlib.util.find_spec(name) is None]
+    missing = [
+        name
+        for name in ("jupytext", "nbclient", "ipykernel")
+        if importlib.util.find_spec(name) is None
+    ]
     if missing:
-        pytest.skip(f"the docs extra is not installed (missing {', '.join(missing)}): "
-                    "pip install '.[docs]' to execute the tutorials")
+        pytest.skip(
+            f"the docs extra is not installed (missing {', '.join(missing)}): "
+            "pip install '.[docs]' to execute the tutorials"
+        )
     import jupytext
     import nbclient
 
@@ -48,8 +53,12 @@ def test_tutorial_executes(path, tmp_path, monkeypatch):
     monkeypatch.setenv("JUPYTER_PLATFORM_DIRS", "1")
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     notebook = jupytext.read(path)
-    client = nbclient.NotebookClient(notebook, timeout=TIMEOUT_S, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        notebook,
+        timeout=TIMEOUT_S,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(tmp_path)}},
+    )
     try:
         client.execute()
     except nbclient.exceptions.CellExecutionError as exc:
@@ -62,8 +71,9 @@ def test_tutorial_executes(path, tmp_path, monkeypatch):
         if output.get("output_type") == "stream" and output.get("name") == "stderr"
     ]
     assert not stderr, f"{path.name}: code cell(s) wrote to stderr (warnings?): {stderr}"
-    images = sum("image/png" in output.get("data", {})
-                 for cell in code_cells for output in cell.outputs)
+    images = sum(
+        "image/png" in output.get("data", {}) for cell in code_cells for output in cell.outputs
+    )
     assert images >= 1, f"{path.name}: no figure was produced"
 
 
@@ -74,20 +84,37 @@ def test_site_builds_without_warnings(tmp_path):
     Catches what the docstrings, the API pages, the CLI reference or json.md break
     (an undefined reST substitution, a duplicate label, a missing page) in ~20 s.
     """
-    missing = [name for name in ("sphinx", "myst_nb", "numpydoc")
-               if importlib.util.find_spec(name) is None]
+    missing = [
+        name for name in ("sphinx", "myst_nb", "numpydoc") if importlib.util.find_spec(name) is None
+    ]
     if missing:
         pytest.skip(f"the docs extra is not installed (missing {', '.join(missing)})")
     env = {**os.environ, "HCOBS_DOCS_EXECUTE": "off"}
     build = subprocess.run(
-        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-         str(DOCS), str(tmp_path / "html")],
-        capture_output=True, text=True, env=env, timeout=600, check=False)
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-W",
+            "--keep-going",
+            "-q",
+            "-b",
+            "html",
+            str(DOCS),
+            str(tmp_path / "html"),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+        check=False,
+    )
     assert build.returncode == 0, f"sphinx-build failed:\n{build.stderr[-4000:]}"
     assert (tmp_path / "html" / "cli.html").exists()
 
 
 # -- structure of the site (no docs extra needed) ----------------------------------------------
+
 
 def test_there_are_six_tutorials_each_ending_in_exercises():
     assert [p.stem[:2] for p in TUTORIALS] == ["01", "02", "03", "04", "05", "06"]

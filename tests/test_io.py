@@ -90,15 +90,18 @@ def test_erd_layout_header_and_channels(tmp_path):
     ("content", "word"),
     [
         ("ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nTITLE   x\nUNITSNAMm\nEND\n1\n2\n3\n", "distance"),
-        ("ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nTITLE   x\nXUNITS  m\nEND\n1\n2\n3\n",
-         "elevation"),
-        ("ERDFILEV2.00\n1, 4, -1, 1, 0, 0.25, 0\nUNITSNAMm\nXUNITS  m\nEND\n1\n2\n3\n",
-         "announces 4"),
+        (
+            "ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nTITLE   x\nXUNITS  m\nEND\n1\n2\n3\n",
+            "elevation",
+        ),
+        (
+            "ERDFILEV2.00\n1, 4, -1, 1, 0, 0.25, 0\nUNITSNAMm\nXUNITS  m\nEND\n1\n2\n3\n",
+            "announces 4",
+        ),
         ("ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nUNITSNAMm\nXUNITS  m\n1\n2\n3\n", "no END"),
         ("ERDFILEV2.00\n1, 3\n", "line 2"),
         ("hello\n", "ERDFILEV2.00"),
-        ("ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nUNITSNAMm\nXUNITS  m\nEND\n1\nnan\n3\n",
-         "finite"),
+        ("ERDFILEV2.00\n1, 3, -1, 1, 0, 0.25, 0\nUNITSNAMm\nXUNITS  m\nEND\n1\nnan\n3\n", "finite"),
     ],
 )
 def test_bad_erd_files(tmp_path, content, word):

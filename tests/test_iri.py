@@ -181,8 +181,11 @@ def test_real_profiles_both_processed_and_the_irregular_one_is_smoother():
         (Profile.from_uniform(np.zeros(100), dx_m=0.25), {"segment_m": 50.0}, "segment_m"),
         (Profile.from_uniform(np.zeros(100), dx_m=0.25), {"step_m": 5.0}, "needs segment_m"),
         (Profile.from_uniform(np.zeros(100), dx_m=0.25), {"initial": "ASTM"}, "initial"),
-        (Profile.from_uniform(np.zeros(100), dx_m=0.25), {"segment_state": "carry"},
-         "segment_state"),
+        (
+            Profile.from_uniform(np.zeros(100), dx_m=0.25),
+            {"segment_state": "carry"},
+            "segment_state",
+        ),
     ],
 )
 def test_iri_rejects_bad_input(profile, kwargs, word):

@@ -37,9 +37,13 @@ def small_problem(seed=0, n_steps=14, n=3, m=2):
     """A random 3-state, 2-output system with a lightly damped oscillation."""
     rng = np.random.default_rng(seed)
     theta = 0.4
-    A = 0.97 * np.array([[np.cos(theta), -np.sin(theta), 0.0],
-                         [np.sin(theta), np.cos(theta), 0.0],
-                         [0.0, 0.0, 1.0 / 0.97]])  # third state: a random walk
+    A = 0.97 * np.array(
+        [
+            [np.cos(theta), -np.sin(theta), 0.0],
+            [np.sin(theta), np.cos(theta), 0.0],
+            [0.0, 0.0, 1.0 / 0.97],
+        ]
+    )  # third state: a random walk
     A[2, 0] = 0.1
     G = rng.normal(size=(n, n))
     Q = 0.1 * G @ G.T + 0.01 * np.eye(n)
@@ -69,7 +73,7 @@ def dense_posterior(A, C, Q, R, x0, P0, Y, last_step=None):
     M = np.zeros((N * n, N * n))
     for k in range(N):
         for j in range(k + 1):
-            M[k * n:(k + 1) * n, j * n:(j + 1) * n] = powers[k - j]
+            M[k * n : (k + 1) * n, j * n : (j + 1) * n] = powers[k - j]
     Sigma = M @ scipy.linalg.block_diag(P0, *[Q] * (N - 1)) @ M.T
     H = scipy.linalg.block_diag(*[C] * N)
     Rb = scipy.linalg.block_diag(*[R] * N)
@@ -82,7 +86,7 @@ def dense_posterior(A, C, Q, R, x0, P0, Y, last_step=None):
     gain = np.linalg.solve(Syy, Hk @ Sigma).T
     mean = mu + gain @ (yk - Hk @ mu)
     cov = Sigma - gain @ Hk @ Sigma
-    marg = np.array([cov[k * n:(k + 1) * n, k * n:(k + 1) * n] for k in range(N)])
+    marg = np.array([cov[k * n : (k + 1) * n, k * n : (k + 1) * n] for k in range(N)])
     loglik = scipy.stats.multivariate_normal(Hk @ mu, Syy).logpdf(yk) if keep.any() else 0.0
     return mean.reshape(N, n), marg, float(loglik)
 
@@ -115,7 +119,7 @@ def standin_12_state(dt=0.01, seed=1, q=0.1):
     Avv = V @ scipy.linalg.block_diag(*blocks) @ np.linalg.inv(V)
     Ac = np.zeros((12, 12))
     Ac[:8, :8] = Avv
-    Ac[:8, 8] = -Avv @ rng.normal(size=8)   # static deflection per metre of profile
+    Ac[:8, 8] = -Avv @ rng.normal(size=8)  # static deflection per metre of profile
     Ac[:8, 10] = -Avv @ rng.normal(size=8)
     Ac[8, 9] = Ac[10, 11] = 1.0
     A = scipy.linalg.expm(Ac * dt)
@@ -133,7 +137,9 @@ def bounded_measurements(A, C, R, n_steps, seed=2, dt=0.01):
     At = A.copy()
     w, zeta = 2 * np.pi * 0.5, 0.7  # the truth profile: a 2nd-order band-limited process
     for i in (8, 10):
-        At[i:i + 2, i:i + 2] = scipy.linalg.expm(np.array([[0, 1], [-w * w, -2 * zeta * w]]) * dt)
+        At[i : i + 2, i : i + 2] = scipy.linalg.expm(
+            np.array([[0, 1], [-w * w, -2 * zeta * w]]) * dt
+        )
     x = np.zeros(12)
     X = np.empty((n_steps, 12))
     kick = np.zeros((n_steps, 12))
@@ -170,10 +176,10 @@ def test_filter_and_smoother_equal_dense_gaussian_posterior(tolerance):
 def test_missing_samples_equal_dense_posterior_with_rows_removed():
     """Reference: dense posterior with the NaN rows deleted from the measurement equation."""
     A, C, Q, R, x0, P0, Y = small_problem(seed=3, n_steps=16)
-    Y[3, 0] = np.nan          # one channel missing
-    Y[7] = np.nan             # whole row missing: predict only
+    Y[3, 0] = np.nan  # one channel missing
+    Y[7] = np.nan  # whole row missing: predict only
     Y[8, 1] = np.nan
-    Y[15] = np.nan            # the last step missing
+    Y[15] = np.nan  # the last step missing
     f = kalman_filter(A, C, Q, R, Y, x0=x0, P0=P0)
     s = rts_smoother(f)
     assert_equals_dense_posterior(f, s, A, C, Q, R, x0, P0, Y)
@@ -308,18 +314,25 @@ def test_fast_path_matches_the_loop_on_a_12_state_model_with_gaps():
     assert fast.stationary[-1]
     std = np.sqrt(np.diagonal(slow.covariance, axis1=1, axis2=2))
     assert np.max(np.abs(fast.mean - slow.mean) / std) < 1e-7
-    assert np.max(np.abs(np.asarray(fast.covariance) - np.asarray(slow.covariance))
-                  / np.sqrt(np.einsum("ki,kj->kij", std**2, std**2))) < 1e-8
+    assert (
+        np.max(
+            np.abs(np.asarray(fast.covariance) - np.asarray(slow.covariance))
+            / np.sqrt(np.einsum("ki,kj->kij", std**2, std**2))
+        )
+        < 1e-8
+    )
     assert fast.log_likelihood == pytest.approx(slow.log_likelihood, rel=1e-9)
     # stationary steps share one stored matrix; .std() equals the full array's diagonal
     assert fast.covariance.values.shape[0] < 4500 < slow.covariance.values.shape[0]
-    assert np.array_equal(fast.covariance.std(),
-                          np.sqrt(np.diagonal(np.asarray(fast.covariance), axis1=1, axis2=2)))
+    assert np.array_equal(
+        fast.covariance.std(), np.sqrt(np.diagonal(np.asarray(fast.covariance), axis1=1, axis2=2))
+    )
     sf, ss_ = rts_smoother(fast), rts_smoother(slow)
     sstd = np.sqrt(np.diagonal(ss_.covariance, axis1=1, axis2=2))
     assert np.max(np.abs(sf.mean - ss_.mean) / sstd) < 1e-7
-    assert np.max(np.abs(np.sqrt(np.diagonal(sf.covariance, axis1=1, axis2=2)) - sstd)
-                  / sstd) < 1e-7
+    assert (
+        np.max(np.abs(np.sqrt(np.diagonal(sf.covariance, axis1=1, axis2=2)) - sstd) / sstd) < 1e-7
+    )
     # and the estimate is a real estimate: the smoothed front profile follows the truth
     assert np.corrcoef(sf.mean[1000:, 8], X[1000:, 8])[0, 1] > 0.99
 
@@ -353,16 +366,21 @@ def test_model_matrices_from_a_discrete_statespace():
         model_matrices(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]]))
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    ({"R": np.eye(3)}, r"R must be 2x2 \(one row per measured channel\), got 3x3"),
-    ({"R": -np.eye(2)}, "R must be positive definite"),
-    ({"Q": np.ones((3, 3)) + np.diag([0, 0, 1e-3]) - np.eye(3) * 2},
-     "Q must be positive semi-definite"),
-    ({"C": np.ones((2, 4))}, "C must be n_outputs x 3"),
-    ({"Y": np.ones((5, 3))}, r"measurements must have shape \(n_steps, 2\)"),
-    ({"Y": np.full((5, 2), np.inf)}, "infinite"),
-    ({"P0": np.eye(2)}, "P0 must be 3x3"),
-])
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"R": np.eye(3)}, r"R must be 2x2 \(one row per measured channel\), got 3x3"),
+        ({"R": -np.eye(2)}, "R must be positive definite"),
+        (
+            {"Q": np.ones((3, 3)) + np.diag([0, 0, 1e-3]) - np.eye(3) * 2},
+            "Q must be positive semi-definite",
+        ),
+        ({"C": np.ones((2, 4))}, "C must be n_outputs x 3"),
+        ({"Y": np.ones((5, 3))}, r"measurements must have shape \(n_steps, 2\)"),
+        ({"Y": np.full((5, 2), np.inf)}, "infinite"),
+        ({"P0": np.eye(2)}, "P0 must be 3x3"),
+    ],
+)
 def test_bad_input_gives_a_clear_error(change, message):
     A, C, Q, R, _, P0, Y = small_problem()
     args = {"A": A, "C": C, "Q": Q, "R": R, "Y": Y, "P0": P0} | change
@@ -386,8 +404,9 @@ def test_failed_innovation_factorisation_names_the_step(monkeypatch):
         return L, (1 if len(calls) == 3 else info)
 
     monkeypatch.setattr(kalman, "_dpotrf", failing)
-    with pytest.raises(np.linalg.LinAlgError,
-                       match="innovation covariance at step 2 is not positive definite"):
+    with pytest.raises(
+        np.linalg.LinAlgError, match="innovation covariance at step 2 is not positive definite"
+    ):
         kalman_filter(A, C, Q, R, Y, P0=P0, convergence_tolerance=0.0)
 
 

@@ -60,8 +60,13 @@ def test_channel_rows_are_rigid_body_kinematics(table3):
     sys = plant(table3, f"acc@{d},gyro,vel@{d},disp@{d},angle")
     y = sys.C @ state + sys.D @ road
     arm = d - table3.Lf
-    expected = [deriv[4] + arm * deriv[5], state[5], state[4] + arm * state[5],
-                state[0] + arm * state[1], state[1]]
+    expected = [
+        deriv[4] + arm * deriv[5],
+        state[5],
+        state[4] + arm * state[5],
+        state[0] + arm * state[1],
+        state[1],
+    ]
     np.testing.assert_allclose(y, expected, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(sys.D, 0.0)  # no feedthrough from the profile to the body
 
@@ -71,8 +76,9 @@ def test_acc_theta_dot_coefficient_sign(table3):
     # the arm, not the extracted Eq. 46's (Lf^2 cf - Lr^2 cr).
     c = table3
     row = Channel("acc", c.Lf + 1.0).row(first_order(c)[0], c.Lf)
-    assert row[5] == pytest.approx(-(c.cr * c.Lr - c.cf * c.Lf) / c.mH
-                                   - (c.Lf**2 * c.cf + c.Lr**2 * c.cr) / c.Iz)
+    assert row[5] == pytest.approx(
+        -(c.cr * c.Lr - c.cf * c.Lf) / c.mH - (c.Lf**2 * c.cf + c.Lr**2 * c.cr) / c.Iz
+    )
 
 
 def test_plant_names_and_shapes(table3):
@@ -100,8 +106,9 @@ def test_augmented_structure(table3, n_states):
     np.testing.assert_array_equal(sys.C[:, 8:], 0.0)  # Ca = [C1, 0]
     np.testing.assert_array_equal(sys.A[8:, :8], 0.0)
     if n_states == 12:
-        np.testing.assert_array_equal(sys.A[8:, 8:], [[0, 1, 0, 0], [0, 0, 0, 0],
-                                                      [0, 0, 0, 1], [0, 0, 0, 0]])
+        np.testing.assert_array_equal(
+            sys.A[8:, 8:], [[0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]]
+        )
         np.testing.assert_array_equal(sys.A[:8, 8], Bc[:, 0])
         np.testing.assert_array_equal(sys.A[:8, 10], Bc[:, 1])
     else:

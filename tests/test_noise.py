@@ -65,8 +65,9 @@ def test_iso_rate_intensity_equals_the_structure_function_of_the_iso_psd():
 
     head = scipy.integrate.quad(integrand, 0, 50, limit=2000, epsabs=0, epsrel=1e-12)[0]
     # tail: ∫ 1/n² = 1/50 exactly, and the oscillatory part with QUADPACK's Fourier rule
-    tail = c * (1 / 50 - scipy.integrate.quad(lambda n: 1 / n**2, 50, np.inf, weight="cos",
-                                              wvar=a)[0])
+    tail = c * (
+        1 / 50 - scipy.integrate.quad(lambda n: 1 / n**2, 50, np.inf, weight="cos", wvar=a)[0]
+    )
     ref = head + tail
     q = iso8608_rate_intensity(V, gd_n0_m3=gd)
     assert q * dt == pytest.approx(ref, rel=1e-8)
@@ -116,8 +117,7 @@ def test_profile_noise_covariance_is_van_loan_and_simulates_the_iso_increments()
     """Reference: van_loan on [y, ẏ]; and a simulated track's increment variance = q_w dt."""
     V, dt = 30 / 3.6, 0.01
     s = profile_noise(V, dt, road_class="C")
-    d = van_loan([[0.0, 1.0], [0.0, 0.0]], np.diag([s.position_intensity, s.rate_intensity]),
-                 dt)
+    d = van_loan([[0.0, 1.0], [0.0, 0.0]], np.diag([s.position_intensity, s.rate_intensity]), dt)
     assert np.allclose(s.covariance[:2, :2], d.process_covariance, rtol=1e-10, atol=0)
     assert np.allclose(s.covariance[2:, 2:], s.covariance[:2, :2])
     assert np.all(s.covariance[:2, 2:] == 0)
@@ -129,8 +129,7 @@ def test_profile_noise_covariance_is_van_loan_and_simulates_the_iso_increments()
 
 
 def test_measurement_covariances():
-    R = measurement_covariance([0.05, 0.002, 1e-4, 2e-5], channels=["acc", "gyro", "disp",
-                                                                    "angle"])
+    R = measurement_covariance([0.05, 0.002, 1e-4, 2e-5], channels=["acc", "gyro", "disp", "angle"])
     assert np.allclose(np.diag(R), [0.0025, 4e-6, 1e-8, 4e-10])
     rng = np.random.default_rng(0)
     X = rng.normal(size=(10000, 2)) * [2.0, 0.1]

@@ -22,6 +22,7 @@ ALL_SUBSETS = [",".join(c) for r in range(1, 6) for c in itertools.combinations(
 
 # -- the oracle: exact rational model built independently of hcobs.models ------------------------
 
+
 def _exact_model(car: HalfCar, sensors: str, location_m: float, n_states: int):
     """A and C of the augmented model in exact rationals (every float is an exact rational)."""
     R = sp.Rational
@@ -29,10 +30,14 @@ def _exact_model(car: HalfCar, sensors: str, location_m: float, n_states: int):
     Lf, Lr = p["Lf"], p["L"] - p["Lf"]
 
     def coupling(f, r, tf, tr):
-        return sp.Matrix([[f + r, Lr * r - Lf * f, -f, -r],
-                          [Lr * r - Lf * f, Lf**2 * f + Lr**2 * r, Lf * f, -Lr * r],
-                          [-f, Lf * f, f + tf, 0],
-                          [-r, -Lr * r, 0, r + tr]])
+        return sp.Matrix(
+            [
+                [f + r, Lr * r - Lf * f, -f, -r],
+                [Lr * r - Lf * f, Lf**2 * f + Lr**2 * r, Lf * f, -Lr * r],
+                [-f, Lf * f, f + tf, 0],
+                [-r, -Lr * r, 0, r + tr],
+            ]
+        )
 
     K = coupling(p["kf"], p["kr"], p["ktf"], p["ktr"])
     C = coupling(p["cf"], p["cr"], 0, 0)
@@ -76,10 +81,17 @@ def exact_rank(car, sensors, location_m, n_states=12) -> int:
 
 # -- Table 2 of the paper ------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize(
     ("sensors", "observable"),
-    [("acc,gyro", False), ("vel,gyro", False), ("disp,angle", True), ("disp", False),
-     ("angle", False), ("acc,gyro,disp,angle", True)],
+    [
+        ("acc,gyro", False),
+        ("vel,gyro", False),
+        ("disp,angle", True),
+        ("disp", False),
+        ("angle", False),
+        ("acc,gyro,disp,angle", True),
+    ],
 )
 def test_table2(table3, sensors, observable):
     # Paper, Table 2 (12-state model, body channels only), plus the paper's own four channels.
@@ -89,10 +101,15 @@ def test_table2(table3, sensors, observable):
 # -- every subset against exact arithmetic ---------------------------------------------------------
 
 CASES = [
-    (preset("table3"), 0.43), (preset("table3"), 1.4), (preset("table3"), 1.8),
-    (preset("table3"), 2.87), (preset("table6"), 1.8),
-    (scale_model_car(), 0.05), (scale_model_car(), 0.29),
-    (truck(), 1.0), (truck(), 4.8),
+    (preset("table3"), 0.43),
+    (preset("table3"), 1.4),
+    (preset("table3"), 1.8),
+    (preset("table3"), 2.87),
+    (preset("table6"), 1.8),
+    (scale_model_car(), 0.05),
+    (scale_model_car(), 0.29),
+    (truck(), 1.0),
+    (truck(), 4.8),
 ]
 
 
@@ -110,8 +127,10 @@ def test_ten_state_ranks_equal_exact_rank(table3):
         assert rank == exact_rank(table3, sensors, 1.8, n_states=10), sensors
 
 
-@pytest.mark.parametrize("sensors", ["acc@0.43,acc@2.47", "acc@0.43,acc@2.47,gyro",
-                                     "disp@0.2,disp@2.6", "acc@1.4,disp@2.87,gyro"])
+@pytest.mark.parametrize(
+    "sensors",
+    ["acc@0.43,acc@2.47", "acc@0.43,acc@2.47,gyro", "disp@0.2,disp@2.6", "acc@1.4,disp@2.87,gyro"],
+)
 def test_several_phones_equal_exact_rank(table3, sensors):
     assert observability(augmented(table3, sensors)).rank == exact_rank(table3, sensors, 1.8)
 
@@ -127,11 +146,17 @@ def test_naive_rank_is_wrong_here(table3):
 
 # -- independence of units and of the sampling interval --------------------------------------------
 
+
 def _rescaled(sys, rng):
     d = np.exp(rng.uniform(np.log(1e-6), np.log(1e6), sys.nstates))
     e = np.exp(rng.uniform(np.log(1e-6), np.log(1e6), sys.noutputs))
-    return control.ss(sys.A * d[None, :] / d[:, None], sys.B / d[:, None],
-                      sys.C * d[None, :] / e[:, None], sys.D / e[:, None], dt=sys.dt)
+    return control.ss(
+        sys.A * d[None, :] / d[:, None],
+        sys.B / d[:, None],
+        sys.C * d[None, :] / e[:, None],
+        sys.D / e[:, None],
+        dt=sys.dt,
+    )
 
 
 @pytest.mark.parametrize("car", [preset("table3"), truck()], ids=lambda c: c.name)
@@ -144,8 +169,9 @@ def test_invariant_under_diagonal_scalings(car):
             scaled = observability(_rescaled(sys, rng))
             assert scaled.rank == base.rank, sensors
             # The degree of observability is unit-independent too (Curtis–Reid scaling).
-            np.testing.assert_allclose([m.degree for m in scaled.modes],
-                                       [m.degree for m in base.modes], rtol=1e-8)
+            np.testing.assert_allclose(
+                [m.degree for m in scaled.modes], [m.degree for m in base.modes], rtol=1e-8
+            )
 
 
 @pytest.mark.parametrize("dt", [1e-3, 0.01, 0.05])
@@ -169,6 +195,7 @@ def test_tolerance_margin_is_wide(table3):
 
 
 # -- unobservable directions -----------------------------------------------------------------------
+
 
 def test_acc_gyro_unobservable_directions(table3):
     # SPEC section 4: for acc & gyro, a constant offset of each profile and a common ramp.

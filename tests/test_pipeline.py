@@ -42,8 +42,13 @@ def test_exact_channels_recover_the_profile(clean_drive, road):
     # Case 1 reference variant (SPEC section 7): noise-free, the true model, the exact simulated
     # displacement and angle and no high-pass. The estimate must then equal the truth within the
     # whole Table 7 band (brick-wall 0.15 Hz/V .. 50 Hz/V applied to both).
-    est = estimate_profile(clean_drive.recording_with_exact(), preset("table3"), highpass_hz=None,
-                           integration="exact", noise_percent=0.1)
+    est = estimate_profile(
+        clean_drive.recording_with_exact(),
+        preset("table3"),
+        highpass_hz=None,
+        integration="exact",
+        noise_percent=0.1,
+    )
     band = (0.15 / SPEED, 50 / SPEED)
     for profile in (est.front_profile(), est.rear_profile()):
         _, errors, text = relative_rms_errors(profile, road, band=band)
@@ -91,8 +96,12 @@ def test_track_combines_both_tyres(noisy_drive):
 
 def test_combine_tyres_arithmetic():
     # exact arithmetic: sigma_f = 1, sigma_r = 2 -> weights 4/5 and 1/5, sigma = 2/sqrt(5)
-    t, s = combine_tyres([1.0, 1.0, np.nan, np.nan], [1.0, 0.0, np.nan, np.nan],
-                         [6.0, 6.0, 3.0, np.nan], [2.0, 2.0, 0.5, np.nan])
+    t, s = combine_tyres(
+        [1.0, 1.0, np.nan, np.nan],
+        [1.0, 0.0, np.nan, np.nan],
+        [6.0, 6.0, 3.0, np.nan],
+        [2.0, 2.0, 0.5, np.nan],
+    )
     np.testing.assert_allclose(t[:3], [0.8 * 1 + 0.2 * 6, 1.0, 3.0], rtol=1e-15)
     np.testing.assert_allclose(s[:3], [2 / np.sqrt(5), 0.0, 0.5], rtol=1e-15)
     assert np.isnan(t[3]) and np.isnan(s[3])
@@ -123,8 +132,9 @@ def test_smoother_is_never_less_certain_than_filter(noisy_drive):
 
 def test_steady_state_filter_agrees_after_convergence(noisy_drive):
     tv = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False)
-    ss = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False,
-                          filter="steady-state")
+    ss = estimate_profile(
+        noisy_drive.recording, preset("table3"), smoother=False, filter="steady-state"
+    )
     tail = slice(len(tv.time_s) // 2, None)
     scale = np.std(tv.front_time_m[tail])
     assert np.max(np.abs(tv.front_time_m[tail] - ss.front_time_m[tail])) < 1e-6 * scale
@@ -148,8 +158,9 @@ def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
     acc = CubicSpline(rec.t_s, clean_drive.acc_mps2)(t)
     gyro = CubicSpline(rec.t_s, clean_drive.gyro_radps)(t)
     acc[1000:1004] = np.nan  # a 40 ms gap
-    jittered = Recording(t_s=t, acc_mps2=acc, gyro_radps=gyro, speed_mps=rec.speed_mps,
-                         allow_missing=True)
+    jittered = Recording(
+        t_s=t, acc_mps2=acc, gyro_radps=gyro, speed_mps=rec.speed_mps, allow_missing=True
+    )
     with pytest.warns(SignalWarning) as record:
         est = estimate_profile(jittered, preset("table3"), smoother=False)
     messages = " ".join(str(w.message) for w in record)
@@ -166,8 +177,13 @@ def test_long_gaps_are_refused(clean_drive):
     rec = clean_drive.recording
     acc = rec.acc_mps2.copy()
     acc[1000:1050] = np.nan  # 0.5 s without data
-    gappy = Recording(t_s=rec.t_s, acc_mps2=acc, gyro_radps=rec.gyro_radps,
-                      speed_mps=rec.speed_mps, allow_missing=True)
+    gappy = Recording(
+        t_s=rec.t_s,
+        acc_mps2=acc,
+        gyro_radps=rec.gyro_radps,
+        speed_mps=rec.speed_mps,
+        allow_missing=True,
+    )
     with pytest.raises(InputError, match="gap"):
         estimate_profile(gappy, preset("table3"))
 
@@ -186,8 +202,12 @@ def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
     rng = np.random.default_rng(5)
     n = 200_000
     t = np.arange(n) * 0.01
-    noise = Recording(t_s=t, acc_mps2=rng.normal(0, 0.05, n), gyro_radps=rng.normal(0, 0.002, n),
-                      speed_mps=np.full(n, 8.0))
+    noise = Recording(
+        t_s=t,
+        acc_mps2=rng.normal(0, 0.05, n),
+        gyro_radps=rng.normal(0, 0.002, n),
+        speed_mps=np.full(n, 8.0),
+    )
     kinds = ("acc", "gyro", "vel", "disp", "angle")
     R = measurement_noise(noise, kinds, acc_noise_mps2=0.05, gyro_noise_radps=0.002)
     Y = prepare_channels(noise, kinds)
@@ -202,6 +222,7 @@ def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
 
 # -- the metrics on closed forms ----------------------------------------------------------------
 
+
 def test_metrics_of_the_truth_itself_are_zero(road):
     assert relative_rms_errors(road, road, band=(0.01, 5.0))[1].max() < 1e-12
     assert iri_relative_error(road, road)[0] == 0.0
@@ -214,8 +235,9 @@ def test_iri_error_of_a_scaled_profile_is_the_scale(road):
     scaled = Profile(road.distance_m, 1.1 * road.elevation_m)
     assert iri_relative_error(scaled, road)[0] == pytest.approx(10.0, rel=1e-9)
     # Eq. 61 likewise: |1.1 rms - rms| / rms = 0.1 in every segment.
-    np.testing.assert_allclose(relative_rms_errors(scaled, road, band=(0.02, 5.0))[1], 0.1,
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        relative_rms_errors(scaled, road, band=(0.02, 5.0))[1], 0.1, rtol=1e-9
+    )
 
 
 def test_metric_errors(road):

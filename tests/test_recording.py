@@ -27,9 +27,14 @@ def _recording(n=501, **extra):
     t = np.arange(n) * 0.01
     speed = np.full(n, np.nan)
     speed[::100] = 8.0 + 0.1 * np.arange(speed[::100].size)
-    return Recording(t_s=t, acc_mps2=np.sin(7 * t), gyro_radps=1e-3 * np.cos(3 * t),
-                     speed_mps=speed, metadata={"vehicle": "table3", "location_m": "1.8"},
-                     **extra)
+    return Recording(
+        t_s=t,
+        acc_mps2=np.sin(7 * t),
+        gyro_radps=1e-3 * np.cos(3 * t),
+        speed_mps=speed,
+        metadata={"vehicle": "table3", "location_m": "1.8"},
+        **extra,
+    )
 
 
 def _write(tmp_path, text, name="rec.csv"):
@@ -44,15 +49,18 @@ def test_round_trip_keeps_values_metadata_and_gps_gaps(tmp_path):
     write_recording(path, rec)
     back = read_recording(path)
     for name in (*RECORDING_COLUMNS, "disp_m", "angle_rad"):
-        np.testing.assert_allclose(getattr(back, name), getattr(rec, name), rtol=1e-9,
-                                   atol=1e-300, equal_nan=True)
+        np.testing.assert_allclose(
+            getattr(back, name), getattr(rec, name), rtol=1e-9, atol=1e-300, equal_nan=True
+        )
     assert dict(back.metadata) == {"vehicle": "table3", "location_m": "1.8"}
     assert np.isnan(back.speed_mps[1]) and back.gps_time_s.size == 6
     lines = path.read_text().splitlines()
     assert lines[0] == "# hcobs recording v1"
     assert "t_s,acc_mps2,gyro_radps,speed_mps,disp_m,angle_rad" in lines
-    assert lines[lines.index("t_s,acc_mps2,gyro_radps,speed_mps,disp_m,angle_rad") + 2].split(
-        ",")[3] == ""  # no fix on the second row: an empty field
+    assert (
+        lines[lines.index("t_s,acc_mps2,gyro_radps,speed_mps,disp_m,angle_rad") + 2].split(",")[3]
+        == ""
+    )  # no fix on the second row: an empty field
 
 
 def test_speed_between_fixes_and_distance_are_exact_for_a_linear_speed():
@@ -85,15 +93,23 @@ def test_columns_in_another_order_and_extra_columns(tmp_path):
     ("text", "words"),
     [
         ("t_s,acc_mps2,speed_mps\n0,0,1\n0.01,0,\n", ["missing gyro_radps"]),
-        ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,nan,0,\n",
-         ["acc_mps2 must be finite", "line 3", "allow_missing"]),
+        (
+            "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,nan,0,\n",
+            ["acc_mps2 must be finite", "line 3", "allow_missing"],
+        ),
         ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,,0,\n", ["acc_mps2", "line 3"]),
-        ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,abc,0,\n",
-         ["line 3, column acc_mps2: expected a number, got 'abc'"]),
-        ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.02,0,0,\n0.01,0,0,\n",
-         ["strictly increasing", "0.01 s at line 4 after 0.02 s at line 3"]),
-        ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,0,0,\n0.01,0,0,\n",
-         ["duplicated time stamp 0.01 s at line 3 and line 4"]),
+        (
+            "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,abc,0,\n",
+            ["line 3, column acc_mps2: expected a number, got 'abc'"],
+        ),
+        (
+            "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.02,0,0,\n0.01,0,0,\n",
+            ["strictly increasing", "0.01 s at line 4 after 0.02 s at line 3"],
+        ),
+        (
+            "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,0,0,\n0.01,0,0,\n",
+            ["duplicated time stamp 0.01 s at line 3 and line 4"],
+        ),
         ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,\n0.01,0,0,\n", ["at least one GPS fix"]),
         ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n", ["at least 2 rows"]),
         ("t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n0.01,0,0\n", ["line 3", "expected 4"]),
@@ -118,8 +134,10 @@ def test_allow_missing_keeps_nan_samples(tmp_path):
     assert rec.allow_missing and rec.n_missing == 2
     assert np.isnan(rec.acc_mps2[1]) and np.isnan(rec.gyro_radps[2])
     with pytest.raises(InputError, match="t_s must be finite"):
-        read_recording(_write(tmp_path, "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n,0,0,\n"),
-                       allow_missing=True)
+        read_recording(
+            _write(tmp_path, "t_s,acc_mps2,gyro_radps,speed_mps\n0,0,0,1\n,0,0,\n"),
+            allow_missing=True,
+        )
 
 
 def test_constructor_validates_and_freezes():

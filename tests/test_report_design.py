@@ -39,12 +39,20 @@ def test_accuracy_equals_the_pipelines_stationary_uncertainty():
     # the pipeline's filter run on a simulated drive (same model, S, and R from the same sensor
     # noise), read in the middle of the record where it has converged.
     road = generate_iso8608(length_m=400, dx_m=0.05, road_class="C", seed=4).profile
-    drive = simulate_drive(preset("table3"), road, speed_mps=30 / 3.6, seed=5,
-                           acc_noise_mps2=TYPICAL_NOISE_STD["acc"],
-                           gyro_noise_radps=TYPICAL_NOISE_STD["gyro"])
-    est = estimate_profile(drive.recording, preset("table3"),
-                           acc_noise_mps2=TYPICAL_NOISE_STD["acc"],
-                           gyro_noise_radps=TYPICAL_NOISE_STD["gyro"])
+    drive = simulate_drive(
+        preset("table3"),
+        road,
+        speed_mps=30 / 3.6,
+        seed=5,
+        acc_noise_mps2=TYPICAL_NOISE_STD["acc"],
+        gyro_noise_radps=TYPICAL_NOISE_STD["gyro"],
+    )
+    est = estimate_profile(
+        drive.recording,
+        preset("table3"),
+        acc_noise_mps2=TYPICAL_NOISE_STD["acc"],
+        gyro_noise_radps=TYPICAL_NOISE_STD["gyro"],
+    )
     report = estimation_accuracy(preset("table3"), "acc,gyro,disp,angle", speeds_kmh=(30,))
     row = report["rows"][0]
     mid = len(est.time_s) // 2
@@ -53,8 +61,9 @@ def test_accuracy_equals_the_pipelines_stationary_uncertainty():
 
 
 def test_observability_along_the_body():
-    study = observability_vs_location(preset("table3"), ("disp,angle", "acc,gyro"),
-                                      locations_m=[0.0, 1.4, 2.87])
+    study = observability_vs_location(
+        preset("table3"), ("disp,angle", "acc,gyro"), locations_m=[0.0, 1.4, 2.87]
+    )
     ranks = {s["sensors"]: s["rank"] for s in study["sets"]}
     assert ranks == {"disp,angle": [12, 12, 12], "acc,gyro": [9, 9, 9]}  # Table 2 everywhere
     assert all(d > 0 for d in study["sets"][0]["min_degree"])
@@ -63,8 +72,22 @@ def test_observability_along_the_body():
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory):
     folder = tmp_path_factory.mktemp("reports")
-    assert main(["design", "--sensors", "acc,gyro,disp,angle", "--speeds-kmh", "30,100",
-                 "--format", "html", "-o", str(folder)]) == 0
+    assert (
+        main(
+            [
+                "design",
+                "--sensors",
+                "acc,gyro,disp,angle",
+                "--speeds-kmh",
+                "30,100",
+                "--format",
+                "html",
+                "-o",
+                str(folder),
+            ]
+        )
+        == 0
+    )
     assert main(["report", "observability", "--format", "html", "-o", str(folder)]) == 0
     return folder
 
@@ -88,8 +111,23 @@ def test_html_figures_load_in_headless_chromium(pages, tmp_path, name):
 
 
 def test_markdown_folder_with_figures(tmp_path, capsys):
-    assert main(["design", "--sensors", "acc,gyro,disp,angle", "--speeds-kmh", "30",
-                 "--accuracy", "--format", "md", "-o", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "design",
+                "--sensors",
+                "acc,gyro,disp,angle",
+                "--speeds-kmh",
+                "30",
+                "--accuracy",
+                "--format",
+                "md",
+                "-o",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     text = (tmp_path / "design.md").read_text()
     assert "![" in text and (tmp_path / "design_recovery.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -97,8 +135,21 @@ def test_markdown_folder_with_figures(tmp_path, capsys):
 def test_design_json_with_accuracy(capsys):
     import json
 
-    assert main(["design", "--sensors", "acc,gyro,disp,angle", "--speeds-kmh", "30",
-                 "--accuracy", "--format", "json"]) == 0
+    assert (
+        main(
+            [
+                "design",
+                "--sensors",
+                "acc,gyro,disp,angle",
+                "--speeds-kmh",
+                "30",
+                "--accuracy",
+                "--format",
+                "json",
+            ]
+        )
+        == 0
+    )
     report = json.loads(capsys.readouterr().out)
     rows = report["estimation_accuracy"]["rows"]
     assert rows[0]["speed_kmh"] == 30 and "curves" not in report["estimation_accuracy"]

@@ -84,8 +84,9 @@ def test_resample_linear_exact_on_a_line_and_cubic_exact_on_a_cubic():
     line = Profile(x, 0.3 * x - 1.0).resample(0.1)
     np.testing.assert_allclose(line.elevation_m, 0.3 * line.distance_m - 1.0, atol=1e-12)
     cubic = Profile(x, x**3 - 2 * x).resample(0.1, method="cubic")
-    np.testing.assert_allclose(cubic.elevation_m, cubic.distance_m**3 - 2 * cubic.distance_m,
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        cubic.elevation_m, cubic.distance_m**3 - 2 * cubic.distance_m, atol=1e-9
+    )
     assert line.is_uniform and line.n_samples == 101 and line.distance_m[-1] == 10.0
 
 
@@ -240,8 +241,14 @@ def test_band_limited_road_shares_phases_with_full_band_road():
         ({"length_m": 10.0, "road_class": "Z"}, "road_class"),
         ({"length_m": float("nan")}, "finite"),
         ({"length_m": 10.0, "seed": -1}, "seed"),
-        ({"length_m": 10.0, "min_wavenumber_cycle_per_m": 3.0,
-          "max_wavenumber_cycle_per_m": 2.0}, "must not exceed"),
+        (
+            {
+                "length_m": 10.0,
+                "min_wavenumber_cycle_per_m": 3.0,
+                "max_wavenumber_cycle_per_m": 2.0,
+            },
+            "must not exceed",
+        ),
     ],
 )
 def test_generator_rejects_bad_input(kwargs, word):

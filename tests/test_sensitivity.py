@@ -52,17 +52,26 @@ def paper_hump(car):
 
 def _drive_response(vehicle, *, location_m, speed_mps, substeps):
     """acc and gyro of the simulator on the same road as hump_inputs (defaults)."""
-    d = simulate_hump_drive(vehicle, speed_mps=speed_mps, approach_m=1.0,
-                            after_m=3.0 * speed_mps, location_m=location_m, substeps=substeps,
-                            seed=0).drive
+    d = simulate_hump_drive(
+        vehicle,
+        speed_mps=speed_mps,
+        approach_m=1.0,
+        after_m=3.0 * speed_mps,
+        location_m=location_m,
+        substeps=substeps,
+        seed=0,
+    ).drive
     return np.column_stack([d.acc_mps2, d.gyro_radps])
 
 
 # -------------------------------------------------------------------- matrices and cascade
 
 
-@pytest.mark.parametrize("vehicle", [preset("table3"), scale_model_car(), truck()],
-                         ids=["table3", "scale_model", "truck"])
+@pytest.mark.parametrize(
+    "vehicle",
+    [preset("table3"), scale_model_car(), truck()],
+    ids=["table3", "scale_model", "truck"],
+)
 def test_matrix_derivatives_equal_central_differences(vehicle):
     # M, C, K, P are at most quadratic in every parameter (Lf), so a central difference
     # is exact up to rounding.
@@ -70,8 +79,10 @@ def test_matrix_derivatives_equal_central_differences(vehicle):
         der = matrix_derivatives(vehicle, p)
         v = getattr(vehicle, p)
         h = 1e-4 * v
-        plus, minus = vehicle.replace(**{p: v + h}).matrices(), \
-            vehicle.replace(**{p: v - h}).matrices()
+        plus, minus = (
+            vehicle.replace(**{p: v + h}).matrices(),
+            vehicle.replace(**{p: v - h}).matrices(),
+        )
         for name, exact, a, b in zip("MCKP", (der.dM, der.dC, der.dK, der.dP), plus, minus):
             fd = (a - b) / (2 * h)
             scale = max(1.0, float(np.max(np.abs(fd))))
@@ -84,35 +95,48 @@ def test_cascade_structure_is_model_then_copies(car):
     Ac, Bc = first_order(car)
     assert sys.nstates == 32 and sys.ninputs == 2 and sys.noutputs == 15
     assert sys.input_labels == ["yf", "yr"]
-    assert sys.state_labels[:8] == ["x", "theta", "xf", "xr", "x_dot", "theta_dot", "xf_dot",
-                                    "xr_dot"]
+    assert sys.state_labels[:8] == [
+        "x",
+        "theta",
+        "xf",
+        "xr",
+        "x_dot",
+        "theta_dot",
+        "xf_dot",
+        "xr_dot",
+    ]
     assert sys.state_labels[8] == "d(x)/d(kf)"
     assert sys.output_labels[0] == "d(acc@2p87)/d(kf)"
     A = np.asarray(sys.A)
     # Block lower triangular with the model's A on the diagonal: model, then each copy.
     for i in range(4):
-        assert np.allclose(A[8 * i:8 * i + 8, 8 * i:8 * i + 8], Ac, rtol=0, atol=1e-9)
+        assert np.allclose(A[8 * i : 8 * i + 8, 8 * i : 8 * i + 8], Ac, rtol=0, atol=1e-9)
     assert np.all(A[:8, 8:] == 0)
     # The coupling block of each copy is the derivative of Ac (a second derivation of the
     # equivalent force, directly from first_order by central differences).
     for i, p in enumerate(("kf", "ktr", "Lf"), start=1):
         v = getattr(car, p)
         h = 1e-5 * v
-        dA = (first_order(car.replace(**{p: v + h}))[0]
-              - first_order(car.replace(**{p: v - h}))[0]) / (2 * h)
-        dB = (first_order(car.replace(**{p: v + h}))[1]
-              - first_order(car.replace(**{p: v - h}))[1]) / (2 * h)
-        block = A[8 * i:8 * i + 8, :8]
+        dA = (
+            first_order(car.replace(**{p: v + h}))[0] - first_order(car.replace(**{p: v - h}))[0]
+        ) / (2 * h)
+        dB = (
+            first_order(car.replace(**{p: v + h}))[1] - first_order(car.replace(**{p: v - h}))[1]
+        ) / (2 * h)
+        block = A[8 * i : 8 * i + 8, :8]
         assert np.allclose(block, dA, rtol=1e-6, atol=1e-9 * np.max(np.abs(dA))), p
-        assert np.allclose(np.asarray(sys.B)[8 * i:8 * i + 8], dB, rtol=1e-6,
-                           atol=1e-9 * max(1.0, np.max(np.abs(dB)))), p
+        assert np.allclose(
+            np.asarray(sys.B)[8 * i : 8 * i + 8],
+            dB,
+            rtol=1e-6,
+            atol=1e-9 * max(1.0, np.max(np.abs(dB))),
+        ), p
     assert np.allclose(np.asarray(sys.B)[:8], Bc)
 
 
 def test_relative_outputs_are_scaled_and_nominal_first(car):
     absolute = sensitivity_system(car, "ktf,Iz", "acc@1.8,gyro")
-    rel = sensitivity_system(car, "ktf,Iz", "acc@1.8,gyro", relative=True,
-                             include_nominal=True)
+    rel = sensitivity_system(car, "ktf,Iz", "acc@1.8,gyro", relative=True, include_nominal=True)
     assert rel.output_labels[:2] == ["acc@1p80", "gyro"]
     assert rel.output_labels[2] == "ktf*d(acc@1p80)/d(ktf)"
     scale = np.repeat([car.ktf, car.Iz], 2)[:, None]
@@ -140,8 +164,9 @@ def test_bad_input_names_the_argument(car):
 
 def test_hump_inputs_match_the_simulated_drive(car):
     u, n_sub, n = hump_inputs(car)
-    drive = simulate_hump_drive(car, approach_m=1.0, after_m=3.0 * V10, substeps=n_sub,
-                                seed=0).drive
+    drive = simulate_hump_drive(
+        car, approach_m=1.0, after_m=3.0 * V10, substeps=n_sub, seed=0
+    ).drive
     assert drive.n_steps == n
     assert np.array_equal(u[::n_sub, 0], drive.front_profile_m)
     assert np.array_equal(u[::n_sub, 1], drive.rear_profile_m)
@@ -158,10 +183,20 @@ def test_time_sensitivities_equal_central_differences(car, location_m, speed_kmh
     for i, p in enumerate(hs.parameters):
         value = getattr(car, p)
         h = FD_STEP * value
-        fd = (_drive_response(car.replace(**{p: value + h}), location_m=location_m,
-                              speed_mps=v, substeps=hs.substeps)
-              - _drive_response(car.replace(**{p: value - h}), location_m=location_m,
-                                speed_mps=v, substeps=hs.substeps)) / (2 * h)
+        fd = (
+            _drive_response(
+                car.replace(**{p: value + h}),
+                location_m=location_m,
+                speed_mps=v,
+                substeps=hs.substeps,
+            )
+            - _drive_response(
+                car.replace(**{p: value - h}),
+                location_m=location_m,
+                speed_mps=v,
+                substeps=hs.substeps,
+            )
+        ) / (2 * h)
         s = hs.sensitivity[:, i, :]
         err = np.max(np.abs(fd - s), axis=0) / np.max(np.abs(s), axis=0)
         worst = max(worst, float(err.max()))
@@ -176,13 +211,12 @@ def test_frequency_sensitivities_equal_central_differences(car):
 
     def H(vehicle):
         resp = control.frequency_response(plant(vehicle, "acc@2.87,gyro,disp@1.8"), w)
-        return np.moveaxis(np.asarray(resp.complex), -1, 0)   # (n_f, n_out, 2)
+        return np.moveaxis(np.asarray(resp.complex), -1, 0)  # (n_f, n_out, 2)
 
     for i, p in enumerate(fs.parameters):
         value = getattr(car, p)
         h = FD_STEP * value
-        fd = value * (H(car.replace(**{p: value + h})) - H(car.replace(**{p: value - h}))) \
-            / (2 * h)
+        fd = value * (H(car.replace(**{p: value + h})) - H(car.replace(**{p: value - h}))) / (2 * h)
         mag = fs.magnitude[:, i, :, :]
         scale = np.max(mag, axis=0, keepdims=True)
         assert np.all(np.abs(np.abs(fd) - mag) <= FD_RTOL * scale), p
@@ -191,11 +225,12 @@ def test_frequency_sensitivities_equal_central_differences(car):
 def test_frequency_road_input_combines_the_wheelbase_delay(car):
     f = np.array([0.7, 2.0, 9.0])
     v = 30 / 3.6
-    fs = frequency_sensitivity(car, parameters="kr", sensors="acc@1.8", frequencies_hz=f,
-                               speed_mps=v)
+    fs = frequency_sensitivity(
+        car, parameters="kr", sensors="acc@1.8", frequencies_hz=f, speed_mps=v
+    )
     assert fs.inputs == ("yf", "yr", "road")
     sys = sensitivity_system(car, "kr", "acc@1.8", relative=True)
-    H = np.asarray(control.frequency_response(sys, 2 * np.pi * f).complex)[0]   # (2, n_f)
+    H = np.asarray(control.frequency_response(sys, 2 * np.pi * f).complex)[0]  # (2, n_f)
     expected = np.abs(H[0] + H[1] * np.exp(-2j * np.pi * f * car.L / v))
     assert np.allclose(fs.magnitude[:, 0, 0, 2], expected, rtol=1e-12)
     peak, where = fs.peak()
@@ -218,8 +253,10 @@ def test_scale_invariance_of_eq1(paper_hump):
 
 def test_gyro_sensitivity_does_not_depend_on_location(car):
     # Paper section 3.3, Fig. 8: the body is rigid, one pitch rate.
-    runs = [hump_sensitivity(car, parameters="kr,ktf,Lf", sensors=f"acc@{d},gyro")
-            for d in PAPER_LOCATIONS_M]
+    runs = [
+        hump_sensitivity(car, parameters="kr,ktf,Lf", sensors=f"acc@{d},gyro")
+        for d in PAPER_LOCATIONS_M
+    ]
     gyro = [run.sensitivity[:, :, 1] for run in runs]
     assert np.all(np.max(np.abs(gyro[0]), axis=0) > 0)
     for other in gyro[1:]:
@@ -237,17 +274,18 @@ def test_rear_front_tyre_ratio_falls_as_the_phone_moves_forward(paper_hump):
     for ours, spec in zip(ratios, (6.1, 3.3, 1.3)):
         assert ours == pytest.approx(spec, rel=0.05)
     assert ratios[0] > ratios[1] > ratios[2] > 1.0
-    assert ratios[2] < 1.5          # "similar" near the CG
+    assert ratios[2] < 1.5  # "similar" near the CG
 
 
 def test_suspension_stiffness_sensitivities_fall_from_10_to_50_kmh(car):
     # SPEC section 8: kf and kr sensitivities fall steadily from 10 to 50 km/h.
     peaks = []
     for kmh in (10, 20, 30, 40, 50):
-        hs = hump_sensitivity(car, parameters="kf,kr,cf", sensors="acc@1.8,gyro",
-                              speed_mps=kmh / 3.6)
+        hs = hump_sensitivity(
+            car, parameters="kf,kr,cf", sensors="acc@1.8,gyro", speed_mps=kmh / 3.6
+        )
         peaks.append(hs.peak_relative())
-    peaks = np.array(peaks)                  # (speed, parameter, channel)
+    peaks = np.array(peaks)  # (speed, parameter, channel)
     assert np.all(np.diff(peaks[:, :2, :], axis=0) < 0)
     assert np.all(peaks[-1, :2, :] < 0.6 * peaks[0, :2, :])
     # ... while the damping one is not monotonic below 20 km/h (it rises from 10 to 20).
@@ -259,20 +297,29 @@ def test_suspension_stiffness_sensitivities_fall_from_10_to_50_kmh(car):
 
 def test_fisher_information_from_the_sensitivities(car, paper_hump):
     sigma = {"acc": 0.02, "gyro": 1e-3}
-    ident = identifiability(car, location_m=2.87, noise_std=sigma, total_mass_known=False,
-                            parameters=("ktf", "ktr", "Lf"),
-                            sensitivity=hump_sensitivity(car, parameters="ktf,ktr,Lf",
-                                                         sensors="acc@2.87,gyro"))
+    ident = identifiability(
+        car,
+        location_m=2.87,
+        noise_std=sigma,
+        total_mass_known=False,
+        parameters=("ktf", "ktr", "Lf"),
+        sensitivity=hump_sensitivity(car, parameters="ktf,ktr,Lf", sensors="acc@2.87,gyro"),
+    )
     rel = paper_hump.relative
     idx = [paper_hump.parameters.index(p) for p in ("ktf", "ktr", "Lf")]
-    S = np.concatenate([rel[:, idx, 0] / 0.02, rel[:, idx, 3] / 1e-3])   # acc@2.87 and gyro
+    S = np.concatenate([rel[:, idx, 0] / 0.02, rel[:, idx, 3] / 1e-3])  # acc@2.87 and gyro
     assert np.allclose(ident.fisher, S.T @ S, rtol=1e-10)
     cov = np.linalg.inv(S.T @ S)
     assert np.allclose(ident.crb_relative, np.sqrt(np.diag(cov)), rtol=1e-8)
     assert np.allclose(np.diag(ident.correlation), 1.0)
     # The bound scales with the noise level.
-    doubled = identifiability(car, location_m=2.87, noise_std={"acc": 0.04, "gyro": 2e-3},
-                              total_mass_known=False, parameters=("ktf", "ktr", "Lf"))
+    doubled = identifiability(
+        car,
+        location_m=2.87,
+        noise_std={"acc": 0.04, "gyro": 2e-3},
+        total_mass_known=False,
+        parameters=("ktf", "ktr", "Lf"),
+    )
     assert np.allclose(doubled.crb_relative, 2 * ident.crb_relative, rtol=1e-10)
 
 

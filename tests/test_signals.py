@@ -23,8 +23,8 @@ from hcobs.signals import (
 )
 
 FS = 100.0
-T = np.arange(6000) / FS          # 60 s
-MID = slice(2000, 4000)           # 20-40 s: away from the edge transients
+T = np.arange(6000) / FS  # 60 s
+MID = slice(2000, 4000)  # 20-40 s: away from the edge transients
 
 
 def jittered_times(n=3000, seed=0, jitter=0.3):
@@ -57,14 +57,20 @@ def test_resample_keeps_channels_and_interpolates_short_gaps_with_a_warning():
     assert np.abs(r.values[:, 0] - np.sin(r.time_s)).max() < 1e-6
 
 
-@pytest.mark.parametrize(("time_s", "values", "message"), [
-    (np.array([0.0, 0.01, 0.01, 0.03, 0.04]), np.zeros(5), "duplicated time stamp at index 2"),
-    (np.array([0.0, 0.02, 0.01, 0.03, 0.04]), np.zeros(5), "decreasing time stamp at index 2"),
-    (np.arange(100) / FS, np.r_[np.zeros(40), np.full(20, np.nan), np.zeros(40)],
-     "gap of 0.21 s"),
-    (np.arange(3) / FS, np.zeros(3), "at least 4 valid samples"),
-    (np.arange(10) / FS, np.zeros(9), "one row per time stamp"),
-])
+@pytest.mark.parametrize(
+    ("time_s", "values", "message"),
+    [
+        (np.array([0.0, 0.01, 0.01, 0.03, 0.04]), np.zeros(5), "duplicated time stamp at index 2"),
+        (np.array([0.0, 0.02, 0.01, 0.03, 0.04]), np.zeros(5), "decreasing time stamp at index 2"),
+        (
+            np.arange(100) / FS,
+            np.r_[np.zeros(40), np.full(20, np.nan), np.zeros(40)],
+            "gap of 0.21 s",
+        ),
+        (np.arange(3) / FS, np.zeros(3), "at least 4 valid samples"),
+        (np.arange(10) / FS, np.zeros(9), "one row per time stamp"),
+    ],
+)
 def test_resample_bad_recordings_give_clear_errors(time_s, values, message):
     with pytest.raises(InputError, match=message):
         resample_uniform(time_s, values)
@@ -88,7 +94,7 @@ def test_spectral_double_integration_of_a_sine_is_exact_up_to_the_highpass(f):
     Measured (middle 20 s of 60 s): 4e-5 (0.5 Hz) to 8e-4 (10 Hz), edge-transient tails.
     """
     w = 2 * np.pi * f
-    d = acceleration_to_displacement(-w**2 * np.sin(w * T), sample_rate_hz=FS)
+    d = acceleration_to_displacement(-(w**2) * np.sin(w * T), sample_rate_hz=FS)
     g = preparation_response(f, sample_rate_hz=FS, n_integrations=2)
     assert np.abs(d - g * np.sin(w * T))[MID].max() < 1.5e-3
 
@@ -97,8 +103,7 @@ def test_trapezoid_loses_the_documented_amplitude_at_10_hz():
     """Reference: gain (θ cot θ)² with θ = π 10/100: 0.9349 (the 6.5 % of SPEC section 7)."""
     f = 10.0
     w = 2 * np.pi * f
-    d = acceleration_to_displacement(-w**2 * np.sin(w * T), sample_rate_hz=FS,
-                                     method="trapezoid")
+    d = acceleration_to_displacement(-(w**2) * np.sin(w * T), sample_rate_hz=FS, method="trapezoid")
     theta = np.pi * f / FS
     expected = (theta / np.tan(theta)) ** 2
     amplitude = np.sqrt(2 * np.mean(d[MID] ** 2))
@@ -125,12 +130,15 @@ def test_integration_removes_an_accelerometer_offset():
     assert np.abs(d - 0.01 * np.sin(w * T))[MID].max() < 1e-4
 
 
-@pytest.mark.parametrize(("values", "kwargs", "message"), [
-    (np.zeros(1000), {}, r"too short for a 0.15 Hz high-pass: need at least 1334 samples"),
-    (np.r_[np.zeros(3000), np.nan], {}, "must not contain NaN"),
-    (np.zeros(3000), {"cutoff_hz": 60.0}, "below the Nyquist frequency"),
-    (np.zeros(3000), {"order": 0}, "order must be a positive integer"),
-])
+@pytest.mark.parametrize(
+    ("values", "kwargs", "message"),
+    [
+        (np.zeros(1000), {}, r"too short for a 0.15 Hz high-pass: need at least 1334 samples"),
+        (np.r_[np.zeros(3000), np.nan], {}, "must not contain NaN"),
+        (np.zeros(3000), {"cutoff_hz": 60.0}, "below the Nyquist frequency"),
+        (np.zeros(3000), {"order": 0}, "order must be a positive integer"),
+    ],
+)
 def test_signal_errors(values, kwargs, message):
     with pytest.raises(InputError, match=message):
         highpass(values, sample_rate_hz=FS, **kwargs)

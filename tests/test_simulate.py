@@ -140,8 +140,15 @@ def test_agrees_with_solve_ivp_on_a_short_drive(table3, road60):
     states[0] = x = d.states[0]
     for a, b in itertools.pairwise(edges):
         inside = np.flatnonzero((d.time_s > a) & (d.time_s <= b))
-        sol = solve_ivp(lambda t, x: A @ x + B @ u(t), (a, b), x, method="DOP853",
-                        rtol=1e-12, atol=1e-14, dense_output=True)
+        sol = solve_ivp(
+            lambda t, x: A @ x + B @ u(t),
+            (a, b),
+            x,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-14,
+            dense_output=True,
+        )
         if inside.size:
             states[inside] = sol.sol(d.time_s[inside]).T
         x = sol.y[:, -1]
@@ -163,11 +170,13 @@ def test_modal_recursion_equals_the_loop(table3, road60):
     modal = simulate_foh(sys, u, dt_s=0.01, substeps=4, initial_state=x0, recursion="modal")
     loop = simulate_foh(sys, u, dt_s=0.01, substeps=4, initial_state=x0, recursion="loop")
     assert (modal.recursion, loop.recursion) == ("modal", "loop")
-    np.testing.assert_allclose(modal.states, loop.states, rtol=0, atol=1e-12 * np.abs(
-        loop.states).max())
+    np.testing.assert_allclose(
+        modal.states, loop.states, rtol=0, atol=1e-12 * np.abs(loop.states).max()
+    )
     # and simulate_drive used the same machinery on the same input
-    np.testing.assert_allclose(modal.outputs[:, 0], d.acc_mps2, rtol=0,
-                               atol=1e-9 * np.abs(d.acc_mps2).max())
+    np.testing.assert_allclose(
+        modal.outputs[:, 0], d.acc_mps2, rtol=0, atol=1e-9 * np.abs(d.acc_mps2).max()
+    )
 
 
 def test_simulate_foh_matches_the_closed_form_of_a_damped_oscillator():
@@ -194,8 +203,7 @@ def test_tyres_stay_on_the_profile_and_the_drive_ends_at_its_end(table3, road60)
     np.testing.assert_allclose(d.rear_distance_m, V * d.time_s, rtol=1e-13)
     np.testing.assert_allclose(d.front_distance_m - d.rear_distance_m, table3.L, rtol=1e-13)
     np.testing.assert_allclose(d.rear_profile_m, np.interp(d.rear_distance_m, xp, yp), atol=1e-15)
-    np.testing.assert_allclose(d.front_profile_m, np.interp(d.front_distance_m, xp, yp),
-                               atol=1e-15)
+    np.testing.assert_allclose(d.front_profile_m, np.interp(d.front_distance_m, xp, yp), atol=1e-15)
     assert d.rear_distance_m[0] == xp[0]
     assert d.front_distance_m[-1] <= xp[-1] < d.front_distance_m[-1] + V * d.dt_s
     assert d.n_steps == math.floor((60.0 - table3.L) / V / 0.01) + 1
@@ -247,20 +255,32 @@ def test_noise_per_eq55_and_physical_units_seeded(table3, road60):
     assert not np.allclose(noisy.recording.acc_mps2, other.recording.acc_mps2)
     n = noisy.n_steps
     bound = 5 / math.sqrt(2 * n)  # 5 standard errors of a sample standard deviation
-    for meas, true in ((noisy.recording.acc_mps2, noisy.acc_mps2),
-                       (noisy.recording.gyro_radps, noisy.gyro_radps)):
+    for meas, true in (
+        (noisy.recording.acc_mps2, noisy.acc_mps2),
+        (noisy.recording.gyro_radps, noisy.gyro_radps),
+    ):
         target = 0.10 * np.std(true)  # Eq. 55: Ep = 10 % of the channel's std
         assert abs(np.std(meas - true) / target - 1) < bound
     assert noisy.acc_noise_std_mps2 == pytest.approx(0.1 * np.std(noisy.acc_mps2))
-    phys = simulate_drive(table3, road60, speed_mps=V, acc_noise_mps2=0.05,
-                          gyro_noise_radps=0.002, noise_percent=10, seed=1)
+    phys = simulate_drive(
+        table3,
+        road60,
+        speed_mps=V,
+        acc_noise_mps2=0.05,
+        gyro_noise_radps=0.002,
+        noise_percent=10,
+        seed=1,
+    )
     assert phys.acc_noise_std_mps2 == pytest.approx(math.hypot(0.05, 0.1 * np.std(phys.acc_mps2)))
-    assert abs(np.std(phys.recording.gyro_radps - phys.gyro_radps)
-               / phys.gyro_noise_std_radps - 1) < bound
+    assert (
+        abs(np.std(phys.recording.gyro_radps - phys.gyro_radps) / phys.gyro_noise_std_radps - 1)
+        < bound
+    )
     # Independent streams: changing the gyro noise level leaves the acc noise unchanged.
     only_acc = simulate_drive(table3, road60, speed_mps=V, acc_noise_mps2=0.05, seed=1)
-    both = simulate_drive(table3, road60, speed_mps=V, acc_noise_mps2=0.05,
-                          gyro_noise_radps=0.01, seed=1)
+    both = simulate_drive(
+        table3, road60, speed_mps=V, acc_noise_mps2=0.05, gyro_noise_radps=0.01, seed=1
+    )
     np.testing.assert_array_equal(only_acc.recording.acc_mps2, both.recording.acc_mps2)
 
 
@@ -275,8 +295,7 @@ def test_gps_fixes_at_1hz_on_their_rows(table3, road60):
     # Linear speed between fixes: the recording's distance equals the truth.
     inside = d.time_s <= rec.gps_time_s[-1]
     np.testing.assert_allclose(rec.distance_m()[inside], d.rear_distance_m[inside], rtol=1e-12)
-    noisy = simulate_drive(table3, road60, speed_mps=8.0, gps_rate_hz=20, gps_noise_mps=0.3,
-                           seed=4)
+    noisy = simulate_drive(table3, road60, speed_mps=8.0, gps_rate_hz=20, gps_noise_mps=0.3, seed=4)
     err = noisy.gps_speed_mps - 8.0
     assert abs(np.std(err) / 0.3 - 1) < 5 / math.sqrt(2 * err.size)
     assert noisy.gps_time_s.size == noisy.time_s[::5].size
@@ -351,8 +370,16 @@ def test_hump_drive_geometry_and_hidden_position(table3):
 
 
 def test_hump_drive_options(table3):
-    hd = simulate_hump_drive(table3, approach_m=6.0, shape="trapezoid", hump_length_m=0.5,
-                             hump_height_m=0.03, road_class="A", seed=3, after_m=10.0)
+    hd = simulate_hump_drive(
+        table3,
+        approach_m=6.0,
+        shape="trapezoid",
+        hump_length_m=0.5,
+        hump_height_m=0.03,
+        road_class="A",
+        seed=3,
+        after_m=10.0,
+    )
     assert hd.approach_m == 6.0 and hd.road_class == "A"
     assert hd.front_hump_time_s == pytest.approx(6.0 / (10 / 3.6))
     # Rough approach: the car moves before the hump.

@@ -94,9 +94,11 @@ class HcobsCliDirective(Directive):
                     items += item
                 section += nodes.rubric(text="Commands")
                 section += items
-            options = [a for a in parser._actions
-                       if not isinstance(a, argparse._SubParsersAction)
-                       and a.help != argparse.SUPPRESS]
+            options = [
+                a
+                for a in parser._actions
+                if not isinstance(a, argparse._SubParsersAction) and a.help != argparse.SUPPRESS
+            ]
             if options:
                 items = nodes.definition_list()
                 for action in options:

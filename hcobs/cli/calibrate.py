@@ -43,8 +43,7 @@ def _text_report(result, errors, truth) -> str:
     lines = [
         f"hcobs calibrate: J = {result.objective:.6g} (global search {result.objective_global:.6g}"
         f", {how}) on {result.vehicle.meta['calibration_drive']}",
-        f"speed {result.speed_mps * 3.6:.4f} km/h, {len(result.runs)} runs, "
-        f"{result.seconds:.1f} s",
+        f"speed {result.speed_mps * 3.6:.4f} km/h, {len(result.runs)} runs, {result.seconds:.1f} s",
         "",
     ]
     header = f"{'parameter':<10}{'estimate':>14}"
@@ -63,8 +62,10 @@ def _text_report(result, errors, truth) -> str:
         lines.append(row)
     lines.append("")
     for run in result.runs:
-        lines.append(f"  {run.source} run {run.run + 1}: J {run.objective:.6g}, "
-                     f"{run.evaluations} evaluations, {run.seconds:.1f} s")
+        lines.append(
+            f"  {run.source} run {run.run + 1}: J {run.objective:.6g}, "
+            f"{run.evaluations} evaluations, {run.seconds:.1f} s"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -82,14 +83,22 @@ def _calibrate(args) -> int:
     started = time.perf_counter()
     nominal = load_vehicle(args.nominal)
     truth = load_vehicle(args.truth) if args.truth is not None else None
-    hump = Hump(shape=args.hump_shape, length_m=args.hump_length_m,
-                height_m=args.hump_height_m, ramp_length_m=args.ramp_length_m)
+    hump = Hump(
+        shape=args.hump_shape,
+        length_m=args.hump_length_m,
+        height_m=args.hump_height_m,
+        ramp_length_m=args.ramp_length_m,
+    )
     ga = GAOptions(generations=args.generations, population=args.population)
-    objective_options = ObjectiveOptions(band_hz=_pair("--band-hz", args.band_hz),
-                                         estimator=args.estimator,
-                                         alias_terms=args.alias_terms, norm=args.objective_norm)
-    screening = Screening(low_max_hz=args.low_max_hz,
-                          high_range_hz=_pair("--high-range-hz", args.high_range_hz))
+    objective_options = ObjectiveOptions(
+        band_hz=_pair("--band-hz", args.band_hz),
+        estimator=args.estimator,
+        alias_terms=args.alias_terms,
+        norm=args.objective_norm,
+    )
+    screening = Screening(
+        low_max_hz=args.low_max_hz, high_range_hz=_pair("--high-range-hz", args.high_range_hz)
+    )
     recordings = [read_recording(path) for path in args.records]
     quiet = args.quiet
 
@@ -100,13 +109,22 @@ def _calibrate(args) -> int:
     if args.runs < 1:
         raise InputError(f"--runs must be a positive integer, got {args.runs}")
     result = calibrate(
-        recordings, nominal=nominal,
+        recordings,
+        nominal=nominal,
         total_mass_kg=check_positive("--total-mass-kg", args.total_mass_kg),
-        location_m=args.location, hump=hump, optimizer=args.optimizer, ga=ga, runs=args.runs,
-        refine=not args.no_refine, seed=args.seed,
+        location_m=args.location,
+        hump=hump,
+        optimizer=args.optimizer,
+        ga=ga,
+        runs=args.runs,
+        refine=not args.no_refine,
+        seed=args.seed,
         speed_range_kmh=_pair("--speed-range-kmh", args.speed_range_kmh),
-        screening=screening, objective_options=objective_options, sources=list(args.records),
-        progress=progress, name=args.name,
+        screening=screening,
+        objective_options=objective_options,
+        sources=list(args.records),
+        progress=progress,
+        name=args.name,
     )
     errors = {}
     if truth is not None:
@@ -155,46 +173,81 @@ def register(subparsers) -> None:
             "individual (--no-refine for the GA alone). Writes a vehicle file to -o."
         ),
     )
-    cal.add_argument("records", nargs="+", metavar="RECORD",
-                     help="hump drive recordings (CSV as written by hcobs simulate-hump)")
-    cal.add_argument("--nominal", required=True,
-                     help="nominal vehicle: preset (table3, table6) or TOML file; centre of the "
-                          "Table 4 ranges, its wheelbase is kept")
+    cal.add_argument(
+        "records",
+        nargs="+",
+        metavar="RECORD",
+        help="hump drive recordings (CSV as written by hcobs simulate-hump)",
+    )
+    cal.add_argument(
+        "--nominal",
+        required=True,
+        help="nominal vehicle: preset (table3, table6) or TOML file; centre of the "
+        "Table 4 ranges, its wheelbase is kept",
+    )
     cal.add_argument("--total-mass-kg", type=float, required=True, help="total mass, kg")
-    cal.add_argument("--location", type=float, default=1.8,
-                     help="phone location, m behind the front axle (1.8)")
+    cal.add_argument(
+        "--location", type=float, default=1.8, help="phone location, m behind the front axle (1.8)"
+    )
     cal.add_argument("--generations", type=int, default=150, help="generations (150)")
     cal.add_argument("--population", type=int, default=200, help="population (200)")
     cal.add_argument("--runs", type=int, default=3, help="runs per drive (3)")
-    cal.add_argument("--optimizer", choices=("ga", "de"), default="ga",
-                     help="ga (the paper's) or de (scipy differential_evolution)")
-    cal.add_argument("--no-refine", action="store_true",
-                     help="no Nelder-Mead refinement (the paper's GA alone)")
+    cal.add_argument(
+        "--optimizer",
+        choices=("ga", "de"),
+        default="ga",
+        help="ga (the paper's) or de (scipy differential_evolution)",
+    )
+    cal.add_argument(
+        "--no-refine", action="store_true", help="no Nelder-Mead refinement (the paper's GA alone)"
+    )
     cal.add_argument("--seed", type=int, default=0, help="seed (0)")
-    cal.add_argument("--hump-shape", choices=("half-sine", "trapezoid", "circular"),
-                     default="half-sine")
+    cal.add_argument(
+        "--hump-shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine"
+    )
     cal.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
     cal.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
     cal.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
     cal.add_argument("--speed-range-kmh", default="6,15", help="speed search range (6,15)")
     cal.add_argument("--band-hz", default="0,10", help="objective band (0,10; DC left out)")
     cal.add_argument("--estimator", choices=("periodogram", "smoothed"), default="periodogram")
-    cal.add_argument("--alias-terms", type=int, default=1,
-                     help="aliased images added to the model spectrum (1)")
-    cal.add_argument("--objective-norm", choices=("l1", "l2"), default="l1",
-                     help="misfit of each spectrum in Eq. 9: l1 sqrt(sum|S^-S|/sum S) "
-                          "(default) or l2 sqrt(sum(S^-S)^2/sum S^2)")
-    cal.add_argument("--low-max-hz", type=float, default=2.0,
-                     help="screening: 1st and 2nd natural frequencies below (2)")
-    cal.add_argument("--high-range-hz", default="5,15",
-                     help="screening: 3rd and 4th natural frequencies within (5,15)")
-    cal.add_argument("--truth", default=None, metavar="FILE",
-                     help="true vehicle (preset or TOML): report relative errors")
-    cal.add_argument("--truth-speed-kmh", type=float, default=None,
-                     help="true speed (default: the simulator's constant speed in the record)")
+    cal.add_argument(
+        "--alias-terms", type=int, default=1, help="aliased images added to the model spectrum (1)"
+    )
+    cal.add_argument(
+        "--objective-norm",
+        choices=("l1", "l2"),
+        default="l1",
+        help="misfit of each spectrum in Eq. 9: l1 sqrt(sum|S^-S|/sum S) "
+        "(default) or l2 sqrt(sum(S^-S)^2/sum S^2)",
+    )
+    cal.add_argument(
+        "--low-max-hz",
+        type=float,
+        default=2.0,
+        help="screening: 1st and 2nd natural frequencies below (2)",
+    )
+    cal.add_argument(
+        "--high-range-hz",
+        default="5,15",
+        help="screening: 3rd and 4th natural frequencies within (5,15)",
+    )
+    cal.add_argument(
+        "--truth",
+        default=None,
+        metavar="FILE",
+        help="true vehicle (preset or TOML): report relative errors",
+    )
+    cal.add_argument(
+        "--truth-speed-kmh",
+        type=float,
+        default=None,
+        help="true speed (default: the simulator's constant speed in the record)",
+    )
     cal.add_argument("--name", default="calibrated", help="name of the calibrated vehicle")
     cal.add_argument("--quiet", action="store_true", help="no progress on stderr")
     cal.add_argument("--format", choices=("text", "json"), default="text")
-    cal.add_argument("-o", "--output", default=None,
-                     help="calibrated vehicle file (TOML; '-' for stdout)")
+    cal.add_argument(
+        "-o", "--output", default=None, help="calibrated vehicle file (TOML; '-' for stdout)"
+    )
     cal.set_defaults(func=_calibrate)

@@ -9,21 +9,39 @@ ORDER = 10
 
 def _add_model_options(parser, *, sensors_default: str | None):
     if sensors_default is None:
-        parser.add_argument("--sensors", required=True,
-                            help="channels, e.g. acc,gyro,disp,angle or acc@0.43,acc@2.47,gyro")
+        parser.add_argument(
+            "--sensors",
+            required=True,
+            help="channels, e.g. acc,gyro,disp,angle or acc@0.43,acc@2.47,gyro",
+        )
     else:
-        parser.add_argument("--sensors", default=sensors_default,
-                            help="channels whose subsets are tabulated "
-                                 f"(default {sensors_default})")
-    parser.add_argument("--location", type=str, default="1.8", metavar="M",
-                        help="default phone location, m behind the front axle (default 1.8)")
-    parser.add_argument("--vehicle", default="table3",
-                        help="table3, table6 or a vehicle TOML file (default table3)")
-    parser.add_argument("--model", choices=("12", "10"), default="12",
-                        help="augmented model: 12 states (default) or 10")
-    parser.add_argument("-o", "--output", default=None,
-                        help="a file, or a folder to write the report (and its figures) into "
-                             "(default stdout)")
+        parser.add_argument(
+            "--sensors",
+            default=sensors_default,
+            help=f"channels whose subsets are tabulated (default {sensors_default})",
+        )
+    parser.add_argument(
+        "--location",
+        type=str,
+        default="1.8",
+        metavar="M",
+        help="default phone location, m behind the front axle (default 1.8)",
+    )
+    parser.add_argument(
+        "--vehicle", default="table3", help="table3, table6 or a vehicle TOML file (default table3)"
+    )
+    parser.add_argument(
+        "--model",
+        choices=("12", "10"),
+        default="12",
+        help="augmented model: 12 states (default) or 10",
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        help="a file, or a folder to write the report (and its figures) into (default stdout)",
+    )
 
 
 def _location(text: str) -> float:
@@ -44,8 +62,9 @@ def _destination(output: str | None, stem: str, extension: str):
     path = Path(output)
     if path.is_dir() or not path.suffix:
         if path.exists() and not path.is_dir():
-            raise InputError("-o/--output must be a folder or a file with a suffix, "
-                             f"got {output!r}")
+            raise InputError(
+                f"-o/--output must be a folder or a file with a suffix, got {output!r}"
+            )
         if not (path.parent if str(path.parent) else Path(".")).is_dir():
             raise InputError(f"-o/--output: the folder {str(path.parent)!r} does not exist")
         return path / f"{stem}.{extension}", path
@@ -87,12 +106,18 @@ def _design(args) -> int:
     vehicle = load_vehicle(args.vehicle)
     speeds = parse_float_list("--speeds-kmh", args.speeds_kmh)
     location = _location(args.location)
-    report = design_report(vehicle, args.sensors, location_m=location,
-                           n_states=int(args.model), speeds_kmh=speeds)
+    report = design_report(
+        vehicle, args.sensors, location_m=location, n_states=int(args.model), speeds_kmh=speeds
+    )
     accuracy = None
     if (args.accuracy or args.format == "html") and report["observability"]["observable"]:
-        accuracy = estimation_accuracy(vehicle, args.sensors, location_m=location,
-                                       speeds_kmh=speeds, road_class=args.road_class)
+        accuracy = estimation_accuracy(
+            vehicle,
+            args.sensors,
+            location_m=location,
+            speeds_kmh=speeds,
+            road_class=args.road_class,
+        )
     figures = {}
     if args.format == "json":
         if accuracy is not None:
@@ -102,8 +127,9 @@ def _design(args) -> int:
         text = render_design_html(report, accuracy)
     elif args.format == "md" and folder is not None:
         figures = design_figures(report, accuracy)
-        text = render_blocks_markdown(design_blocks(report, accuracy),
-                                      {name: f"design_{name}.png" for name in figures})
+        text = render_blocks_markdown(
+            design_blocks(report, accuracy), {name: f"design_{name}.png" for name in figures}
+        )
     else:
         text = render_design(report, markdown=args.format == "md")
         if accuracy is not None:
@@ -125,8 +151,9 @@ def _report_observability(args) -> int:
 
     file, folder = _destination(args.output, "observability", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
-    table = observability_table(vehicle, args.sensors, location_m=_location(args.location),
-                                n_states=int(args.model))
+    table = observability_table(
+        vehicle, args.sensors, location_m=_location(args.location), n_states=int(args.model)
+    )
     figures = {}
     if args.format == "json":
         text = to_json(table)
@@ -136,8 +163,10 @@ def _report_observability(args) -> int:
     elif args.format == "md" and folder is not None:
         study = observability_vs_location(vehicle, n_states=int(args.model))
         figures = observability_figures(study)
-        text = render_blocks_markdown(observability_blocks(table, study),
-                                      {name: f"observability_{name}.png" for name in figures})
+        text = render_blocks_markdown(
+            observability_blocks(table, study),
+            {name: f"observability_{name}.png" for name in figures},
+        )
     else:
         text = render_observability_table(table, markdown=args.format == "md")
     _write(text, figures, file, folder, "observability")
@@ -146,19 +175,27 @@ def _report_observability(args) -> int:
 
 def register(subparsers) -> None:
     design = subparsers.add_parser(
-        "design", help="design report of a phone sensor set",
+        "design",
+        help="design report of a phone sensor set",
         description="Design report of a sensor set: the vehicle and its modes, whether the road "
-                    "profile is observable (and what to add if not), and the band of spatial "
-                    "frequencies the estimate can hold at each speed (Table 7).")
+        "profile is observable (and what to add if not), and the band of spatial "
+        "frequencies the estimate can hold at each speed (Table 7).",
+    )
     _add_model_options(design, sensors_default=None)
-    design.add_argument("--speeds-kmh", default="10,30,50,70,100,130",
-                        help="speeds for the spatial band, km/h (default 10,30,50,70,100,130)")
+    design.add_argument(
+        "--speeds-kmh",
+        default="10,30,50,70,100,130",
+        help="speeds for the spatial band, km/h (default 10,30,50,70,100,130)",
+    )
     design.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
-    design.add_argument("--accuracy", action="store_true",
-                        help="add the steady-state estimation accuracy and recovered band "
-                             "(always in html)")
-    design.add_argument("--road-class", default="C",
-                        help="ISO 8608 class for the accuracy (default C)")
+    design.add_argument(
+        "--accuracy",
+        action="store_true",
+        help="add the steady-state estimation accuracy and recovered band (always in html)",
+    )
+    design.add_argument(
+        "--road-class", default="C", help="ISO 8608 class for the accuracy (default C)"
+    )
     design.set_defaults(func=_design)
 
     report = subparsers.add_parser("report", help="analysis reports (observability, ...)")
@@ -166,8 +203,10 @@ def register(subparsers) -> None:
     kinds.required = True
     report.kinds = kinds  # other command modules add their reports here (report_sensitivity)
     obs = kinds.add_parser(
-        "observability", help="Table 2 of the paper for every subset of the channels",
-        description="Rank of the augmented model for every non-empty subset of the channels.")
+        "observability",
+        help="Table 2 of the paper for every subset of the channels",
+        description="Rank of the augmented model for every non-empty subset of the channels.",
+    )
     _add_model_options(obs, sensors_default="acc,gyro,vel,disp,angle")
     obs.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
     obs.set_defaults(func=_report_observability)

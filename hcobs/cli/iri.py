@@ -45,8 +45,7 @@ def _iri(args) -> int:
     else:
         conv = result.convention()
         lines = [
-            f"{args.file}: IRI {result.iri_m_per_km:.4f} m/km over "
-            f"{profile.length_m:g} m",
+            f"{args.file}: IRI {result.iri_m_per_km:.4f} m/km over {profile.length_m:g} m",
             f"  Golden Car at 80 km/h, exact state transition; spacing {conv['spacing_m']:g} m; "
             f"moving average {conv['moving_average_m']:g} m; initial state "
             f"{conv['initial_state']}"

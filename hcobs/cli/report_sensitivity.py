@@ -44,8 +44,9 @@ def _noise(text: str) -> dict:
 
     values = parse_float_list("--noise-std", text)
     if len(values) != 2 or min(values) <= 0:
-        raise InputError(f"--noise-std must be two positive numbers ACC,GYRO (m/s^2, rad/s), "
-                         f"got {text!r}")
+        raise InputError(
+            f"--noise-std must be two positive numbers ACC,GYRO (m/s^2, rad/s), got {text!r}"
+        )
     return {"acc": values[0], "gyro": values[1]}
 
 
@@ -62,15 +63,20 @@ def _run(args) -> int:
     from ..report.sensitivity import sensitivity_report
     from ..vehicle import load_vehicle
 
-    folder = _output_folder(args.output)        # fail before any work
+    folder = _output_folder(args.output)  # fail before any work
     vehicle = load_vehicle(args.vehicle)
     locations = parse_float_list("--location", args.location)
     speeds = parse_float_list("--speed-kmh", args.speed_kmh)
     noise = None if args.noise_std is None else _noise(args.noise_std)
     figures_needed = args.format == "html" or (args.format == "md" and folder is not None)
-    report = sensitivity_report(vehicle, locations_m=locations, speeds_kmh=speeds,
-                                parameters=args.parameters, noise_std=noise,
-                                include_series=figures_needed)
+    report = sensitivity_report(
+        vehicle,
+        locations_m=locations,
+        speeds_kmh=speeds,
+        parameters=args.parameters,
+        noise_std=noise,
+        include_series=figures_needed,
+    )
     figure_files = None
     if args.format == "json":
         text = render_sensitivity_json(report)
@@ -99,26 +105,45 @@ def _run(args) -> int:
 def register(subparsers) -> None:
     kinds = _report_group(subparsers)
     sens = kinds.add_parser(
-        "sensitivity", help="sensitivity of acc and gyro to the vehicle parameters (Figs. 8-11)",
+        "sensitivity",
+        help="sensitivity of acc and gyro to the vehicle parameters (Figs. 8-11)",
         description="Relative sensitivities p dy/dp of the phone's acc (at each location) and "
-                    "gyro to the half-car parameters over the calibration hump drive (half-sine "
-                    "0.30 m x 0.05 m), from the Eq. 58 sensitivity systems: the paper's Figs. "
-                    "8-11, the frequency-domain sensitivities, and the identifiability table "
-                    "(Cramer-Rao bounds from the Fisher information, total mass known).")
-    sens.add_argument("--vehicle", default="table3",
-                      help="table3, table6 or a vehicle TOML file (default table3)")
-    sens.add_argument("--location", default="2.87,1.8,1.4", metavar="M[,M...]",
-                      help="phone locations, m behind the front axle (default 2.87,1.8,1.4)")
-    sens.add_argument("--speed-kmh", default="10", metavar="KMH[,KMH...]",
-                      help="drive speeds, km/h (default 10)")
-    sens.add_argument("--parameters", default="mH,mf,mr,cf,cr,kf,kr,ktf,ktr,Iz,Lf",
-                      help="parameters (default all eleven; the identifiability table needs "
-                           "mH, mf and mr)")
-    sens.add_argument("--noise-std", default=None, metavar="ACC,GYRO",
-                      help="measurement noise per sample for the identifiability table, m/s^2 "
-                           "and rad/s (default 0.0125,0.00086)")
+        "gyro to the half-car parameters over the calibration hump drive (half-sine "
+        "0.30 m x 0.05 m), from the Eq. 58 sensitivity systems: the paper's Figs. "
+        "8-11, the frequency-domain sensitivities, and the identifiability table "
+        "(Cramer-Rao bounds from the Fisher information, total mass known).",
+    )
+    sens.add_argument(
+        "--vehicle", default="table3", help="table3, table6 or a vehicle TOML file (default table3)"
+    )
+    sens.add_argument(
+        "--location",
+        default="2.87,1.8,1.4",
+        metavar="M[,M...]",
+        help="phone locations, m behind the front axle (default 2.87,1.8,1.4)",
+    )
+    sens.add_argument(
+        "--speed-kmh", default="10", metavar="KMH[,KMH...]", help="drive speeds, km/h (default 10)"
+    )
+    sens.add_argument(
+        "--parameters",
+        default="mH,mf,mr,cf,cr,kf,kr,ktf,ktr,Iz,Lf",
+        help="parameters (default all eleven; the identifiability table needs mH, mf and mr)",
+    )
+    sens.add_argument(
+        "--noise-std",
+        default=None,
+        metavar="ACC,GYRO",
+        help="measurement noise per sample for the identifiability table, m/s^2 "
+        "and rad/s (default 0.0125,0.00086)",
+    )
     sens.add_argument("--format", choices=tuple(_EXTENSIONS), default="text")
-    sens.add_argument("-o", "--output", default=None, metavar="DIR",
-                      help="write DIR/sensitivity.<txt|json|md|html> (and the Markdown "
-                           "figures) instead of stdout")
+    sens.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        metavar="DIR",
+        help="write DIR/sensitivity.<txt|json|md|html> (and the Markdown "
+        "figures) instead of stdout",
+    )
     sens.set_defaults(func=_run)

@@ -63,11 +63,15 @@ def _generate(args) -> int:
         from ..io import profile_format
 
         profile_format(args.output, args.format)  # fail before generating
-    lo = None if args.longest_wavelength_m is None else 1.0 / _positive(
-        "--longest-wavelength-m", args.longest_wavelength_m
+    lo = (
+        None
+        if args.longest_wavelength_m is None
+        else 1.0 / _positive("--longest-wavelength-m", args.longest_wavelength_m)
     )
-    hi = None if args.shortest_wavelength_m is None else 1.0 / _positive(
-        "--shortest-wavelength-m", args.shortest_wavelength_m
+    hi = (
+        None
+        if args.shortest_wavelength_m is None
+        else 1.0 / _positive("--shortest-wavelength-m", args.shortest_wavelength_m)
     )
     road = generate_iso8608(
         length_m=args.length_m,

@@ -19,22 +19,46 @@ _TRUTH_HELP = (
 
 def _add_common(parser) -> None:
     parser.add_argument("--vehicle", default="table3", help="preset (table3, table6) or TOML file")
-    parser.add_argument("--location", type=float, default=1.8,
-                        help="phone location, m behind the front axle (1.8)")
+    parser.add_argument(
+        "--location", type=float, default=1.8, help="phone location, m behind the front axle (1.8)"
+    )
     parser.add_argument("--rate-hz", type=float, default=100.0, help="phone sampling rate (100)")
-    parser.add_argument("--substeps", type=int, default=None,
-                        help="internal steps per sample (default: 20, more for fine profiles)")
-    parser.add_argument("--noise-percent", type=float, default=0.0,
-                        help="Eq. 55 noise, percent of each channel's standard deviation (0)")
-    parser.add_argument("--acc-noise-mps2", type=float, default=0.0,
-                        help="extra white noise on acc, standard deviation in m/s^2 (0)")
-    parser.add_argument("--gyro-noise-radps", type=float, default=0.0,
-                        help="extra white noise on gyro, standard deviation in rad/s (0)")
+    parser.add_argument(
+        "--substeps",
+        type=int,
+        default=None,
+        help="internal steps per sample (default: 20, more for fine profiles)",
+    )
+    parser.add_argument(
+        "--noise-percent",
+        type=float,
+        default=0.0,
+        help="Eq. 55 noise, percent of each channel's standard deviation (0)",
+    )
+    parser.add_argument(
+        "--acc-noise-mps2",
+        type=float,
+        default=0.0,
+        help="extra white noise on acc, standard deviation in m/s^2 (0)",
+    )
+    parser.add_argument(
+        "--gyro-noise-radps",
+        type=float,
+        default=0.0,
+        help="extra white noise on gyro, standard deviation in rad/s (0)",
+    )
     parser.add_argument("--gps-rate-hz", type=float, default=1.0, help="GPS fix rate (1)")
-    parser.add_argument("--gps-noise-kmh", type=float, default=0.0,
-                        help="GPS speed noise, standard deviation in km/h (0)")
-    parser.add_argument("--exact-disp-angle", action="store_true",
-                        help="add the exact disp_m and angle_rad columns (Case 1 reference)")
+    parser.add_argument(
+        "--gps-noise-kmh",
+        type=float,
+        default=0.0,
+        help="GPS speed noise, standard deviation in km/h (0)",
+    )
+    parser.add_argument(
+        "--exact-disp-angle",
+        action="store_true",
+        help="add the exact disp_m and angle_rad columns (Case 1 reference)",
+    )
     parser.add_argument("--truth", default=None, metavar="FILE", help=_TRUTH_HELP)
     parser.add_argument("--seed", type=int, default=None, help="seed (default: fresh, printed)")
     parser.add_argument("--quiet", action="store_true", help="no summary line on stderr")
@@ -51,8 +75,8 @@ def _noise_kwargs(args) -> dict:
         "acc_noise_mps2": args.acc_noise_mps2,
         "gyro_noise_radps": args.gyro_noise_radps,
         "gps_rate_hz": args.gps_rate_hz,
-        "gps_noise_mps": check_positive("--gps-noise-kmh", args.gps_noise_kmh,
-                                        allow_zero=True) / 3.6,
+        "gps_noise_mps": check_positive("--gps-noise-kmh", args.gps_noise_kmh, allow_zero=True)
+        / 3.6,
     }
 
 
@@ -109,8 +133,9 @@ def _simulate(args) -> int:
     if args.speed_kmh is not None and args.speed_profile is not None:
         raise InputError("give --speed-kmh or --speed-profile, not both")
     vehicle = load_vehicle(args.vehicle)
-    profile = read_profile(args.road, distance_unit=args.distance_unit,
-                           elevation_unit=args.elevation_unit)
+    profile = read_profile(
+        args.road, distance_unit=args.distance_unit, elevation_unit=args.elevation_unit
+    )
     speed = {}
     if args.speed_profile is not None:
         speed["speed_profile"] = read_speed_profile(args.speed_profile)
@@ -120,9 +145,15 @@ def _simulate(args) -> int:
         kmh = 30.0 if args.speed_kmh is None else check_positive("--speed-kmh", args.speed_kmh)
         speed["speed_mps"] = kmh / 3.6
     drive = simulate_drive(
-        vehicle, profile, location_m=args.location, duration_s=args.duration_s,
-        initial_state=args.initial_state, seed=args.seed,
-        metadata={"road_file": args.road}, **speed, **_noise_kwargs(args),
+        vehicle,
+        profile,
+        location_m=args.location,
+        duration_s=args.duration_s,
+        initial_state=args.initial_state,
+        seed=args.seed,
+        metadata={"road_file": args.road},
+        **speed,
+        **_noise_kwargs(args),
     )
     return _finish(args, drive, f"{drive.describe()}, seed {drive.seed}")
 
@@ -165,17 +196,27 @@ def register(subparsers) -> None:
             "on an internal grid of --substeps steps per sample."
         ),
     )
-    sim.add_argument("--road", required=True, metavar="FILE",
-                     help="road profile (.csv, .txt, .erd)")
+    sim.add_argument(
+        "--road", required=True, metavar="FILE", help="road profile (.csv, .txt, .erd)"
+    )
     sim.add_argument("--distance-unit", default=None, help="road distance unit if not stated")
     sim.add_argument("--elevation-unit", default=None, help="road elevation unit if not stated")
     sim.add_argument("--speed-kmh", type=float, default=None, help="constant speed (default 30)")
-    sim.add_argument("--speed-profile", default=None, metavar="FILE",
-                     help="CSV t_s,speed_kmh (or t_s,speed_mps): linear between rows, held after")
-    sim.add_argument("--duration-s", type=float, default=None,
-                     help="stop earlier than the end of the road")
-    sim.add_argument("--initial-state", choices=("static", "zero"), default="static",
-                     help="static equilibrium on the first heights (default) or all zero")
+    sim.add_argument(
+        "--speed-profile",
+        default=None,
+        metavar="FILE",
+        help="CSV t_s,speed_kmh (or t_s,speed_mps): linear between rows, held after",
+    )
+    sim.add_argument(
+        "--duration-s", type=float, default=None, help="stop earlier than the end of the road"
+    )
+    sim.add_argument(
+        "--initial-state",
+        choices=("static", "zero"),
+        default="static",
+        help="static equilibrium on the first heights (default) or all zero",
+    )
     _add_common(sim)
     sim.set_defaults(func=_simulate)
 
@@ -190,15 +231,21 @@ def register(subparsers) -> None:
         ),
     )
     hmp.add_argument("--speed-kmh", type=float, default=10.0, help="constant speed (10)")
-    hmp.add_argument("--hump-shape", choices=("half-sine", "trapezoid", "circular"),
-                     default="half-sine")
+    hmp.add_argument(
+        "--hump-shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine"
+    )
     hmp.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
     hmp.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
     hmp.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
-    hmp.add_argument("--approach-m", type=float, default=None,
-                     help="front-tyre run-up to the hump (default: drawn from the seed, 5-15 m)")
-    hmp.add_argument("--after-m", type=float, default=15.0,
-                     help="rear-tyre run-out after the hump (15)")
+    hmp.add_argument(
+        "--approach-m",
+        type=float,
+        default=None,
+        help="front-tyre run-up to the hump (default: drawn from the seed, 5-15 m)",
+    )
+    hmp.add_argument(
+        "--after-m", type=float, default=15.0, help="rear-tyre run-out after the hump (15)"
+    )
     hmp.add_argument("--road-class", default=None, help="ISO 8608 class A-H (default flat)")
     hmp.add_argument("--dx-m", type=float, default=0.01, help="profile spacing (0.01)")
     _add_common(hmp)

@@ -27,8 +27,9 @@ DEFAULT_SPEEDS_KMH = (10.0, 30.0, 50.0, 70.0, 100.0, 130.0)
 DEFAULT_HIGHPASS_HZ = 0.15
 
 
-def spatial_band(speed_kmh, *, dt_s: float = DEFAULT_DT_S,
-                 highpass_hz: float = DEFAULT_HIGHPASS_HZ) -> list[dict]:
+def spatial_band(
+    speed_kmh, *, dt_s: float = DEFAULT_DT_S, highpass_hz: float = DEFAULT_HIGHPASS_HZ
+) -> list[dict]:
     """Table 7 rows for the design report: :func:`hcobs.road.estimable_band` at each speed.
 
     ``lower = highpass_hz / V`` (the high-pass removes slower content) and
@@ -46,10 +47,18 @@ def spatial_band(speed_kmh, *, dt_s: float = DEFAULT_DT_S,
     nyquist_hz = 0.5 / check_positive("dt (s)", dt_s)
     rows = []
     for speed in speed_kmh:
-        band = estimable_band(check_positive("speed (km/h)", speed) / 3.6,
-                              nyquist_hz=nyquist_hz, highpass_hz=highpass_hz)
-        rows.append({"speed_kmh": float(speed), "lower_cycles_per_m": band.lower_cycle_per_m,
-                     "upper_cycles_per_m": band.upper_cycle_per_m})
+        band = estimable_band(
+            check_positive("speed (km/h)", speed) / 3.6,
+            nyquist_hz=nyquist_hz,
+            highpass_hz=highpass_hz,
+        )
+        rows.append(
+            {
+                "speed_kmh": float(speed),
+                "lower_cycles_per_m": band.lower_cycle_per_m,
+                "upper_cycles_per_m": band.upper_cycle_per_m,
+            }
+        )
     return rows
 
 
@@ -72,13 +81,22 @@ def _candidates(sensor_set: SensorSet, location_m: float) -> list[Channel]:
 
 
 def _analyse(vehicle, channels, n_states, rtol):
-    return observability(augmented(vehicle, SensorSet(tuple(channels)), n_states=n_states),
-                         rtol=rtol)
+    return observability(
+        augmented(vehicle, SensorSet(tuple(channels)), n_states=n_states), rtol=rtol
+    )
 
 
-def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCATION_M,
-                  n_states: int = 12, speeds_kmh=DEFAULT_SPEEDS_KMH, dt_s: float = DEFAULT_DT_S,
-                  highpass_hz: float = DEFAULT_HIGHPASS_HZ, rtol: float = 1e-8) -> dict:
+def design_report(
+    vehicle: HalfCar,
+    sensors,
+    *,
+    location_m: float = DEFAULT_LOCATION_M,
+    n_states: int = 12,
+    speeds_kmh=DEFAULT_SPEEDS_KMH,
+    dt_s: float = DEFAULT_DT_S,
+    highpass_hz: float = DEFAULT_HIGHPASS_HZ,
+    rtol: float = 1e-8,
+) -> dict:
     """The design report of a sensor set: vehicle, modes, observability, spatial band.
 
     For each unobservable direction it lists the single added channels (at
@@ -110,16 +128,22 @@ def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCA
 
     directions = []
     if not result.observable:
-        extended = {c: _analyse(vehicle, (*sensor_set.channels, c), n_states, rtol)
-                    for c in candidates}
+        extended = {
+            c: _analyse(vehicle, (*sensor_set.channels, c), n_states, rtol) for c in candidates
+        }
         for direction in result.directions:
-            removed_by = [c.label for c, res in extended.items()
-                          if not _contains(res.unobservable_basis, direction.vector)]
-            directions.append({
-                "description": direction.description,
-                "components": direction.components,
-                "removed_by": removed_by,
-            })
+            removed_by = [
+                c.label
+                for c, res in extended.items()
+                if not _contains(res.unobservable_basis, direction.vector)
+            ]
+            directions.append(
+                {
+                    "description": direction.description,
+                    "components": direction.components,
+                    "removed_by": removed_by,
+                }
+            )
     smallest: list[list[str]] = []
     if not result.observable:
         for size in range(1, len(candidates) + 1):
@@ -135,8 +159,12 @@ def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCA
         "model": {"n_states": n_states, "states": list(result.state_names), "dt_s": dt_s},
         "natural_frequencies_hz": [float(f) for f in modal.natural_frequencies_hz],
         "modes": [
-            {"label": m.label, "frequency_hz": m.frequency_hz,
-             "damped_frequency_hz": m.damped_frequency_hz, "damping_ratio": m.damping_ratio}
+            {
+                "label": m.label,
+                "frequency_hz": m.frequency_hz,
+                "damped_frequency_hz": m.damped_frequency_hz,
+                "damping_ratio": m.damping_ratio,
+            }
             for m in modal.modes
         ],
         "observability": {
@@ -146,11 +174,15 @@ def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCA
             "unobservable_directions": directions,
             "smallest_additions": smallest,
             "modes": [
-                {"eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
-                 "multiplicity": m.multiplicity,
-                 "unobservable_dimension": m.unobservable_dimension,
-                 "degree": m.degree, "dominant_states": list(m.dominant_states)}
-                for m in result.modes if m.eigenvalue.imag >= 0  # one of each conjugate pair
+                {
+                    "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+                    "multiplicity": m.multiplicity,
+                    "unobservable_dimension": m.unobservable_dimension,
+                    "degree": m.degree,
+                    "dominant_states": list(m.dominant_states),
+                }
+                for m in result.modes
+                if m.eigenvalue.imag >= 0  # one of each conjugate pair
             ],
             "rtol": result.rtol,
             "method": result.method,
@@ -165,9 +197,14 @@ def design_report(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCA
     }
 
 
-def observability_table(vehicle: HalfCar, channels="acc,gyro,vel,disp,angle", *,
-                        location_m: float = DEFAULT_LOCATION_M, n_states: int = 12,
-                        rtol: float = 1e-8) -> dict:
+def observability_table(
+    vehicle: HalfCar,
+    channels="acc,gyro,vel,disp,angle",
+    *,
+    location_m: float = DEFAULT_LOCATION_M,
+    n_states: int = 12,
+    rtol: float = 1e-8,
+) -> dict:
     """Table 2 of the paper, extended to every non-empty subset of ``channels``.
 
     Returns
@@ -191,25 +228,42 @@ def observability_table(vehicle: HalfCar, channels="acc,gyro,vel,disp,angle", *,
         for combo in itertools.combinations(sensor_set.channels, size):
             result = _analyse(vehicle, combo, n_states, rtol)
             locations = {c.location_m for c in combo if c.location_m is not None}
-            rows.append({
-                "sensors": [c.kind if c.location_m in (None, location_m) else c.label
-                            for c in combo],
-                "location_m": location_m if not locations or locations == {location_m}
-                else sorted(locations),
-                "rank": result.rank,
-                "n_states": result.n_states,
-                "observable": result.observable,
-            })
-    return {"vehicle": vehicle.name, "n_states": n_states, "location_m": location_m,
-            "rtol": rtol, "rows": rows}
+            rows.append(
+                {
+                    "sensors": [
+                        c.kind if c.location_m in (None, location_m) else c.label for c in combo
+                    ],
+                    "location_m": location_m
+                    if not locations or locations == {location_m}
+                    else sorted(locations),
+                    "rank": result.rank,
+                    "n_states": result.n_states,
+                    "observable": result.observable,
+                }
+            )
+    return {
+        "vehicle": vehicle.name,
+        "n_states": n_states,
+        "location_m": location_m,
+        "rtol": rtol,
+        "rows": rows,
+    }
 
 
-def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAULT_LOCATION_M,
-                        speeds_kmh=DEFAULT_SPEEDS_KMH, road_class: str = "C",
-                        acc_noise_mps2: float | None = None,
-                        gyro_noise_radps: float | None = None, dt_s: float = DEFAULT_DT_S,
-                        highpass_hz: float = DEFAULT_HIGHPASS_HZ, tolerance_db: float = 3.0,
-                        n_frequencies: int = 400) -> dict:
+def estimation_accuracy(
+    vehicle: HalfCar,
+    sensors,
+    *,
+    location_m: float = DEFAULT_LOCATION_M,
+    speeds_kmh=DEFAULT_SPEEDS_KMH,
+    road_class: str = "C",
+    acc_noise_mps2: float | None = None,
+    gyro_noise_radps: float | None = None,
+    dt_s: float = DEFAULT_DT_S,
+    highpass_hz: float = DEFAULT_HIGHPASS_HZ,
+    tolerance_db: float = 3.0,
+    n_frequencies: int = 400,
+) -> dict:
     """Steady-state accuracy of the profile estimate and the band it recovers, per speed.
 
     No simulation: for each speed the 12-state model is discretised, the profile
@@ -246,16 +300,27 @@ def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAUL
     acc = TYPICAL_NOISE_STD["acc"] if acc_noise_mps2 is None else acc_noise_mps2
     gyro = TYPICAL_NOISE_STD["gyro"] if gyro_noise_radps is None else gyro_noise_radps
     fs = 1.0 / check_positive("dt (s)", dt_s)
-    R = np.diag(noise_variances(sensor_set.kinds, acc_noise_mps2=acc, gyro_noise_radps=gyro,
-                                sample_rate_hz=fs, highpass_hz=highpass_hz))
+    R = np.diag(
+        noise_variances(
+            sensor_set.kinds,
+            acc_noise_mps2=acc,
+            gyro_noise_radps=gyro,
+            sample_rate_hz=fs,
+            highpass_hz=highpass_hz,
+        )
+    )
     model = discretize(augmented(vehicle, sensor_set), dt_s)
     A, C = np.asarray(model.A), np.asarray(model.C)
     frequency = np.geomspace(0.01, 0.5 * fs * 0.999, n_frequencies)
     # plant: true profile [yf, yr] -> true channels; then each channel's preparation gain
     car = plant(vehicle, sensor_set)
     response = np.moveaxis(car(2j * np.pi * frequency), -1, 0)  # (n_f, n_channels, 2)
-    prep = np.column_stack([preparation_gain(k, frequency, sample_rate_hz=fs,
-                                             highpass_hz=highpass_hz) for k in sensor_set.kinds])
+    prep = np.column_stack(
+        [
+            preparation_gain(k, frequency, sample_rate_hz=fs, highpass_hz=highpass_hz)
+            for k in sensor_set.kinds
+        ]
+    )
     measured = prep[:, :, None] * response
     rows, curves = [], []
     for speed_kmh in speeds_kmh:
@@ -263,36 +328,61 @@ def estimation_accuracy(vehicle: HalfCar, sensors, *, location_m: float = DEFAUL
         S = profile_noise(v, dt_s, road_class=road_class).covariance
         Q = scipy.linalg.block_diag(np.zeros((8, 8)), S)
         solution = steady_state(A, C, Q, R)
-        row = {"speed_kmh": float(speed_kmh),
-               "table7_lower_cycles_per_m": highpass_hz / v,
-               "table7_upper_cycles_per_m": 0.5 * fs / v}
-        for estimator, smoothed, cov in (("filter", False, solution.covariance),
-                                         ("smoother", True, solution.smoothed_covariance)):
+        row = {
+            "speed_kmh": float(speed_kmh),
+            "table7_lower_cycles_per_m": highpass_hz / v,
+            "table7_upper_cycles_per_m": 0.5 * fs / v,
+        }
+        for estimator, smoothed, cov in (
+            ("filter", False, solution.covariance),
+            ("smoother", True, solution.smoothed_covariance),
+        ):
             H = steady_state_response(solution, A, C, frequency, dt_s=dt_s, smoothed=smoothed)
             recovery = np.einsum("fsm,fmt->fst", H[:, [8, 10], :], measured)
             for index, tyre in enumerate(("front", "rear")):
                 gain = recovery[:, index, index]
                 n = frequency / v
                 band = widest_band(n, n, np.abs(20 * np.log10(np.abs(gain))) <= tolerance_db)
-                row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[8 + 2 * index,
-                                                                     8 + 2 * index]))
+                row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[8 + 2 * index, 8 + 2 * index]))
                 row[f"{estimator}_{tyre}_band_cycles_per_m"] = None if band is None else list(band)
-                curves.append({"speed_kmh": float(speed_kmh), "estimator": estimator,
-                               "tyre": tyre, "cycles_per_m": (frequency / v).tolist(),
-                               "gain": np.abs(gain).tolist()})
+                curves.append(
+                    {
+                        "speed_kmh": float(speed_kmh),
+                        "estimator": estimator,
+                        "tyre": tyre,
+                        "cycles_per_m": (frequency / v).tolist(),
+                        "gain": np.abs(gain).tolist(),
+                    }
+                )
         rows.append(row)
-    return {"sensors": list(sensor_set.labels), "noise_std": {"acc": acc, "gyro": gyro},
-            "road_class": road_class, "tolerance_db": tolerance_db, "rows": rows,
-            "curves": curves}
+    return {
+        "sensors": list(sensor_set.labels),
+        "noise_std": {"acc": acc, "gyro": gyro},
+        "road_class": road_class,
+        "tolerance_db": tolerance_db,
+        "rows": rows,
+        "curves": curves,
+    }
 
 
 #: Sensor sets compared in the observability-versus-location figure.
-LOCATION_STUDY_SETS = ("acc,gyro,disp,angle", "disp,angle", "acc,disp,angle", "gyro,disp,angle",
-                       "acc,gyro,vel,disp")
+LOCATION_STUDY_SETS = (
+    "acc,gyro,disp,angle",
+    "disp,angle",
+    "acc,disp,angle",
+    "gyro,disp,angle",
+    "acc,gyro,vel,disp",
+)
 
 
-def observability_vs_location(vehicle: HalfCar, sensor_sets=LOCATION_STUDY_SETS, *,
-                              locations_m=None, n_states: int = 12, rtol: float = 1e-8) -> dict:
+def observability_vs_location(
+    vehicle: HalfCar,
+    sensor_sets=LOCATION_STUDY_SETS,
+    *,
+    locations_m=None,
+    n_states: int = 12,
+    rtol: float = 1e-8,
+) -> dict:
     """Rank and weakest degree of observability of several sensor sets along the body.
 
     Returns
@@ -302,17 +392,20 @@ def observability_vs_location(vehicle: HalfCar, sensor_sets=LOCATION_STUDY_SETS,
         "min_degree": [...]}]}``; ``min_degree`` is the smallest per-mode degree
         (:class:`hcobs.observability.ModeObservability`) over the observable modes.
     """
-    locations = (np.linspace(-0.5, vehicle.L + 0.5, 25) if locations_m is None
-                 else np.asarray(locations_m, dtype=float))
+    locations = (
+        np.linspace(-0.5, vehicle.L + 0.5, 25)
+        if locations_m is None
+        else np.asarray(locations_m, dtype=float)
+    )
     out = []
     for spec in sensor_sets:
         ranks, degrees = [], []
         for d in locations:
-            result = observability(augmented(vehicle, spec, n_states=n_states,
-                                             location_m=float(d)), rtol=rtol)
+            result = observability(
+                augmented(vehicle, spec, n_states=n_states, location_m=float(d)), rtol=rtol
+            )
             ranks.append(result.rank)
             observed = [m.degree for m in result.modes if m.degree > 0]
             degrees.append(min(observed) if observed else 0.0)
-        out.append({"sensors": spec, "rank": ranks, "n_states": n_states,
-                    "min_degree": degrees})
+        out.append({"sensors": spec, "rank": ranks, "n_states": n_states, "min_degree": degrees})
     return {"vehicle": vehicle.name, "locations_m": locations.tolist(), "sets": out}

@@ -49,8 +49,16 @@ def blocks_to_html(title: str, blocks, figures: dict) -> str:
     True
     """
     esc = html.escape
-    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-           f"<title>{esc(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>"]
+    out = [
+        "<!DOCTYPE html>",
+        '<html lang="en">',
+        "<head>",
+        '<meta charset="utf-8">',
+        f"<title>{esc(title)}</title>",
+        f"<style>{CSS}</style>",
+        "</head>",
+        "<body>",
+    ]
     for block in blocks:
         kind = block[0]
         if kind in ("h1", "h2"):
@@ -65,8 +73,10 @@ def blocks_to_html(title: str, blocks, figures: dict) -> str:
             out.append("</table>")
         elif kind == "fig" and block[1] in figures:
             data = base64.b64encode(figures[block[1]]).decode("ascii")
-            out.append(f'<figure id="fig-{esc(block[1])}"><img alt="{esc(block[2])}" '
-                       f'src="data:image/png;base64,{data}">'
-                       f"<figcaption>{esc(block[2])}</figcaption></figure>")
+            out.append(
+                f'<figure id="fig-{esc(block[1])}"><img alt="{esc(block[2])}" '
+                f'src="data:image/png;base64,{data}">'
+                f"<figcaption>{esc(block[2])}</figcaption></figure>"
+            )
     out += ["</body>", "</html>"]
     return "\n".join(out) + "\n"

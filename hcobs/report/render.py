@@ -17,9 +17,20 @@ __all__ = [
     "render_observability_table",
 ]
 
-_PARAM_UNITS = (("mH", "kg"), ("mf", "kg"), ("mr", "kg"), ("Iz", "kg m^2"), ("cf", "N s/m"),
-                ("cr", "N s/m"), ("kf", "N/m"), ("kr", "N/m"), ("ktf", "N/m"), ("ktr", "N/m"),
-                ("Lf", "m"), ("L", "m"))
+_PARAM_UNITS = (
+    ("mH", "kg"),
+    ("mf", "kg"),
+    ("mr", "kg"),
+    ("Iz", "kg m^2"),
+    ("cf", "N s/m"),
+    ("cr", "N s/m"),
+    ("kf", "N/m"),
+    ("kr", "N/m"),
+    ("ktf", "N/m"),
+    ("ktr", "N/m"),
+    ("Lf", "m"),
+    ("L", "m"),
+)
 
 
 def _table(headers, rows, markdown: bool) -> list[str]:
@@ -44,15 +55,28 @@ def render_design(report: dict, *, markdown: bool = False) -> str:
     h2 = "## " if markdown else ""
     obs = report["observability"]
     vehicle = report["vehicle"]
-    lines = [f"{h1}hcobs design: {', '.join(report['sensors'])} on {vehicle['name']} "
-             f"({report['model']['n_states']}-state model)", ""]
+    lines = [
+        f"{h1}hcobs design: {', '.join(report['sensors'])} on {vehicle['name']} "
+        f"({report['model']['n_states']}-state model)",
+        "",
+    ]
     lines.append(f"{h2}Vehicle {vehicle['name']}")
     params = ", ".join(f"{k} {vehicle[k]:g} {u}" for k, u in _PARAM_UNITS)
     lines += [("" if markdown else "  ") + params, ""]
     lines.append(f"{h2}Modes")
-    lines += _table(["mode", "f_n (Hz)", "f_d (Hz)", "damping ratio"],
-                    [[m["label"], f"{m['frequency_hz']:.2f}", f"{m['damped_frequency_hz']:.2f}",
-                      f"{m['damping_ratio']:.3f}"] for m in report["modes"]], markdown)
+    lines += _table(
+        ["mode", "f_n (Hz)", "f_d (Hz)", "damping ratio"],
+        [
+            [
+                m["label"],
+                f"{m['frequency_hz']:.2f}",
+                f"{m['damped_frequency_hz']:.2f}",
+                f"{m['damping_ratio']:.3f}",
+            ]
+            for m in report["modes"]
+        ],
+        markdown,
+    )
     lines.append("")
     verdict = "observable" if obs["observable"] else "NOT observable"
     lines.append(f"{h2}Observability: rank {obs['rank']} / {obs['n_states']}, {verdict}")
@@ -60,111 +84,224 @@ def render_design(report: dict, *, markdown: bool = False) -> str:
     lines.append("")
     lines += _table(
         ["eigenvalue (1/s)", "mode (dominant states)", "unobservable", "degree"],
-        [[_complex(m["eigenvalue"]), ", ".join(m["dominant_states"]),
-          f"{m['unobservable_dimension']} of {m['multiplicity']}", f"{m['degree']:.2e}"]
-         for m in obs["modes"]], markdown)
-    lines.append(f"{'' if markdown else '  '}(degree: unit-independent distance to "
-                 "unobservability of the least-observed direction of the mode, 0 = unobservable)")
+        [
+            [
+                _complex(m["eigenvalue"]),
+                ", ".join(m["dominant_states"]),
+                f"{m['unobservable_dimension']} of {m['multiplicity']}",
+                f"{m['degree']:.2e}",
+            ]
+            for m in obs["modes"]
+        ],
+        markdown,
+    )
+    lines.append(
+        f"{'' if markdown else '  '}(degree: unit-independent distance to "
+        "unobservability of the least-observed direction of the mode, 0 = unobservable)"
+    )
     if obs["unobservable_directions"]:
         lines.append("")
-        lines.append(f"{'' if markdown else '  '}Unobservable directions "
-                     f"({len(obs['unobservable_directions'])}):")
+        lines.append(
+            f"{'' if markdown else '  '}Unobservable directions "
+            f"({len(obs['unobservable_directions'])}):"
+        )
         for i, d in enumerate(obs["unobservable_directions"], 1):
             fix = ", ".join(d["removed_by"]) if d["removed_by"] else "no single channel"
             bullet = "-" if markdown else f"  {i}."
             lines.append(f"{bullet} {d['description']}; made observable by adding: {fix}")
         adds = [" + ".join(combo) for combo in obs["smallest_additions"]]
         lines.append("")
-        lines.append(f"{'' if markdown else '  '}Smallest additions that make the profile "
-                     f"observable: {' or '.join(adds) if adds else 'none among the five channels'}")
+        lines.append(
+            f"{'' if markdown else '  '}Smallest additions that make the profile "
+            f"observable: {' or '.join(adds) if adds else 'none among the five channels'}"
+        )
     lines.append("")
     conv = report["band_convention"]
     lines.append(f"{h2}Spatial band of the estimate (Table 7)")
-    lines.append(f"{'' if markdown else '  '}lower = {conv['highpass_hz']:g} Hz high-pass / speed, "
-                 f"upper = {conv['sample_rate_hz'] / 2:g} Hz Nyquist / speed")
-    lines += _table(["speed (km/h)", "lower (cycle/m)", "upper (cycle/m)", "wavelengths (m)"],
-                    [[f"{b['speed_kmh']:g}", f"{b['lower_cycles_per_m']:.4f}",
-                      f"{b['upper_cycles_per_m']:.2f}",
-                      f"{1 / b['upper_cycles_per_m']:.2f}–{1 / b['lower_cycles_per_m']:.0f}"]
-                     for b in report["spatial_band"]], markdown)
+    lines.append(
+        f"{'' if markdown else '  '}lower = {conv['highpass_hz']:g} Hz high-pass / speed, "
+        f"upper = {conv['sample_rate_hz'] / 2:g} Hz Nyquist / speed"
+    )
+    lines += _table(
+        ["speed (km/h)", "lower (cycle/m)", "upper (cycle/m)", "wavelengths (m)"],
+        [
+            [
+                f"{b['speed_kmh']:g}",
+                f"{b['lower_cycles_per_m']:.4f}",
+                f"{b['upper_cycles_per_m']:.2f}",
+                f"{1 / b['upper_cycles_per_m']:.2f}–{1 / b['lower_cycles_per_m']:.0f}",
+            ]
+            for b in report["spatial_band"]
+        ],
+        markdown,
+    )
     return "\n".join(lines) + "\n"
 
 
 def render_observability_table(table: dict, *, markdown: bool = False) -> str:
     """The observability table (Table 2 extended) as plain text or Markdown."""
-    title = (f"Observability of the {table['n_states']}-state model of {table['vehicle']}, "
-             f"phone at {table['location_m']:g} m behind the front axle")
+    title = (
+        f"Observability of the {table['n_states']}-state model of {table['vehicle']}, "
+        f"phone at {table['location_m']:g} m behind the front axle"
+    )
     lines = [("# " if markdown else "") + title, ""]
-    lines += _table(["sensors", "rank", "observable"],
-                    [[", ".join(r["sensors"]), f"{r['rank']}/{r['n_states']}",
-                      "yes" if r["observable"] else "no"] for r in table["rows"]], markdown)
+    lines += _table(
+        ["sensors", "rank", "observable"],
+        [
+            [
+                ", ".join(r["sensors"]),
+                f"{r['rank']}/{r['n_states']}",
+                "yes" if r["observable"] else "no",
+            ]
+            for r in table["rows"]
+        ],
+        markdown,
+    )
     return "\n".join(lines) + "\n"
 
 
 # -- HTML (and Markdown with figures) ------------------------------------------------------------
 
+
 def design_blocks(report: dict, accuracy: dict | None = None) -> list[tuple]:
     """The design report as page blocks (see :mod:`hcobs.report.html`)."""
     obs = report["observability"]
     vehicle = report["vehicle"]
-    blocks = [("h1", f"hcobs design: {', '.join(report['sensors'])} on {vehicle['name']} "
-                     f"({report['model']['n_states']}-state model)"),
-              ("h2", "Vehicle"),
-              ("table", [k for k, _ in _PARAM_UNITS],
-               [[f"{vehicle[k]:g}" for k, _ in _PARAM_UNITS]]),
-              ("p", "Units: " + ", ".join(f"{k} {u}" for k, u in _PARAM_UNITS)),
-              ("h2", "Modes"),
-              ("table", ["mode", "f_n (Hz)", "f_d (Hz)", "damping ratio"],
-               [[m["label"], f"{m['frequency_hz']:.2f}", f"{m['damped_frequency_hz']:.2f}",
-                 f"{m['damping_ratio']:.3f}"] for m in report["modes"]])]
+    blocks = [
+        (
+            "h1",
+            f"hcobs design: {', '.join(report['sensors'])} on {vehicle['name']} "
+            f"({report['model']['n_states']}-state model)",
+        ),
+        ("h2", "Vehicle"),
+        ("table", [k for k, _ in _PARAM_UNITS], [[f"{vehicle[k]:g}" for k, _ in _PARAM_UNITS]]),
+        ("p", "Units: " + ", ".join(f"{k} {u}" for k, u in _PARAM_UNITS)),
+        ("h2", "Modes"),
+        (
+            "table",
+            ["mode", "f_n (Hz)", "f_d (Hz)", "damping ratio"],
+            [
+                [
+                    m["label"],
+                    f"{m['frequency_hz']:.2f}",
+                    f"{m['damped_frequency_hz']:.2f}",
+                    f"{m['damping_ratio']:.3f}",
+                ]
+                for m in report["modes"]
+            ],
+        ),
+    ]
     verdict = "observable" if obs["observable"] else "NOT observable"
-    blocks += [("h2", f"Observability: rank {obs['rank']} / {obs['n_states']}, {verdict}"),
-               ("p", f"Method: {obs['method']}; rtol {obs['rtol']:g}."),
-               ("table", ["eigenvalue (1/s)", "dominant states", "unobservable", "degree"],
-                [[_complex(m["eigenvalue"]), ", ".join(m["dominant_states"]),
-                  f"{m['unobservable_dimension']} of {m['multiplicity']}", f"{m['degree']:.2e}"]
-                 for m in obs["modes"]])]
+    blocks += [
+        ("h2", f"Observability: rank {obs['rank']} / {obs['n_states']}, {verdict}"),
+        ("p", f"Method: {obs['method']}; rtol {obs['rtol']:g}."),
+        (
+            "table",
+            ["eigenvalue (1/s)", "dominant states", "unobservable", "degree"],
+            [
+                [
+                    _complex(m["eigenvalue"]),
+                    ", ".join(m["dominant_states"]),
+                    f"{m['unobservable_dimension']} of {m['multiplicity']}",
+                    f"{m['degree']:.2e}",
+                ]
+                for m in obs["modes"]
+            ],
+        ),
+    ]
     if obs["unobservable_directions"]:
-        blocks.append(("table", ["unobservable direction", "made observable by adding"],
-                       [[d["description"], ", ".join(d["removed_by"]) or "no single channel"]
-                        for d in obs["unobservable_directions"]]))
+        blocks.append(
+            (
+                "table",
+                ["unobservable direction", "made observable by adding"],
+                [
+                    [d["description"], ", ".join(d["removed_by"]) or "no single channel"]
+                    for d in obs["unobservable_directions"]
+                ],
+            )
+        )
         adds = [" + ".join(c) for c in obs["smallest_additions"]]
-        blocks.append(("p", "Smallest additions that make the profile observable: "
-                            + (" or ".join(adds) if adds else "none among the five channels")))
+        blocks.append(
+            (
+                "p",
+                "Smallest additions that make the profile observable: "
+                + (" or ".join(adds) if adds else "none among the five channels"),
+            )
+        )
     conv = report["band_convention"]
     blocks.append(("h2", "Spatial band of the estimate (Table 7)"))
-    blocks.append(("p", f"lower = {conv['highpass_hz']:g} Hz high-pass / speed, upper = "
-                        f"{conv['sample_rate_hz'] / 2:g} Hz Nyquist / speed."))
+    blocks.append(
+        (
+            "p",
+            f"lower = {conv['highpass_hz']:g} Hz high-pass / speed, upper = "
+            f"{conv['sample_rate_hz'] / 2:g} Hz Nyquist / speed.",
+        )
+    )
     if accuracy is None:
-        blocks.append(("table", ["speed (km/h)", "lower (cycle/m)", "upper (cycle/m)"],
-                       [[f"{b['speed_kmh']:g}", f"{b['lower_cycles_per_m']:.4f}",
-                         f"{b['upper_cycles_per_m']:.2f}"] for b in report["spatial_band"]]))
+        blocks.append(
+            (
+                "table",
+                ["speed (km/h)", "lower (cycle/m)", "upper (cycle/m)"],
+                [
+                    [
+                        f"{b['speed_kmh']:g}",
+                        f"{b['lower_cycles_per_m']:.4f}",
+                        f"{b['upper_cycles_per_m']:.2f}",
+                    ]
+                    for b in report["spatial_band"]
+                ],
+            )
+        )
         return blocks
 
     def band(value):
         return "none" if value is None else f"{value[0]:.3g}–{value[1]:.3g}"
 
     noise = accuracy["noise_std"]
-    blocks.append(("p", "Steady-state estimation (stationary Riccati solution, no simulation): "
-                        f"ISO 8608 class {accuracy['road_class']} road, sensor noise acc "
-                        f"{noise['acc']:g} m/s², gyro {noise['gyro']:g} rad/s per sample. "
-                        f"Recovered band: where the gain from the true profile to its estimate "
-                        f"is within ±{accuracy['tolerance_db']:g} dB of 1."))
-    blocks.append(("table", ["speed (km/h)", "Table 7 band (cycle/m)",
-                             "filter band front / rear", "smoother band front / rear",
-                             "filter std front / rear (mm)", "smoother std front / rear (mm)"],
-                   [[f"{r['speed_kmh']:g}",
-                     f"{r['table7_lower_cycles_per_m']:.3g}–{r['table7_upper_cycles_per_m']:.3g}",
-                     f"{band(r['filter_front_band_cycles_per_m'])} / "
-                     f"{band(r['filter_rear_band_cycles_per_m'])}",
-                     f"{band(r['smoother_front_band_cycles_per_m'])} / "
-                     f"{band(r['smoother_rear_band_cycles_per_m'])}",
-                     f"{1e3 * r['filter_front_std_m']:.2f} / {1e3 * r['filter_rear_std_m']:.2f}",
-                     f"{1e3 * r['smoother_front_std_m']:.2f} / "
-                     f"{1e3 * r['smoother_rear_std_m']:.2f}"]
-                    for r in accuracy["rows"]]))
-    blocks.append(("fig", "recovery", "Gain from the true profile to the estimate (smoother, "
-                                      "rear tyre) at each speed; dotted: Table 7 band edges"))
+    blocks.append(
+        (
+            "p",
+            "Steady-state estimation (stationary Riccati solution, no simulation): "
+            f"ISO 8608 class {accuracy['road_class']} road, sensor noise acc "
+            f"{noise['acc']:g} m/s², gyro {noise['gyro']:g} rad/s per sample. "
+            f"Recovered band: where the gain from the true profile to its estimate "
+            f"is within ±{accuracy['tolerance_db']:g} dB of 1.",
+        )
+    )
+    blocks.append(
+        (
+            "table",
+            [
+                "speed (km/h)",
+                "Table 7 band (cycle/m)",
+                "filter band front / rear",
+                "smoother band front / rear",
+                "filter std front / rear (mm)",
+                "smoother std front / rear (mm)",
+            ],
+            [
+                [
+                    f"{r['speed_kmh']:g}",
+                    f"{r['table7_lower_cycles_per_m']:.3g}–{r['table7_upper_cycles_per_m']:.3g}",
+                    f"{band(r['filter_front_band_cycles_per_m'])} / "
+                    f"{band(r['filter_rear_band_cycles_per_m'])}",
+                    f"{band(r['smoother_front_band_cycles_per_m'])} / "
+                    f"{band(r['smoother_rear_band_cycles_per_m'])}",
+                    f"{1e3 * r['filter_front_std_m']:.2f} / {1e3 * r['filter_rear_std_m']:.2f}",
+                    f"{1e3 * r['smoother_front_std_m']:.2f} / {1e3 * r['smoother_rear_std_m']:.2f}",
+                ]
+                for r in accuracy["rows"]
+            ],
+        )
+    )
+    blocks.append(
+        (
+            "fig",
+            "recovery",
+            "Gain from the true profile to the estimate (smoother, "
+            "rear tyre) at each speed; dotted: Table 7 band edges",
+        )
+    )
     return blocks
 
 
@@ -179,11 +316,16 @@ def design_figures(report: dict, accuracy: dict | None) -> dict[str, bytes]:
     fig = Figure(figsize=(9, 4.2))
     ax = fig.add_subplot()
     rows = {r["speed_kmh"]: r for r in accuracy["rows"]}
-    for i, curve in enumerate(c for c in accuracy["curves"]
-                              if c["estimator"] == "smoother" and c["tyre"] == "rear"):
+    for i, curve in enumerate(
+        c for c in accuracy["curves"] if c["estimator"] == "smoother" and c["tyre"] == "rear"
+    ):
         color = f"C{i}"
-        ax.semilogx(curve["cycles_per_m"], 20 * np.log10(np.maximum(curve["gain"], 1e-6)),
-                    color=color, label=f"{curve['speed_kmh']:g} km/h")
+        ax.semilogx(
+            curve["cycles_per_m"],
+            20 * np.log10(np.maximum(curve["gain"], 1e-6)),
+            color=color,
+            label=f"{curve['speed_kmh']:g} km/h",
+        )
         row = rows[curve["speed_kmh"]]
         for edge in (row["table7_lower_cycles_per_m"], row["table7_upper_cycles_per_m"]):
             ax.axvline(edge, color=color, ls=":", lw=0.8)
@@ -207,17 +349,36 @@ def render_design_html(report: dict, accuracy: dict | None = None) -> str:
 
 def observability_blocks(table: dict, study: dict | None = None) -> list[tuple]:
     """The observability table (and the location study) as page blocks."""
-    blocks = [("h1", f"Observability of the {table['n_states']}-state model of "
-                     f"{table['vehicle']}"),
-              ("p", f"Phone at {table['location_m']:g} m behind the front axle; rank = dimension "
-                    f"of the observable subspace (exact for this model; rtol {table['rtol']:g})."),
-              ("table", ["sensors", "rank", "observable"],
-               [[", ".join(r["sensors"]), f"{r['rank']}/{r['n_states']}",
-                 "yes" if r["observable"] else "no"] for r in table["rows"]])]
+    blocks = [
+        ("h1", f"Observability of the {table['n_states']}-state model of {table['vehicle']}"),
+        (
+            "p",
+            f"Phone at {table['location_m']:g} m behind the front axle; rank = dimension "
+            f"of the observable subspace (exact for this model; rtol {table['rtol']:g}).",
+        ),
+        (
+            "table",
+            ["sensors", "rank", "observable"],
+            [
+                [
+                    ", ".join(r["sensors"]),
+                    f"{r['rank']}/{r['n_states']}",
+                    "yes" if r["observable"] else "no",
+                ]
+                for r in table["rows"]
+            ],
+        ),
+    ]
     if study is not None:
         blocks.append(("h2", "Along the body"))
-        blocks.append(("fig", "location", "Rank and weakest degree of observability against "
-                                          "the phone location (0 = front axle)"))
+        blocks.append(
+            (
+                "fig",
+                "location",
+                "Rank and weakest degree of observability against "
+                "the phone location (0 = front axle)",
+            )
+        )
     return blocks
 
 
@@ -250,8 +411,11 @@ def render_observability_html(table: dict, study: dict | None = None) -> str:
     """The observability report as one self-contained HTML page."""
     from .html import blocks_to_html
 
-    return blocks_to_html(f"hcobs report observability: {table['vehicle']}",
-                          observability_blocks(table, study), observability_figures(study))
+    return blocks_to_html(
+        f"hcobs report observability: {table['vehicle']}",
+        observability_blocks(table, study),
+        observability_figures(study),
+    )
 
 
 def render_blocks_markdown(blocks, figure_files: dict[str, str]) -> str:
@@ -280,18 +444,32 @@ def render_accuracy(accuracy: dict, *, markdown: bool = False) -> str:
         return "none" if value is None else f"{value[0]:.3g}-{value[1]:.3g}"
 
     head = ("## " if markdown else "") + "Steady-state estimation accuracy"
-    lines = [head, ("" if markdown else "  ") +
-             f"class {accuracy['road_class']} road; sensor noise acc {noise['acc']:g} m/s^2, "
-             f"gyro {noise['gyro']:g} rad/s; band: recovery gain within "
-             f"±{accuracy['tolerance_db']:g} dB"]
-    lines += _table(["speed (km/h)", "Table 7 (cycle/m)", "smoother band F / R (cycle/m)",
-                     "smoother std F / R (mm)", "filter std F / R (mm)"],
-                    [[f"{r['speed_kmh']:g}",
-                      f"{r['table7_lower_cycles_per_m']:.3g}-{r['table7_upper_cycles_per_m']:.3g}",
-                      f"{band(r['smoother_front_band_cycles_per_m'])} / "
-                      f"{band(r['smoother_rear_band_cycles_per_m'])}",
-                      f"{1e3 * r['smoother_front_std_m']:.2f} / "
-                      f"{1e3 * r['smoother_rear_std_m']:.2f}",
-                      f"{1e3 * r['filter_front_std_m']:.2f} / {1e3 * r['filter_rear_std_m']:.2f}"]
-                     for r in accuracy["rows"]], markdown)
+    lines = [
+        head,
+        ("" if markdown else "  ")
+        + f"class {accuracy['road_class']} road; sensor noise acc {noise['acc']:g} m/s^2, "
+        f"gyro {noise['gyro']:g} rad/s; band: recovery gain within "
+        f"±{accuracy['tolerance_db']:g} dB",
+    ]
+    lines += _table(
+        [
+            "speed (km/h)",
+            "Table 7 (cycle/m)",
+            "smoother band F / R (cycle/m)",
+            "smoother std F / R (mm)",
+            "filter std F / R (mm)",
+        ],
+        [
+            [
+                f"{r['speed_kmh']:g}",
+                f"{r['table7_lower_cycles_per_m']:.3g}-{r['table7_upper_cycles_per_m']:.3g}",
+                f"{band(r['smoother_front_band_cycles_per_m'])} / "
+                f"{band(r['smoother_rear_band_cycles_per_m'])}",
+                f"{1e3 * r['smoother_front_std_m']:.2f} / {1e3 * r['smoother_rear_std_m']:.2f}",
+                f"{1e3 * r['filter_front_std_m']:.2f} / {1e3 * r['filter_rear_std_m']:.2f}",
+            ]
+            for r in accuracy["rows"]
+        ],
+        markdown,
+    )
     return "\n".join(lines) + "\n"

@@ -28,9 +28,19 @@ PANEL_GROUPS = (
     ("(b) masses and dampings mf, mr, cf, cr", ("mf", "mr", "cf", "cr")),
     ("(c) body and geometry mH, Iz, Lf", ("mH", "Iz", "Lf")),
 )
-_STYLE = {"kf": ("C0", "-"), "kr": ("C0", "--"), "ktf": ("C1", "-"), "ktr": ("C1", "--"),
-          "mf": ("C2", "-"), "mr": ("C2", "--"), "cf": ("C3", "-"), "cr": ("C3", "--"),
-          "mH": ("C4", "-"), "Iz": ("C5", "-"), "Lf": ("C6", "-")}
+_STYLE = {
+    "kf": ("C0", "-"),
+    "kr": ("C0", "--"),
+    "ktf": ("C1", "-"),
+    "ktr": ("C1", "--"),
+    "mf": ("C2", "-"),
+    "mr": ("C2", "--"),
+    "cf": ("C3", "-"),
+    "cr": ("C3", "--"),
+    "mH": ("C4", "-"),
+    "Iz": ("C5", "-"),
+    "Lf": ("C6", "-"),
+}
 _UNITS = {"acc": "m/s²", "gyro": "rad/s"}
 
 
@@ -56,30 +66,65 @@ def _fig_name(kind: str, location_m=None, speed_kmh=None) -> str:
 
 def _figure_list(report) -> list[dict]:
     """Every figure, in order: ``{"name", "caption", "kind", "label", "speed_kmh"}``."""
-    paper = {2.87: " (the paper's Fig. 9)", 1.8: " (the paper's Fig. 10)",
-             1.4: " (the paper's Fig. 11)"}
+    paper = {
+        2.87: " (the paper's Fig. 9)",
+        1.8: " (the paper's Fig. 10)",
+        1.4: " (the paper's Fig. 11)",
+    }
     out = []
     for kmh in report["speeds_kmh"]:
-        out.append({"name": _fig_name("gyro", None, kmh), "kind": "time", "label": "gyro",
-                    "speed_kmh": kmh,
-                    "caption": f"Sensitivity of the pitch rate to the parameters at {kmh:g} km/h, "
-                               "p ∂gyro/∂p (common to all phone locations; the paper's Fig. 8)"})
+        out.append(
+            {
+                "name": _fig_name("gyro", None, kmh),
+                "kind": "time",
+                "label": "gyro",
+                "speed_kmh": kmh,
+                "caption": f"Sensitivity of the pitch rate to the parameters at {kmh:g} km/h, "
+                "p ∂gyro/∂p (common to all phone locations; the paper's Fig. 8)",
+            }
+        )
         for d in report["locations_m"]:
-            out.append({"name": _fig_name("acc", d, kmh), "kind": "time",
-                        "label": f"acc@{_loc(d)}", "speed_kmh": kmh,
-                        "caption": f"Sensitivity of the vertical acceleration at {_loc(d)} m "
-                                   f"behind the front axle at {kmh:g} km/h, p ∂acc/∂p"
-                                   f"{paper.get(round(d, 2), '')}"})
-    out.append({"name": "frequency", "kind": "frequency", "label": None, "speed_kmh": None,
-                "caption": "Frequency-domain relative sensitivities |p ∂H/∂p| from the front "
-                           "(yf) and rear (yr) profile, per metre of profile"})
+            out.append(
+                {
+                    "name": _fig_name("acc", d, kmh),
+                    "kind": "time",
+                    "label": f"acc@{_loc(d)}",
+                    "speed_kmh": kmh,
+                    "caption": f"Sensitivity of the vertical acceleration at {_loc(d)} m "
+                    f"behind the front axle at {kmh:g} km/h, p ∂acc/∂p"
+                    f"{paper.get(round(d, 2), '')}",
+                }
+            )
+    out.append(
+        {
+            "name": "frequency",
+            "kind": "frequency",
+            "label": None,
+            "speed_kmh": None,
+            "caption": "Frequency-domain relative sensitivities |p ∂H/∂p| from the front "
+            "(yf) and rear (yr) profile, per metre of profile",
+        }
+    )
     if len(report["speeds_kmh"]) > 1:
-        out.append({"name": "speed", "kind": "speed", "label": None, "speed_kmh": None,
-                    "caption": "Peak relative sensitivity max |p ∂y/∂p| against drive speed"})
-    out.append({"name": "identifiability", "kind": "identifiability", "label": None,
+        out.append(
+            {
+                "name": "speed",
+                "kind": "speed",
+                "label": None,
                 "speed_kmh": None,
-                "caption": "Cramér–Rao bound of each parameter from one hump drive "
-                           "(% of its value), per phone location and speed"})
+                "caption": "Peak relative sensitivity max |p ∂y/∂p| against drive speed",
+            }
+        )
+    out.append(
+        {
+            "name": "identifiability",
+            "kind": "identifiability",
+            "label": None,
+            "speed_kmh": None,
+            "caption": "Cramér–Rao bound of each parameter from one hump drive "
+            "(% of its value), per phone location and speed",
+        }
+    )
     return out
 
 
@@ -91,42 +136,73 @@ def _blocks(report, figure_names) -> list[tuple]:
     speeds = report["speeds_kmh"]
     params = report["parameters"]
     channels = [("acc", d) for d in locs] + [("gyro", None)]
-    blocks = [("h1", f"hcobs report sensitivity: {vehicle['name']}"),
-              ("p", f"Drive: {drive['description']}; speeds {', '.join(f'{s:g}' for s in speeds)}"
-                    f" km/h; phone at {', '.join(_loc(d) for d in locs)} m behind the front "
-                    f"axle (wheelbase {vehicle['L']:g} m, CG at {vehicle['Lf']:g} m)."),
-              ("p", "Relative sensitivity p ∂y/∂p: the change of the channel y (m/s² for acc, "
-                    "rad/s for gyro) per unit relative change of the parameter p, from the "
-                    "Eq. 58 sensitivity systems (the model cascaded with its differentiated "
-                    "copies).")]
-    peaks = {(r["parameter"], r["channel"], r["location_m"], r["speed_kmh"]): r["peak_relative"]
-             for r in report["rows"]}
+    blocks = [
+        ("h1", f"hcobs report sensitivity: {vehicle['name']}"),
+        (
+            "p",
+            f"Drive: {drive['description']}; speeds {', '.join(f'{s:g}' for s in speeds)}"
+            f" km/h; phone at {', '.join(_loc(d) for d in locs)} m behind the front "
+            f"axle (wheelbase {vehicle['L']:g} m, CG at {vehicle['Lf']:g} m).",
+        ),
+        (
+            "p",
+            "Relative sensitivity p ∂y/∂p: the change of the channel y (m/s² for acc, "
+            "rad/s for gyro) per unit relative change of the parameter p, from the "
+            "Eq. 58 sensitivity systems (the model cascaded with its differentiated "
+            "copies).",
+        ),
+    ]
+    peaks = {
+        (r["parameter"], r["channel"], r["location_m"], r["speed_kmh"]): r["peak_relative"]
+        for r in report["rows"]
+    }
     for kmh in speeds:
         blocks.append(("h2", f"Peak relative sensitivity max_t |p ∂y/∂p| at {kmh:g} km/h"))
         headers = ["parameter"] + [f"{_label(c, d)} ({_UNITS[c]})" for c, d in channels]
-        rows = [[p] + [f"{peaks[(p, c, d if d is not None else locs[0], kmh)]:.4g}"
-                       for c, d in channels] for p in params]
+        rows = [
+            [p]
+            + [f"{peaks[(p, c, d if d is not None else locs[0], kmh)]:.4g}" for c, d in channels]
+            for p in params
+        ]
         blocks.append(("table", headers, rows))
     if report["ratios"]:
         blocks.append(("h2", "Rear/front ratio of the acc peaks"))
-        blocks.append(("p", "Large above the rear axle, falling as the phone moves forward to "
-                            "near 1 at the centre of gravity (paper section 3.3)."))
+        blocks.append(
+            (
+                "p",
+                "Large above the rear axle, falling as the phone moves forward to "
+                "near 1 at the centre of gravity (paper section 3.3).",
+            )
+        )
         pairs = []
         for r in report["ratios"]:
             if (r["rear"], r["front"]) not in pairs:
                 pairs.append((r["rear"], r["front"]))
         ratio = {(r["location_m"], r["speed_kmh"], r["rear"]): r["ratio"] for r in report["ratios"]}
         headers = ["location (m)", "speed (km/h)"] + [f"{a}/{b}" for a, b in pairs]
-        rows = [[_loc(d), f"{kmh:g}"] + [f"{ratio[(d, kmh, a)]:.2f}" for a, _ in pairs]
-                for kmh in speeds for d in locs]
+        rows = [
+            [_loc(d), f"{kmh:g}"] + [f"{ratio[(d, kmh, a)]:.2f}" for a, _ in pairs]
+            for kmh in speeds
+            for d in locs
+        ]
         blocks.append(("table", headers, rows))
     blocks += [("fig", f["name"], f["caption"]) for f in figure_names if f["kind"] == "time"]
 
     blocks.append(("h2", "Frequency-domain sensitivity: peak |p ∂H/∂p| and its frequency"))
-    blocks.append(("p", "Per input profile (yf front, yr rear), the channel's unit per metre of "
-                        "profile; 'value @ Hz'."))
-    freq = {(r["parameter"], r["channel"], r["location_m"], r["input"]):
-            (r["peak_relative"], r["peak_frequency_hz"]) for r in report["frequency"]}
+    blocks.append(
+        (
+            "p",
+            "Per input profile (yf front, yr rear), the channel's unit per metre of "
+            "profile; 'value @ Hz'.",
+        )
+    )
+    freq = {
+        (r["parameter"], r["channel"], r["location_m"], r["input"]): (
+            r["peak_relative"],
+            r["peak_frequency_hz"],
+        )
+        for r in report["frequency"]
+    }
     inputs = [i for i in ("yf", "yr") if any(k[3] == i for k in freq)]
     headers = ["parameter"] + [f"{_label(c, d)} {i}" for c, d in channels for i in inputs]
     rows = []
@@ -138,27 +214,41 @@ def _blocks(report, figure_names) -> list[tuple]:
                 row.append(f"{value:.3g} @ {f:.2f}")
         rows.append(row)
     blocks.append(("table", headers, rows))
-    blocks += [("fig", f["name"], f["caption"]) for f in figure_names
-               if f["kind"] in ("frequency", "speed")]
+    blocks += [
+        ("fig", f["name"], f["caption"])
+        for f in figure_names
+        if f["kind"] in ("frequency", "speed")
+    ]
 
     ident = report["identifiability"]
     blocks.append(("h2", "Identifiability from one hump drive: Cramér–Rao bound (% of value)"))
     noise = ident["noise_std"]
-    blocks.append(("p", f"{ident['note']}. Noise: acc {noise['acc']:g} m/s², gyro "
-                        f"{noise['gyro']:g} rad/s per sample. The bound scales with the noise "
-                        "and inversely with the hump height; the correlations do not."))
+    blocks.append(
+        (
+            "p",
+            f"{ident['note']}. Noise: acc {noise['acc']:g} m/s², gyro "
+            f"{noise['gyro']:g} rad/s per sample. The bound scales with the noise "
+            "and inversely with the hump height; the correlations do not.",
+        )
+    )
     irows = ident["rows"]
-    headers = ["parameter"] + [f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h"
-                               for r in irows]
+    headers = ["parameter"] + [f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h" for r in irows]
     rows = [[p] + [f"{100 * r['crb_relative'][p]:.3g}" for r in irows] for p in params]
     blocks.append(("table", headers, rows))
-    corr_rows = [[f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h",
-                  f"{r['condition_number']:.3g}",
-                  "; ".join(f"{c['a']}–{c['b']} {c['correlation']:+.3f}"
-                            for c in r["strongest_correlations"])] for r in irows]
+    corr_rows = [
+        [
+            f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h",
+            f"{r['condition_number']:.3g}",
+            "; ".join(
+                f"{c['a']}–{c['b']} {c['correlation']:+.3f}" for c in r["strongest_correlations"]
+            ),
+        ]
+        for r in irows
+    ]
     blocks.append(("table", ["drive", "condition number", "strongest correlations"], corr_rows))
-    blocks += [("fig", f["name"], f["caption"]) for f in figure_names
-               if f["kind"] == "identifiability"]
+    blocks += [
+        ("fig", f["name"], f["caption"]) for f in figure_names if f["kind"] == "identifiability"
+    ]
     return blocks
 
 
@@ -178,8 +268,13 @@ def _time_figure(report, label, kmh, title):
     groups = [(name, [p for p in ps if p in data]) for name, ps in PANEL_GROUPS]
     groups = [g for g in groups if g[1]]
     fig = Figure(figsize=(9, 2.6 * len(groups) + 0.5))
-    fig.subplots_adjust(left=0.1, right=0.98, top=1 - 0.5 / (2.6 * len(groups) + 0.5),
-                        bottom=0.6 / (2.6 * len(groups) + 0.5), hspace=0.3)
+    fig.subplots_adjust(
+        left=0.1,
+        right=0.98,
+        top=1 - 0.5 / (2.6 * len(groups) + 0.5),
+        bottom=0.6 / (2.6 * len(groups) + 0.5),
+        hspace=0.3,
+    )
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
     unit = _UNITS["gyro" if label == "gyro" else "acc"]
     for ax, (name, ps) in zip(axes, groups):
@@ -202,18 +297,30 @@ def _frequency_figure(report):
     f = freq["frequency_hz"]
     labels = list(freq["magnitude"])
     fig = Figure(figsize=(10, 2.6 * len(labels)))
-    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.3 / (2.6 * len(labels)),
-                        bottom=0.65 / (2.6 * len(labels)), hspace=0.35, wspace=0.22)
+    fig.subplots_adjust(
+        left=0.09,
+        right=0.98,
+        top=1 - 0.3 / (2.6 * len(labels)),
+        bottom=0.65 / (2.6 * len(labels)),
+        hspace=0.35,
+        wspace=0.22,
+    )
     axes = fig.subplots(len(labels), 2, sharex=True, squeeze=False)
     for row, label in enumerate(labels):
         for col, inp in enumerate(("yf", "yr")):
             ax = axes[row, col]
             top = max(max(c[inp]) for c in freq["magnitude"][label].values())
-            floor = 1e-5 * top         # five decades: the curves that matter
+            floor = 1e-5 * top  # five decades: the curves that matter
             for p, curves in freq["magnitude"][label].items():
                 color, style = _STYLE.get(p, ("k", "-"))
-                ax.loglog(f, [max(x, floor) for x in curves[inp]], color=color,
-                          linestyle=style, linewidth=1.1, label=p)
+                ax.loglog(
+                    f,
+                    [max(x, floor) for x in curves[inp]],
+                    color=color,
+                    linestyle=style,
+                    linewidth=1.1,
+                    label=p,
+                )
             ax.set_ylim(floor, 3 * top)
             unit = _UNITS["gyro" if label == "gyro" else "acc"]
             ax.set_title(f"{label} from {inp}", fontsize=10, loc="left")
@@ -234,24 +341,39 @@ def _speed_figure(report):
     panels = [("acc", d) for d in locs] + [("gyro", locs[0])]
     n_rows = (len(panels) + 1) // 2
     fig = Figure(figsize=(10, 2.8 * n_rows))
-    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.3 / (2.8 * n_rows),
-                        bottom=0.5 / (2.8 * n_rows), hspace=0.5, wspace=0.25)
+    fig.subplots_adjust(
+        left=0.09,
+        right=0.98,
+        top=1 - 0.3 / (2.8 * n_rows),
+        bottom=0.5 / (2.8 * n_rows),
+        hspace=0.5,
+        wspace=0.25,
+    )
     axes = fig.subplots((len(panels) + 1) // 2, 2, squeeze=False).ravel()
     for ax, (channel, d) in zip(axes, panels):
         for p in report["parameters"]:
-            pts = sorted((r["speed_kmh"], r["peak_relative"]) for r in report["rows"]
-                         if r["parameter"] == p and r["channel"] == channel
-                         and r["location_m"] == d)
+            pts = sorted(
+                (r["speed_kmh"], r["peak_relative"])
+                for r in report["rows"]
+                if r["parameter"] == p and r["channel"] == channel and r["location_m"] == d
+            )
             color, style = _STYLE.get(p, ("k", "-"))
-            ax.semilogy([a for a, _ in pts], [b for _, b in pts], color=color, linestyle=style,
-                        marker="o", markersize=3, label=p)
+            ax.semilogy(
+                [a for a, _ in pts],
+                [b for _, b in pts],
+                color=color,
+                linestyle=style,
+                marker="o",
+                markersize=3,
+                label=p,
+            )
         ax.set_title(_label(channel, d if channel == "acc" else None), fontsize=10, loc="left")
         ax.set_xlabel("speed (km/h)")
         ax.set_ylabel(f"max |p ∂y/∂p| ({_UNITS[channel]})")
         ax.minorticks_off()
         ax.grid(True, alpha=0.25)
     axes[0].legend(fontsize=7, ncol=3)
-    for ax in axes[len(panels):]:
+    for ax in axes[len(panels) :]:
         ax.set_visible(False)
     return fig
 
@@ -267,8 +389,12 @@ def _identifiability_figure(report):
     width = 0.8 / len(rows)
     for k, r in enumerate(rows):
         xs = [i + (k - (len(rows) - 1) / 2) * width for i in range(len(params))]
-        ax.bar(xs, [100 * r["crb_relative"][p] for p in params], width=width,
-               label=f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h")
+        ax.bar(
+            xs,
+            [100 * r["crb_relative"][p] for p in params],
+            width=width,
+            label=f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h",
+        )
     ax.set_xticks(range(len(params)), params)
     ax.set_ylabel("Cramér–Rao bound (% of value)")
     ax.grid(True, axis="y", alpha=0.3)
@@ -299,8 +425,9 @@ def sensitivity_figures(report: dict) -> dict[str, bytes]:
     out = {}
     for spec in _figure_list(report):
         if spec["kind"] == "time":
-            fig = _time_figure(report, spec["label"], spec["speed_kmh"],
-                               spec["caption"].split(", p ∂")[0])
+            fig = _time_figure(
+                report, spec["label"], spec["speed_kmh"], spec["caption"].split(", p ∂")[0]
+            )
         elif spec["kind"] == "frequency":
             fig = _frequency_figure(report)
         elif spec["kind"] == "speed":
@@ -324,8 +451,9 @@ def _text_table(headers, rows, markdown):
     return ["  " + fmt.format(*r) for r in cells]
 
 
-def render_sensitivity_text(report: dict, *, markdown: bool = False,
-                            figure_files: dict | None = None) -> str:
+def render_sensitivity_text(
+    report: dict, *, markdown: bool = False, figure_files: dict | None = None
+) -> str:
     """The report as plain text (default) or Markdown.
 
     Parameters
@@ -413,4 +541,3 @@ def render_sensitivity_html(report: dict, *, figures: dict | None = None) -> str
     figure_names = _figure_list(report) if "series" in report else []
     title = f"hcobs report sensitivity: {report['vehicle']['name']}"
     return blocks_to_html(title, _blocks(report, figure_names), figures)
-
