@@ -3,13 +3,13 @@
 In one run on one noise-free hump drive (Table 3 car, 10 km/h, 0.30 x 0.05 m
 half-sine, phone at 1.8 m, 100 Hz):
 
-1. **hcobs**: :func:`hcobs.calibration.calibrate` with the Table 5 GA, 3 runs, then
+1. **hcobs**: :func:`hcobs.calibration.core.calibrate` with the Table 5 GA, 3 runs, then
    the Nelder–Mead refinement — timed end to end, with the objective for one
    generation (200 individuals, batched frequency responses) timed separately
    (median of ``--repeat``);
 2. **baseline**: the same objective for the same individuals evaluated one by one
    with a time-domain simulation — ``control.forced_response`` of
-   :func:`hcobs.models.plant` over the record's time grid (inputs the front and
+   :func:`hcobs.models.statespace.plant` over the record's time grid (inputs the front and
    rear hump profiles at the individual's speed, linear between samples), then the
    same energy spectra and Eq. 9. ``--baseline-generations`` generations are timed
    and the full calibration (150 x 3 generations, the same number of evaluations
@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from hcobs.calibration import (
+from hcobs.calibration.core import (
     GAOptions,
     Hump,
     HumpProblem,
@@ -44,8 +44,8 @@ from hcobs.calibration import (
     objective,
     search_space,
 )
-from hcobs.simulate import simulate_hump_drive
-from hcobs.vehicle import preset
+from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.vehicles.halfcar import preset
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8
@@ -60,8 +60,8 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     """
     import control
 
-    from hcobs.models import plant
-    from hcobs.road import hump_elevation
+    from hcobs.models.statespace import plant
+    from hcobs.roads.profile import hump_elevation
 
     vehicle = space.vehicle(params)
     speed = float(params[-1])

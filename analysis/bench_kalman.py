@@ -2,7 +2,7 @@
 
 A 13 km drive at 30 km/h sampled at 100 Hz is 156 000 samples. The 12-state,
 4-output augmented half-car (Table 3 vehicle, phone at 1.8 m, channels
-acc, gyro, disp, angle; ``hcobs.models``) runs through
+acc, gyro, disp, angle; ``hcobs.models.statespace``) runs through
 
 1. hcobs time-varying filter + smoother (the default path: exact loop until the
    gains converge, then constant gains in compiled code),
@@ -38,8 +38,8 @@ DT_S = 0.01
 
 def build_model():
     """The discrete 12-state model (A, C) and its noise covariances (Q, R)."""
-    from hcobs.models import augmented, discretize
-    from hcobs.vehicle import preset
+    from hcobs.models.statespace import augmented, discretize
+    from hcobs.vehicles.halfcar import preset
 
     sysd = discretize(augmented(preset("table3"), "acc,gyro,disp,angle", location_m=1.8), DT_S)
     A, C = kalman.model_matrices(sysd)
@@ -55,9 +55,9 @@ def simulate(A, C, n_steps, seed):
     The profile is generated in space and sampled at ``x = V t`` (rear) and
     ``x + L`` (front); the vehicle part of the discrete model is driven by the profile
     columns of the augmented transition matrix (a simple discretisation: benchmark
-    data, not the accurate drive simulation of ``hcobs.simulate``).
+    data, not the accurate drive simulation of ``hcobs.simulation.drive``).
     """
-    from hcobs.road import generate_iso8608
+    from hcobs.roads.profile import generate_iso8608
 
     L = 2.87
     dx = SPEED_MPS * DT_S

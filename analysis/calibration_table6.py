@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcobs.calibration import (
+from hcobs.calibration.core import (
     PAPER_TABLE6_ERRORS_PERCENT,
     GAOptions,
     ObjectiveOptions,
@@ -40,8 +40,8 @@ from hcobs.calibration import (
     model_spectra,
     relative_errors_percent,
 )
-from hcobs.simulate import simulate_hump_drive
-from hcobs.vehicle import preset
+from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.vehicles.halfcar import preset
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8
@@ -236,7 +236,7 @@ def figure4(case, path):
 
 
 def result_hump():
-    from hcobs.calibration import Hump
+    from hcobs.calibration.core import Hump
 
     return Hump()
 

@@ -29,7 +29,7 @@ from hcobs.cli import main as hcobs_main
 from hcobs.report.design import observability_table, spatial_band
 from hcobs.report.render import render_observability_table
 from hcobs.report.sensitivity import sensitivity_report
-from hcobs.vehicle import modal_analysis, preset
+from hcobs.vehicles.halfcar import modal_analysis, preset
 
 #: Paper, section 3.1: natural frequencies of the Table 3 vehicle, Hz.
 PAPER_FREQUENCIES_HZ = (1.11, 1.46, 8.43, 10.02)
@@ -168,7 +168,7 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
                     f"Case 2, 30 km/h, {r['tyre']} IRI error (%)",
                     "6.9–8.4 (field, Table 8)",
                     r["iri_error_percent"],
-                    "Table 6 model error (cf, cr, kr as read in hcobs.vehicle.preset; "
+                    "Table 6 model error (cf, cr, kr as read in hcobs.vehicles.halfcar.preset; "
                     "python -m analysis.table6_readings for the other readings); "
                     "paper gives no simulated value"
                     + (

@@ -6,7 +6,7 @@ Run from a source checkout after installing hcobs::
     python -m analysis.table6_readings --seeds 1-8 --speed-kmh 50
 
 The paper prints cf 368, cr 391 and kr 21660 as estimates of Table 3's 2500, 2500
-and 26000 N s/m, N s/m and N/m, which they cannot be. ``hcobs.vehicle.preset``
+and 26000 N s/m, N s/m and N/m, which they cannot be. ``hcobs.vehicles.halfcar.preset``
 explains the reading hcobs takes: the printed relative errors (8.1, 2.2 and 8.3 %)
 applied to Table 3, with the directions the printed estimates show (cf and cr
 low, kr high). This script measures Case 2 (10 % noise, Eq. 55; 0.15 Hz
@@ -28,12 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hcobs.metrics import compare_profiles
-from hcobs.pipeline import estimate_profile
-from hcobs.road import generate_iso8608
-from hcobs.signals import SignalWarning
-from hcobs.simulate import simulate_drive
-from hcobs.vehicle import preset
+from hcobs.pipeline.estimate import estimate_profile
+from hcobs.roads.accuracy import compare_profiles
+from hcobs.roads.profile import generate_iso8608
+from hcobs.signals.preparation import SignalWarning
+from hcobs.simulation.drive import simulate_drive
+from hcobs.vehicles.halfcar import preset
 
 #: relative errors printed in Table 6 for the three entries, percent
 PRINTED_ERRORS = {"cf": 8.1, "cr": 2.2, "kr": 8.3}

@@ -5,11 +5,11 @@ Kalman filtering with Rauch–Tung–Striebel smoothing, hump calibration, ISO 8
 roads and the International Roughness Index. Method: Zhao, Nagayama & Xue,
 J. Sound Vib. 457 (2019) 92–117.
 
-The submodules are imported on demand (``hcobs.vehicle``, ``hcobs.models``, ...)
+The submodules are imported on demand (``hcobs.vehicles.halfcar``, ``hcobs.models.statespace``, ...)
 so that ``import hcobs`` stays cheap.
 """
 
-from ._validation import InputError
+from hcobs._validation import InputError
 
 __version__ = "0.1.0.dev0"
 __all__ = ["InputError", "__version__"]

@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from hcobs.vehicle import HalfCar, preset
-
-#: The shared data folder beside the checkout (../shared/data).
-SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+from hcobs.vehicles.halfcar import HalfCar, preset
 
 
 def scale_model_car() -> HalfCar:
@@ -53,10 +48,3 @@ def truck() -> HalfCar:
 @pytest.fixture
 def table3() -> HalfCar:
     return preset("table3")
-
-
-@pytest.fixture
-def shared_data() -> Path:
-    if not SHARED_DATA.is_dir():  # pragma: no cover - the checkout always has ../shared
-        pytest.skip("../shared/data is not beside this checkout")
-    return SHARED_DATA

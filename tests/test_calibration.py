@@ -1,13 +1,13 @@
-"""Tests of hcobs.calibration: hump spectra, the Eq. 9 objective, screening, GA, DE, calibrate.
+"""Tests of hcobs.calibration.core: hump spectra, the Eq. 9 objective, screening, GA, DE, calibrate.
 
 Reference values and where they come from:
 
-- the hump's Fourier transform: numerical quadrature of :func:`hcobs.road.hump_elevation`;
+- the hump's Fourier transform: numerical quadrature of :func:`hcobs.roads.profile.hump_elevation`;
 - the condensed frequency responses: ``numpy.linalg.solve`` of ``(−ω²M + jωC + K) q = P y``
   on the vehicle's own matrices, and python-control's evaluation of the plant
-  :func:`hcobs.models.plant` at ``jω``;
+  :func:`hcobs.models.statespace.plant` at ``jω``;
 - the model spectra: a time-domain simulation of the same vehicle
-  (:func:`hcobs.simulate.simulate_hump_drive`, exact first-order hold);
+  (:func:`hcobs.simulation.drive.simulate_hump_drive`, exact first-order hold);
 - natural frequencies: the paper's Table 3 values (1.11, 1.46, 8.43, 10.02 Hz) and
   ``scipy.linalg.eigh(K, M)`` per individual;
 - the feasible share of the Table 4 box: SPEC section 5 (~14 %, mr <= 0 for more than half).
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from hcobs._validation import InputError
-from hcobs.calibration import (
+from hcobs.calibration.core import (
     UNKNOWNS,
     GAOptions,
     Hump,
@@ -43,9 +43,9 @@ from hcobs.calibration import (
     run_ga,
     search_space,
 )
-from hcobs.recording import Recording
-from hcobs.simulate import simulate_drive, simulate_hump_drive
-from hcobs.vehicle import preset, read_vehicle_toml, vehicle_to_toml
+from hcobs.recordings.recording import Recording
+from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
+from hcobs.vehicles.halfcar import preset, read_vehicle_toml, vehicle_to_toml
 
 V10 = 10 / 3.6
 
@@ -93,7 +93,7 @@ def misfit(model, data):
 
 @pytest.mark.parametrize("shape", ["half-sine", "trapezoid", "circular"])
 def test_hump_transform_equals_quadrature(shape):
-    from hcobs.road import hump_elevation
+    from hcobs.roads.profile import hump_elevation
 
     hump = Hump(shape=shape, length_m=0.4, height_m=0.06)
     x = np.linspace(0, 0.4, 200001)
@@ -118,7 +118,7 @@ def test_hump_rejects_bad_geometry():
 
 
 def test_condensed_response_equals_the_matrix_solve_and_python_control():
-    from hcobs.models import plant
+    from hcobs.models.statespace import plant
 
     f = np.array([0.05, 0.7, 1.3, 4.0, 8.43, 10.0, 37.0, -2.5, -91.0])
     for car, d, v in ((preset("table3"), 1.8, V10), (preset("table6"), 2.87, 4.0)):
@@ -358,7 +358,7 @@ def test_search_space_normalisation_and_errors():
 
 
 def test_records_without_hump_too_short_or_at_a_wrong_rate_are_rejected(drive):
-    from hcobs.road import generate_iso8608
+    from hcobs.roads.profile import generate_iso8608
 
     road = generate_iso8608(length_m=60.0, road_class="C", seed=2).profile
     rough = simulate_drive(preset("table3"), road, speed_mps=V10, seed=2).recording

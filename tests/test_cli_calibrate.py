@@ -1,8 +1,8 @@
 """Tests of `hcobs calibrate` (vehicle file, JSON and text reports, progress, errors).
 
-Reference values: :func:`hcobs.calibration.calibrate` called directly with the same
+Reference values: :func:`hcobs.calibration.core.calibrate` called directly with the same
 arguments (the command is a thin layer over it), the vehicle file format of
-:mod:`hcobs.vehicle`, and the paper's Table 6 errors printed beside ours.
+:mod:`hcobs.vehicles.halfcar`, and the paper's Table 6 errors printed beside ours.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import json
 import numpy as np
 import pytest
 
-from hcobs.calibration import GAOptions, calibrate
-from hcobs.recording import Recording, write_recording
-from hcobs.simulate import simulate_hump_drive
-from hcobs.vehicle import load_vehicle, preset, vehicle_to_toml
+from hcobs.calibration.core import GAOptions, calibrate
+from hcobs.recordings.recording import Recording, write_recording
+from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.vehicles.halfcar import load_vehicle, preset, vehicle_to_toml
 from tests._cli import run
 
 SMALL = ("--generations", 4, "--population", 30, "--runs", 1)
@@ -178,8 +178,8 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
     assert status == 0
     data = json.loads(out)
     # the reported J is Eq. 9 under that norm at the reported parameters
-    from hcobs.calibration import Hump, ObjectiveOptions, measure_record, objective
-    from hcobs.recording import read_recording
+    from hcobs.calibration.core import Hump, ObjectiveOptions, measure_record, objective
+    from hcobs.recordings.recording import read_recording
 
     p = data["parameters"]
     params = np.array(
@@ -210,8 +210,8 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
 
 
 def _bad_records(tmp_path, hump_record):
-    from hcobs.road import generate_iso8608
-    from hcobs.simulate import simulate_drive
+    from hcobs.roads.profile import generate_iso8608
+    from hcobs.simulation.drive import simulate_drive
 
     fields = {
         "t_s": hump_record.t_s,

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from hcobs.cli import main
-from hcobs.io import read_profile
-from hcobs.iri import iri
+from hcobs.roads.files import read_profile
+from hcobs.roads.roughness import iri
 
-DATA = Path("/work/shared/data")
+DATA = Path(__file__).resolve().parent / "data"
 P1 = str(DATA / "roads" / "profile_1.txt")
 UNITS = ["--distance-unit", "m", "--elevation-unit", "m"]
 

@@ -2,7 +2,7 @@
 
 Reference values: the library functions called directly with the same
 arguments (the command is a thin layer over them), and the format of
-:mod:`hcobs.recording`.
+:mod:`hcobs.recordings.recording`.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import sys
 import numpy as np
 import pytest
 
-from hcobs.io import write_profile
-from hcobs.recording import read_recording
-from hcobs.road import generate_iso8608
-from hcobs.simulate import simulate_drive, simulate_hump_drive
-from hcobs.vehicle import preset
+from hcobs.recordings.recording import read_recording
+from hcobs.roads.files import write_profile
+from hcobs.roads.profile import generate_iso8608
+from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
+from hcobs.vehicles.halfcar import preset
 from tests._cli import run
 
 
@@ -53,7 +53,7 @@ def test_simulate_writes_the_library_recording(capsys, tmp_path, road_file):
     assert status == 0 and out == ""
     assert err.startswith("hcobs simulate: table3 over") and err.count("\n") == 1
     rec = read_recording(out_path)
-    from hcobs.io import read_profile
+    from hcobs.roads.files import read_profile
 
     direct = simulate_drive(
         preset("table3"), read_profile(road_file), speed_mps=30 / 3.6, noise_percent=10, seed=1

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.io import format_profile, profile_format, read_profile, write_profile
-from hcobs.road import Profile
+from hcobs.roads.files import format_profile, profile_format, read_profile, write_profile
+from hcobs.roads.profile import Profile
 
-DATA = Path("/work/shared/data")
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def test_read_two_column_text_needs_units_and_names_the_missing_ones():
@@ -157,7 +157,7 @@ def test_atomic_write_gives_ordinary_permissions(tmp_path):
     # mkstemp makes 0600 files; a written report must get what open() would give (0666 & ~umask).
     import os
 
-    from hcobs.io import write_text_atomic
+    from hcobs._files import write_text_atomic
 
     mask = os.umask(0o022)
     try:

@@ -1,4 +1,4 @@
-"""Tests of hcobs.iri (ASTM E1926 / WTP-46 Golden Car).
+"""Tests of hcobs.roads.roughness (ASTM E1926 / WTP-46 Golden Car).
 
 Reference values: the WTP-46 running-IRI table of the triangular bump
 (data/iri/wtp46_triangle_bump_running_iri.csv), Sayers' printed state-transition
@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.iri import (
+from hcobs.roads.profile import Profile
+from hcobs.roads.roughness import (
     IRI_SPEED_M_S,
     golden_car_continuous,
     golden_car_discrete,
     iri,
 )
-from hcobs.road import Profile
 
-DATA = Path("/work/shared/data")
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def _wtp46_table():

@@ -1,4 +1,4 @@
-"""Tests of hcobs.kalman against independent references.
+"""Tests of hcobs.estimation.kalman against independent references.
 
 References used (each test names its own):
 
@@ -20,7 +20,7 @@ import scipy.linalg
 import scipy.stats
 
 from hcobs import InputError
-from hcobs.kalman import (
+from hcobs.estimation.kalman import (
     FilterResult,
     kalman_filter,
     model_matrices,
@@ -392,7 +392,7 @@ def test_failed_innovation_factorisation_names_the_step(monkeypatch):
     # S = C P C' + R with R positive definite cannot lose definiteness in exact arithmetic,
     # so the branch is reached by making LAPACK's Cholesky report failure (info > 0) at the
     # third call: the filter must stop with the step, not continue with a garbage factor.
-    import hcobs.kalman as kalman
+    import hcobs.estimation.kalman as kalman
 
     A, C, Q, R, _, P0, Y = small_problem()
     calls = []

@@ -1,4 +1,4 @@
-"""Tests of hcobs.sensors and hcobs.models: channel rows, StateSpace builders, discretisation."""
+"""Tests of hcobs.models (sensors, statespace): channel rows, StateSpace builders, discretising."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import pytest
 import scipy.linalg
 
 from hcobs import InputError
-from hcobs.models import augmented, discretize, first_order, plant
-from hcobs.sensors import Channel, parse_sensors
+from hcobs.models.sensors import Channel, parse_sensors
+from hcobs.models.statespace import augmented, discretize, first_order, plant
 
 
 def test_parse_sensors_locations_and_defaults():

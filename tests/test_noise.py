@@ -1,11 +1,11 @@
-"""Tests of hcobs.noise.
+"""Tests of hcobs.estimation.noise.
 
 References: the closed-form discrete covariance of a white-noise-driven double
 integrator ``q [[dt³/3, dt²/2], [dt²/2, dt]]`` (e.g. Bar-Shalom, Li & Kirubarajan,
 *Estimation with Applications to Tracking*, 2001, §6.2); direct quadrature of
 ``∫ expm(Aτ) Qc expm(Aτ)ᵀ dτ`` (scipy.integrate.quad_vec); the ISO 8608 PSD
 integrated numerically into a structure function; the ISO road generator of
-:mod:`hcobs.road` (another module, written independently).
+:mod:`hcobs.roads.profile` (another module, written independently).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import scipy.integrate
 import scipy.linalg
 
 from hcobs import InputError
-from hcobs.noise import (
+from hcobs.estimation.noise import (
     iso8608_rate_intensity,
     measurement_covariance,
     measurement_covariance_from_percent,
@@ -75,8 +75,8 @@ def test_iso_rate_intensity_equals_the_structure_function_of_the_iso_psd():
 
 
 def test_iso_rate_intensity_against_a_generated_iso_road():
-    """Reference: hcobs.road.generate_iso8608; increment variance at lag V·dt over 2 km."""
-    from hcobs.road import generate_iso8608
+    """Reference: hcobs.roads.profile.generate_iso8608; increment variance at lag V·dt over 2 km."""
+    from hcobs.roads.profile import generate_iso8608
 
     road = generate_iso8608(length_m=2000.0, dx_m=0.05, road_class="C", seed=3)
     h = road.profile.elevation_m
@@ -156,7 +156,7 @@ def test_process_covariance_and_errors():
 
 def test_mixed_profile_noise_gives_a_stabilising_riccati_solution_random_walk_does_not():
     """The documented consequence of each model for the 12-state structure (a 2-state track)."""
-    from hcobs.kalman import steady_state
+    from hcobs.estimation.kalman import steady_state
 
     A = np.array([[1.0, 0.01], [0.0, 1.0]])
     C = np.array([[1.0, 0.0]])

@@ -1,4 +1,4 @@
-"""Tests of hcobs.observability: exact rational arithmetic (sympy) and the paper's Table 2."""
+"""Tests of hcobs.lti.observability: exact rational arithmetic (sympy) and the paper's Table 2."""
 
 from __future__ import annotations
 
@@ -11,16 +11,16 @@ import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
 from hcobs import InputError
-from hcobs.models import augmented, discretize
-from hcobs.observability import describe_direction, naive_rank, observability
-from hcobs.sensors import CHANNELS, parse_sensors
-from hcobs.vehicle import HalfCar, preset
+from hcobs.lti.observability import describe_direction, naive_rank, observability
+from hcobs.models.sensors import CHANNELS, parse_sensors
+from hcobs.models.statespace import augmented, discretize
+from hcobs.vehicles.halfcar import HalfCar, preset
 from tests.conftest import scale_model_car, truck
 
 ALL_SUBSETS = [",".join(c) for r in range(1, 6) for c in itertools.combinations(CHANNELS, r)]
 
 
-# -- the oracle: exact rational model built independently of hcobs.models ------------------------
+# -- the oracle: exact rational model built independently of hcobs.models.statespace ----------
 
 
 def _exact_model(car: HalfCar, sensors: str, location_m: float, n_states: int):

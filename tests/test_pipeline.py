@@ -1,4 +1,4 @@
-"""Tests of hcobs.pipeline and hcobs.metrics: recording -> profile -> IRI; accuracy measures."""
+"""Tests of hcobs.pipeline and hcobs.roads.accuracy: recording -> profile -> IRI; accuracy."""
 
 from __future__ import annotations
 
@@ -7,18 +7,23 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from hcobs import InputError
-from hcobs.metrics import (
+from hcobs.pipeline.estimate import (
+    combine_tyres,
+    estimate_profile,
+    measurement_noise,
+    prepare_channels,
+)
+from hcobs.recordings.recording import Recording
+from hcobs.roads.accuracy import (
     compare_profiles,
     iri_relative_error,
     psd_agreement_band,
     relative_rms_errors,
 )
-from hcobs.pipeline import combine_tyres, estimate_profile, measurement_noise, prepare_channels
-from hcobs.recording import Recording
-from hcobs.road import Profile, generate_iso8608
-from hcobs.signals import SignalWarning
-from hcobs.simulate import simulate_drive
-from hcobs.vehicle import preset
+from hcobs.roads.profile import Profile, generate_iso8608
+from hcobs.signals.preparation import SignalWarning
+from hcobs.simulation.drive import simulate_drive
+from hcobs.vehicles.halfcar import preset
 
 SPEED = 30 / 3.6
 

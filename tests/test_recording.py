@@ -1,4 +1,4 @@
-"""Tests of hcobs.recording: the Recording type, its CSV, and speed profiles.
+"""Tests of hcobs.recordings.recording: the Recording type, its CSV, and speed profiles.
 
 Reference values: the format written by hand in the tests, closed forms of the
 distance along a piecewise-linear speed (``v0 t + a t² / 2``), and exact
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.recording import (
+from hcobs.recordings.recording import (
     RECORDING_COLUMNS,
     Recording,
     SpeedProfile,
@@ -161,7 +161,7 @@ def test_failed_write_leaves_existing_file_and_no_temporary(tmp_path, monkeypatc
     path.write_text("good data\n")
     with pytest.raises(InputError, match="must be a Recording"):
         write_recording(path, {"t_s": [0, 1]})
-    import hcobs.recording as module
+    import hcobs.recordings.recording as module
 
     # A failure while the temporary file is being written (here: text that is not a str):
     # atomic_write removes the temporary file and leaves the destination alone.

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from hcobs.cli import main
-from hcobs.pipeline import estimate_profile
+from hcobs.models.sensors import TYPICAL_NOISE_STD
+from hcobs.pipeline.estimate import estimate_profile
 from hcobs.report.design import estimation_accuracy, observability_vs_location
-from hcobs.road import generate_iso8608
-from hcobs.sensors import TYPICAL_NOISE_STD
-from hcobs.simulate import simulate_drive
-from hcobs.vehicle import preset
+from hcobs.roads.profile import generate_iso8608
+from hcobs.simulation.drive import simulate_drive
+from hcobs.vehicles.halfcar import preset
 from tests._html import CHROMIUM, SKIP_REASON, embedded_png_sizes, images_as_loaded
 
 

@@ -1,6 +1,7 @@
 """Tests of `hcobs report sensitivity`: JSON contract, renderers, files, errors, headless Chromium.
 
-Reference values: the library's own sensitivities (:func:`hcobs.sensitivity.hump_sensitivity`,
+Reference values: the library's own sensitivities
+(:func:`hcobs.sensitivity.systems.hump_sensitivity`,
 themselves checked against finite differences in test_sensitivity.py), the PNG header of
 every embedded figure (width and height read from its IHDR chunk), and the paper's findings
 in the measurable form of SPEC section 8.
@@ -16,8 +17,8 @@ import numpy as np
 import pytest
 
 from hcobs.cli import build_parser, main
-from hcobs.sensitivity import hump_sensitivity
-from hcobs.vehicle import preset
+from hcobs.sensitivity.systems import hump_sensitivity
+from hcobs.vehicles.halfcar import preset
 from tests._cli import run
 from tests._html import (
     CHROMIUM,

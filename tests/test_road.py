@@ -1,4 +1,4 @@
-"""Tests of hcobs.road: Profile, space <-> time, ISO 8608 generator, humps, PSD.
+"""Tests of hcobs.roads.profile: Profile, space <-> time, ISO 8608 generator, humps, PSD.
 
 Reference values: closed forms (exact interpolation of polynomials, Parseval's
 identity for a sum of harmonics, hump areas), the ISO 8608 class definition
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.road import (
+from hcobs.roads.profile import (
     ISO8608_CLASSES,
     Profile,
     add_hump,
@@ -31,9 +31,7 @@ from hcobs.road import (
     wavenumber_to_frequency,
 )
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-if not DATA.exists():  # pragma: no cover - layout fallback
-    DATA = Path("/work/shared/data")
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def _load(name):

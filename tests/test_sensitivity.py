@@ -1,8 +1,8 @@
 """Tests of hcobs.sensitivity: Eq. 58 cascades against finite differences, the paper's findings.
 
 Reference values: central finite differences of the responses of the simulator
-(:func:`hcobs.simulate.simulate_hump_drive`, an independent path through
-:func:`hcobs.models.plant`) and of python-control frequency responses of the perturbed
+(:func:`hcobs.simulation.drive.simulate_hump_drive`, an independent path through
+:func:`hcobs.models.statespace.plant`) and of python-control frequency responses of the perturbed
 plant; the exact polynomial dependence of M, C, K, P on the parameters; the scale
 invariance of Eq. 1; the paper's findings in the measurable form of SPEC section 8
 (ratios measured there with independent finite differences: 6.1, 3.3, 1.3).
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from hcobs._validation import InputError
-from hcobs.models import first_order, plant
-from hcobs.sensitivity import (
+from hcobs.models.statespace import first_order, plant
+from hcobs.sensitivity.systems import (
     PAPER_LOCATIONS_M,
     SENSITIVITY_PARAMETERS,
     frequency_sensitivity,
@@ -26,8 +26,8 @@ from hcobs.sensitivity import (
     matrix_derivatives,
     sensitivity_system,
 )
-from hcobs.simulate import simulate_hump_drive
-from hcobs.vehicle import preset
+from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.vehicles.halfcar import preset
 
 from .conftest import scale_model_car, truck
 

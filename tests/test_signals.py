@@ -1,4 +1,4 @@
-"""Tests of hcobs.signals against closed forms.
+"""Tests of hcobs.signals.preparation against closed forms.
 
 References: the exact sine and its integrals; the Butterworth magnitude
 ``|H(f)|² = f⁴ / (f⁴ + fc⁴)`` (order 2, analogue prototype, bilinear-warped but
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.signals import (
+from hcobs.signals.preparation import (
     SignalWarning,
     acceleration_to_displacement,
     angular_rate_to_angle,

@@ -1,4 +1,4 @@
-"""Tests of hcobs.simulate: drives over profiles and humps.
+"""Tests of hcobs.simulation.drive: drives over profiles and humps.
 
 Reference values: closed forms (a constant profile gives the rigid static lift;
 a constant grade gives the rigid ramp, which a first-order hold integrates
@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.models import plant
-from hcobs.recording import SpeedProfile
-from hcobs.road import Profile, generate_iso8608
-from hcobs.simulate import (
+from hcobs.models.statespace import plant
+from hcobs.recordings.recording import SpeedProfile
+from hcobs.roads.profile import Profile, generate_iso8608
+from hcobs.simulation.drive import (
     auto_substeps,
     simulate_drive,
     simulate_foh,

@@ -1,4 +1,4 @@
-"""Tests of hcobs.vehicle: validation, matrices (Eq. 1–7), presets, files, modes."""
+"""Tests of hcobs.vehicles.halfcar: validation, matrices (Eq. 1–7), presets, files, modes."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.vehicle import (
+from hcobs.vehicles.halfcar import (
     PARAMETER_NAMES,
     HalfCar,
     load_vehicle,

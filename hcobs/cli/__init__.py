@@ -1,7 +1,8 @@
 """The ``hcobs`` command line: a thin argparse layer over the library.
 
-Each module of this package that defines ``register(subparsers)`` contributes
-commands; it adds its sub-parsers and sets ``func`` (a callable taking the parsed
+The commands come from the modules named in :data:`COMMAND_MODULES`, in that
+order (the order of ``hcobs --help``). Each defines ``register(subparsers)``,
+which adds its sub-parsers and sets ``func`` (a callable taking the parsed
 arguments and returning an exit status). Modules import the heavy parts of the
 library inside ``func``, so ``hcobs --help`` stays fast.
 
@@ -13,12 +14,23 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import pkgutil
 import sys
 
-from .._validation import InputError
+from hcobs._validation import InputError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+
+#: The modules of this package that contribute commands, in ``--help`` order.
+#: ``report_sensitivity`` adds to the ``report`` group that ``design`` defines.
+COMMAND_MODULES = (
+    "design",
+    "report_sensitivity",
+    "road",
+    "iri",
+    "simulate",
+    "estimate",
+    "calibrate",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -29,7 +41,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from hcobs import __version__
 
     parser = _Parser(
         prog="hcobs",
@@ -38,15 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"hcobs {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
-    modules = []
-    for info in pkgutil.iter_modules(__path__):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        if hasattr(module, "register"):
-            modules.append(module)
-    for module in sorted(modules, key=lambda m: (getattr(m, "ORDER", 100), m.__name__)):
-        module.register(subparsers)
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").register(subparsers)
     return parser
 
 

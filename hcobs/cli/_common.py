@@ -6,12 +6,12 @@ import json
 import sys
 from pathlib import Path
 
-from .._validation import InputError
+from hcobs._validation import InputError
 
 
 def parse_float_list(name: str, text: str) -> list[float]:
     """Parse ``"10,30,50"`` into floats, or raise naming the option."""
-    from .._validation import check_finite
+    from hcobs._validation import check_finite
 
     items = [item.strip() for item in text.split(",")]
     if not items or any(not item for item in items):
@@ -24,7 +24,7 @@ def emit(text: str, output: str | None) -> None:
     if output in (None, "-"):
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return
-    from ..io import write_text_atomic
+    from hcobs._files import write_text_atomic
 
     path = Path(output)
     if path.is_dir():

@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import sys
 
-ORDER = 60
-
 
 def _pair(name: str, text: str) -> tuple[float, float]:
-    from .._validation import InputError
-    from ._common import parse_float_list
+    from hcobs._validation import InputError
+    from hcobs.cli._common import parse_float_list
 
     values = parse_float_list(name, text)
     if len(values) != 2:
@@ -28,7 +26,7 @@ def _truth_speed(args, recordings, index):
     import re
 
     if args.truth_speed_kmh is not None:
-        from .._validation import check_positive
+        from hcobs._validation import check_positive
 
         return check_positive("--truth-speed-kmh", args.truth_speed_kmh) / 3.6
     text = recordings[index].metadata.get("speed", "")
@@ -37,7 +35,7 @@ def _truth_speed(args, recordings, index):
 
 
 def _text_report(result, errors, truth) -> str:
-    from ..calibration import PAPER_TABLE6_ERRORS_PERCENT
+    from hcobs.calibration.core import PAPER_TABLE6_ERRORS_PERCENT
 
     how = "refined" if result.refined else "no refinement"
     lines = [
@@ -72,12 +70,12 @@ def _text_report(result, errors, truth) -> str:
 def _calibrate(args) -> int:
     import time
 
-    from .._validation import InputError, check_positive
-    from ..calibration import GAOptions, Hump, ObjectiveOptions, Screening, calibrate
-    from ..io import write_text_atomic
-    from ..recording import read_recording
-    from ..vehicle import load_vehicle, vehicle_to_toml
-    from ._common import check_output_path, to_json
+    from hcobs._files import write_text_atomic
+    from hcobs._validation import InputError, check_positive
+    from hcobs.calibration.core import GAOptions, Hump, ObjectiveOptions, Screening, calibrate
+    from hcobs.cli._common import check_output_path, to_json
+    from hcobs.recordings.recording import read_recording
+    from hcobs.vehicles.halfcar import load_vehicle, vehicle_to_toml
 
     check_output_path("-o/--output", args.output)
     started = time.perf_counter()

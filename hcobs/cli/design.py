@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import parse_float_list, to_json
-
-ORDER = 10
+from hcobs.cli._common import parse_float_list, to_json
 
 
 def _add_model_options(parser, *, sensors_default: str | None):
@@ -45,7 +43,7 @@ def _add_model_options(parser, *, sensors_default: str | None):
 
 
 def _location(text: str) -> float:
-    from .._validation import check_finite
+    from hcobs._validation import check_finite
 
     return check_finite("--location (m)", text)
 
@@ -54,8 +52,8 @@ def _destination(output: str | None, stem: str, extension: str):
     """(file, folder) for -o: a path with a suffix is a file; otherwise a folder to write into."""
     from pathlib import Path
 
-    from .._validation import InputError
-    from ._common import check_output_path
+    from hcobs._validation import InputError
+    from hcobs.cli._common import check_output_path
 
     if output in (None, "-"):
         return None, None
@@ -73,8 +71,8 @@ def _destination(output: str | None, stem: str, extension: str):
 
 
 def _write(text: str, figures: dict, file, folder, stem: str) -> None:
-    from ..io import atomic_write, write_text_atomic
-    from ._common import emit
+    from hcobs._files import atomic_write, write_text_atomic
+    from hcobs.cli._common import emit
 
     if file is None:
         emit(text, None)
@@ -91,8 +89,8 @@ _EXTENSION = {"text": "txt", "json": "json", "md": "md", "html": "html"}
 
 
 def _design(args) -> int:
-    from ..report.design import design_report, estimation_accuracy
-    from ..report.render import (
+    from hcobs.report.design import design_report, estimation_accuracy
+    from hcobs.report.render import (
         design_blocks,
         design_figures,
         render_accuracy,
@@ -100,7 +98,7 @@ def _design(args) -> int:
         render_design,
         render_design_html,
     )
-    from ..vehicle import load_vehicle
+    from hcobs.vehicles.halfcar import load_vehicle
 
     file, folder = _destination(args.output, "design", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
@@ -139,15 +137,15 @@ def _design(args) -> int:
 
 
 def _report_observability(args) -> int:
-    from ..report.design import observability_table, observability_vs_location
-    from ..report.render import (
+    from hcobs.report.design import observability_table, observability_vs_location
+    from hcobs.report.render import (
         observability_blocks,
         observability_figures,
         render_blocks_markdown,
         render_observability_html,
         render_observability_table,
     )
-    from ..vehicle import load_vehicle
+    from hcobs.vehicles.halfcar import load_vehicle
 
     file, folder = _destination(args.output, "observability", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)

@@ -1,14 +1,12 @@
 """``hcobs estimate``: phone recording + vehicle model -> road profile under both tyres + IRI.
 
 Reported for each tyre and for the *track*, both tyres' estimates of the one wheel
-path combined by inverse variance (:func:`hcobs.pipeline.combine_tyres`).
+path combined by inverse variance (:func:`hcobs.pipeline.estimate.combine_tyres`).
 """
 
 from __future__ import annotations
 
 import sys
-
-ORDER = 55
 
 
 def _profile_csv(estimate) -> str:
@@ -36,7 +34,7 @@ def _profiles(estimate):
 def _report(args, estimate, recording, truth) -> dict:
     import numpy as np
 
-    from ..iri import iri
+    from hcobs.roads.roughness import iri
 
     out = {
         "recording": args.recording,
@@ -57,7 +55,7 @@ def _report(args, estimate, recording, truth) -> dict:
         try:
             result = iri(profile, segment_m=args.segment_m, step_m=args.step_m)
         except Exception as exc:  # a profile too short for an IRI: say so, keep the estimate
-            from .._validation import InputError
+            from hcobs._validation import InputError
 
             if not isinstance(exc, InputError):
                 raise
@@ -72,7 +70,7 @@ def _report(args, estimate, recording, truth) -> dict:
             "convention": result.convention(),
         }
     if truth is not None:
-        from ..metrics import compare_profiles
+        from hcobs.roads.accuracy import compare_profiles
 
         speed = float(np.mean(recording.speed_at_samples()))
         band = "preparation" if args.band is None else tuple(args.band)
@@ -127,12 +125,13 @@ def _text(report: dict) -> str:
 
 
 def _estimate(args) -> int:
-    from .._validation import InputError
-    from ..io import read_profile, write_text_atomic
-    from ..pipeline import estimate_profile
-    from ..recording import read_recording
-    from ..vehicle import load_vehicle
-    from ._common import check_output_path, emit, to_json
+    from hcobs._files import write_text_atomic
+    from hcobs._validation import InputError
+    from hcobs.cli._common import check_output_path, emit, to_json
+    from hcobs.pipeline.estimate import estimate_profile
+    from hcobs.recordings.recording import read_recording
+    from hcobs.roads.files import read_profile
+    from hcobs.vehicles.halfcar import load_vehicle
 
     check_output_path("-o/--output", args.output)
     if args.output is not None and not args.output.endswith(".csv"):
@@ -146,7 +145,7 @@ def _estimate(args) -> int:
         )
     import warnings
 
-    from ..signals import SignalWarning
+    from hcobs.signals.preparation import SignalWarning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SignalWarning)

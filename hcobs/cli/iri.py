@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-ORDER = 40
-
 
 def _iri(args) -> int:
-    from ..iri import iri
-    from ._common import emit, to_json
-    from .road import read_input
+    from hcobs.cli._common import emit, to_json
+    from hcobs.cli.road import read_input
+    from hcobs.roads.roughness import iri
 
     profile = read_input(args)
     result = iri(
@@ -71,7 +69,7 @@ def _iri(args) -> int:
 
 
 def register(subparsers) -> None:
-    from .road import add_input_options
+    from hcobs.cli.road import add_input_options
 
     p = subparsers.add_parser(
         "iri",

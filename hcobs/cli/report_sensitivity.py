@@ -1,6 +1,6 @@
 """``hcobs report sensitivity``: Figs. 8–11, frequency-domain sensitivities, identifiability.
 
-Added to the ``report`` group that :mod:`hcobs.cli.design` defines (hence ORDER 11,
+Added to the ``report`` group that :mod:`hcobs.cli.design` defines (it is registered
 after it). Output: stdout, or with ``-o DIR`` the file ``DIR/sensitivity.<ext>``
 (``txt``, ``json``, ``md``, ``html``), written atomically; Markdown in a folder also
 writes its figures beside it as ``sensitivity_<figure>.png``. The HTML page embeds
@@ -9,9 +9,7 @@ its figures and opens offline.
 
 from __future__ import annotations
 
-from ._common import parse_float_list
-
-ORDER = 11
+from hcobs.cli._common import parse_float_list
 
 _EXTENSIONS = {"text": "txt", "json": "json", "md": "md", "html": "html"}
 
@@ -27,7 +25,7 @@ def _report_group(subparsers):
 def _output_folder(value):
     from pathlib import Path
 
-    from .._validation import InputError
+    from hcobs._validation import InputError
 
     if value in (None, "-"):
         return None
@@ -40,7 +38,7 @@ def _output_folder(value):
 
 
 def _noise(text: str) -> dict:
-    from .._validation import InputError
+    from hcobs._validation import InputError
 
     values = parse_float_list("--noise-std", text)
     if len(values) != 2 or min(values) <= 0:
@@ -53,15 +51,15 @@ def _noise(text: str) -> dict:
 def _run(args) -> int:
     import sys
 
-    from ..io import atomic_write, write_text_atomic
-    from ..report.render_sensitivity import (
+    from hcobs._files import atomic_write, write_text_atomic
+    from hcobs.report.render_sensitivity import (
         render_sensitivity_html,
         render_sensitivity_json,
         render_sensitivity_text,
         sensitivity_figures,
     )
-    from ..report.sensitivity import sensitivity_report
-    from ..vehicle import load_vehicle
+    from hcobs.report.sensitivity import sensitivity_report
+    from hcobs.vehicles.halfcar import load_vehicle
 
     folder = _output_folder(args.output)  # fail before any work
     vehicle = load_vehicle(args.vehicle)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import sys
 
-ORDER = 30
-
 _PLOT_TYPES = ("png", "pdf", "svg", "jpg", "jpeg", "tif", "tiff", "webp", "eps")
 
 
@@ -32,7 +30,7 @@ def add_input_options(parser) -> None:
 
 def read_input(args):
     """Read the profile named by :func:`add_input_options`."""
-    from ..io import read_profile
+    from hcobs.roads.files import read_profile
 
     return read_profile(
         args.file,
@@ -43,7 +41,7 @@ def read_input(args):
 
 
 def _write_or_print(profile, args, title: str) -> str:
-    from ..io import format_profile, write_profile
+    from hcobs.roads.files import format_profile, write_profile
 
     if args.output in (None, "-"):
         fmt = args.format or "csv"
@@ -54,13 +52,13 @@ def _write_or_print(profile, args, title: str) -> str:
 
 
 def _generate(args) -> int:
-    from .._validation import InputError
-    from ..road import generate_iso8608
+    from hcobs._validation import InputError
+    from hcobs.roads.profile import generate_iso8608
 
     if args.road_class is not None and args.gd_n0_m3 is not None:
         raise InputError("give --class or --gd-n0-m3, not both")
     if args.output not in (None, "-"):
-        from ..io import profile_format
+        from hcobs.roads.files import profile_format
 
         profile_format(args.output, args.format)  # fail before generating
     lo = (
@@ -90,20 +88,20 @@ def _generate(args) -> int:
 
 
 def _positive(name, value):
-    from .._validation import check_positive
+    from hcobs._validation import check_positive
 
     return check_positive(name, value)
 
 
 def _hump(args) -> int:
-    from ..road import add_hump, hump
+    from hcobs.roads.profile import add_hump, hump
 
     if args.output not in (None, "-"):
-        from ..io import profile_format
+        from hcobs.roads.files import profile_format
 
         profile_format(args.output, args.format)
     if args.on is not None:
-        from ..io import read_profile
+        from hcobs.roads.files import read_profile
 
         base = read_profile(
             args.on, distance_unit=args.distance_unit, elevation_unit=args.elevation_unit
@@ -138,8 +136,8 @@ def _hump(args) -> int:
 
 
 def _psd(args) -> int:
-    from .._validation import InputError
-    from ._common import emit, parse_float_list, to_json
+    from hcobs._validation import InputError
+    from hcobs.cli._common import emit, parse_float_list, to_json
 
     if args.plot is not None:
         suffix = args.plot.rsplit(".", 1)[-1].lower() if "." in args.plot else ""
@@ -150,7 +148,7 @@ def _psd(args) -> int:
     band = parse_float_list("--fit-band", args.fit_band)
     if len(band) != 2:
         raise InputError(f"--fit-band must be two numbers LOW,HIGH, got {args.fit_band!r}")
-    from ..road import plot_psd, profile_psd
+    from hcobs.roads.profile import plot_psd, profile_psd
 
     profile = read_input(args)
     if not profile.is_uniform:
@@ -188,7 +186,7 @@ def _psd(args) -> int:
     else:
         text = f"{args.file}: {result.describe()}"
     if args.plot is not None:
-        from ..io import atomic_write
+        from hcobs._files import atomic_write
 
         ax = plot_psd(result, title=f"PSD of {args.file}")
         with atomic_write(args.plot, "wb") as handle:

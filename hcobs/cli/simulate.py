@@ -1,15 +1,13 @@
 """``hcobs simulate`` and ``hcobs simulate-hump``: simulated phone recordings.
 
 Both write a recording CSV ``t_s,acc_mps2,gyro_radps,speed_mps`` (see
-:mod:`hcobs.recording`: GPS speed only on the rows of its 1 Hz fixes, empty
+:mod:`hcobs.recordings.recording`: GPS speed only on the rows of its 1 Hz fixes, empty
 between) to ``-o`` (atomically) or to stdout, and one summary line on stderr.
 """
 
 from __future__ import annotations
 
 import sys
-
-ORDER = 50
 
 _TRUTH_HELP = (
     "also write the truth (rear/front road distance, speed, profile under each tyre, noise-free "
@@ -66,7 +64,7 @@ def _add_common(parser) -> None:
 
 
 def _noise_kwargs(args) -> dict:
-    from .._validation import check_positive
+    from hcobs._validation import check_positive
 
     return {
         "dt_s": 1.0 / check_positive("--rate-hz", args.rate_hz),
@@ -82,8 +80,8 @@ def _noise_kwargs(args) -> dict:
 
 def _check_outputs(args) -> None:
     """Fail before any work if an output path is a folder or its folder is missing."""
-    from .._validation import InputError
-    from ._common import check_output_path
+    from hcobs._validation import InputError
+    from hcobs.cli._common import check_output_path
 
     check_output_path("-o/--output", args.output)
     check_output_path("--truth", args.truth)
@@ -103,8 +101,8 @@ def _truth_text(drive) -> str:
 
 
 def _finish(args, drive, summary: str) -> int:
-    from ..io import write_text_atomic
-    from ..recording import format_recording
+    from hcobs._files import write_text_atomic
+    from hcobs.recordings.recording import format_recording
 
     recording = drive.recording_with_exact() if args.exact_disp_angle else drive.recording
     text = format_recording(recording)
@@ -123,11 +121,11 @@ def _finish(args, drive, summary: str) -> int:
 
 
 def _simulate(args) -> int:
-    from .._validation import InputError
-    from ..io import read_profile
-    from ..recording import read_speed_profile
-    from ..simulate import simulate_drive
-    from ..vehicle import load_vehicle
+    from hcobs._validation import InputError
+    from hcobs.recordings.recording import read_speed_profile
+    from hcobs.roads.files import read_profile
+    from hcobs.simulation.drive import simulate_drive
+    from hcobs.vehicles.halfcar import load_vehicle
 
     _check_outputs(args)
     if args.speed_kmh is not None and args.speed_profile is not None:
@@ -140,7 +138,7 @@ def _simulate(args) -> int:
     if args.speed_profile is not None:
         speed["speed_profile"] = read_speed_profile(args.speed_profile)
     else:
-        from .._validation import check_positive
+        from hcobs._validation import check_positive
 
         kmh = 30.0 if args.speed_kmh is None else check_positive("--speed-kmh", args.speed_kmh)
         speed["speed_mps"] = kmh / 3.6
@@ -159,9 +157,9 @@ def _simulate(args) -> int:
 
 
 def _simulate_hump(args) -> int:
-    from .._validation import check_positive
-    from ..simulate import simulate_hump_drive
-    from ..vehicle import load_vehicle
+    from hcobs._validation import check_positive
+    from hcobs.simulation.drive import simulate_hump_drive
+    from hcobs.vehicles.halfcar import load_vehicle
 
     _check_outputs(args)
     vehicle = load_vehicle(args.vehicle)

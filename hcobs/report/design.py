@@ -6,11 +6,11 @@ import itertools
 
 import numpy as np
 
-from .._validation import InputError, check_positive
-from ..models import DEFAULT_DT_S, augmented
-from ..observability import observability
-from ..sensors import CHANNELS, DEFAULT_LOCATION_M, Channel, SensorSet, parse_sensors
-from ..vehicle import HalfCar, modal_analysis
+from hcobs._validation import InputError, check_positive
+from hcobs.lti.observability import observability
+from hcobs.models.sensors import CHANNELS, DEFAULT_LOCATION_M, Channel, SensorSet, parse_sensors
+from hcobs.models.statespace import DEFAULT_DT_S, augmented
+from hcobs.vehicles.halfcar import HalfCar, modal_analysis
 
 __all__ = [
     "DEFAULT_HIGHPASS_HZ",
@@ -30,7 +30,7 @@ DEFAULT_HIGHPASS_HZ = 0.15
 def spatial_band(
     speed_kmh, *, dt_s: float = DEFAULT_DT_S, highpass_hz: float = DEFAULT_HIGHPASS_HZ
 ) -> list[dict]:
-    """Table 7 rows for the design report: :func:`hcobs.road.estimable_band` at each speed.
+    """Table 7 rows for the design report: :func:`hcobs.roads.profile.estimable_band` at each speed.
 
     ``lower = highpass_hz / V`` (the high-pass removes slower content) and
     ``upper = (1 / (2 dt)) / V`` (the Nyquist frequency of the phone), in cycle/m,
@@ -42,7 +42,7 @@ def spatial_band(
     >>> round(row["lower_cycles_per_m"], 4), round(row["upper_cycles_per_m"], 2)
     (0.018, 6.0)
     """
-    from ..road import estimable_band
+    from hcobs.roads.profile import estimable_band
 
     nyquist_hz = 0.5 / check_positive("dt (s)", dt_s)
     rows = []
@@ -116,7 +116,7 @@ def design_report(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> report = design_report(preset("table3"), "acc,gyro")
     >>> report["observability"]["rank"], report["observability"]["smallest_additions"]
     (9, [['disp@1.80', 'angle']])
@@ -215,7 +215,7 @@ def observability_table(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> rows = observability_table(preset("table3"), "disp,angle")["rows"]
     >>> [(r["sensors"], r["rank"]) for r in rows]
     [(['disp'], 10), (['angle'], 10), (['disp', 'angle'], 12)]
@@ -267,14 +267,14 @@ def estimation_accuracy(
     """Steady-state accuracy of the profile estimate and the band it recovers, per speed.
 
     No simulation: for each speed the 12-state model is discretised, the profile
-    noise ``S`` set from the ISO 8608 class (:func:`hcobs.noise.profile_noise`), the
+    noise ``S`` set from the ISO 8608 class (:func:`hcobs.estimation.noise.profile_noise`), the
     measurement noise ``R`` carried from the sensor noise through each channel's
-    preparation (:func:`hcobs.pipeline.noise_variances`), and the stationary
+    preparation (:func:`hcobs.pipeline.estimate.noise_variances`), and the stationary
     Riccati solution gives the standard deviation of the filtered and smoothed
     profile. The recovery gain is the transfer function from the true profile under
     a tyre to its estimate: the plant's frequency response to that tyre's profile,
     times each channel's preparation gain, times the stationary filter's or
-    smoother's response (:func:`hcobs.kalman.steady_state_response`). The recovered
+    smoother's response (:func:`hcobs.estimation.kalman.steady_state_response`). The recovered
     band is the widest run of frequencies where that gain is within
     ``tolerance_db`` of 1, mapped to space with ``n = f / V`` (Eq. 56).
 
@@ -289,12 +289,12 @@ def estimation_accuracy(
     """
     import scipy.linalg
 
-    from ..kalman import steady_state, steady_state_response
-    from ..metrics import widest_band
-    from ..models import discretize, plant
-    from ..noise import profile_noise
-    from ..pipeline import noise_variances, preparation_gain
-    from ..sensors import TYPICAL_NOISE_STD
+    from hcobs.estimation.kalman import steady_state, steady_state_response
+    from hcobs.estimation.noise import profile_noise
+    from hcobs.models.sensors import TYPICAL_NOISE_STD
+    from hcobs.models.statespace import discretize, plant
+    from hcobs.pipeline.estimate import noise_variances, preparation_gain
+    from hcobs.roads.accuracy import widest_band
 
     sensor_set = parse_sensors(sensors, location_m=location_m)
     acc = TYPICAL_NOISE_STD["acc"] if acc_noise_mps2 is None else acc_noise_mps2
@@ -390,7 +390,7 @@ def observability_vs_location(
     dict
         ``{"locations_m": [...], "sets": [{"sensors", "rank": [...], "n_states",
         "min_degree": [...]}]}``; ``min_degree`` is the smallest per-mode degree
-        (:class:`hcobs.observability.ModeObservability`) over the observable modes.
+        (:class:`hcobs.lti.observability.ModeObservability`) over the observable modes.
     """
     locations = (
         np.linspace(-0.5, vehicle.L + 0.5, 25)

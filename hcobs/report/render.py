@@ -311,7 +311,7 @@ def design_figures(report: dict, accuracy: dict | None) -> dict[str, bytes]:
         return {}
     from matplotlib.figure import Figure
 
-    from .html import figure_png
+    from hcobs.report.html import figure_png
 
     fig = Figure(figsize=(9, 4.2))
     ax = fig.add_subplot()
@@ -341,7 +341,7 @@ def design_figures(report: dict, accuracy: dict | None) -> dict[str, bytes]:
 
 def render_design_html(report: dict, accuracy: dict | None = None) -> str:
     """The design report as one self-contained HTML page."""
-    from .html import blocks_to_html
+    from hcobs.report.html import blocks_to_html
 
     title = f"hcobs design: {', '.join(report['sensors'])}"
     return blocks_to_html(title, design_blocks(report, accuracy), design_figures(report, accuracy))
@@ -388,7 +388,7 @@ def observability_figures(study: dict | None) -> dict[str, bytes]:
         return {}
     from matplotlib.figure import Figure
 
-    from .html import figure_png
+    from hcobs.report.html import figure_png
 
     fig = Figure(figsize=(9, 5.5))
     top, bottom = fig.subplots(2, 1, sharex=True)
@@ -409,7 +409,7 @@ def observability_figures(study: dict | None) -> dict[str, bytes]:
 
 def render_observability_html(table: dict, study: dict | None = None) -> str:
     """The observability report as one self-contained HTML page."""
-    from .html import blocks_to_html
+    from hcobs.report.html import blocks_to_html
 
     return blocks_to_html(
         f"hcobs report observability: {table['vehicle']}",

@@ -1,6 +1,6 @@
 """Builder of the sensitivity report (plain, JSON-ready data): Figs. 8–11 and identifiability.
 
-:func:`sensitivity_report` runs :mod:`hcobs.sensitivity` over the hump drive at
+:func:`sensitivity_report` runs :mod:`hcobs.sensitivity.systems` over the hump drive at
 each speed, with the phone's acc at each location and the gyro, and returns the
 peaks of the relative sensitivities, the rear/front ratios, the frequency-domain
 peaks, the identifiability table, and (under ``"series"``) the curves the figures
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import InputError, check_finite, check_positive
-from ..sensitivity import (
+from hcobs._validation import InputError, check_finite, check_positive
+from hcobs.sensitivity.systems import (
     DEFAULT_NOISE_STD,
     PAPER_LOCATIONS_M,
     SENSITIVITY_PARAMETERS,
@@ -20,7 +20,7 @@ from ..sensitivity import (
     hump_sensitivity,
     identifiability,
 )
-from ..vehicle import HalfCar
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = ["DEFAULT_SPEEDS_KMH", "REAR_FRONT_PAIRS", "sensitivity_report"]
 
@@ -77,17 +77,17 @@ def sensitivity_report(
     speeds_kmh : sequence of float
         Drive speeds, km/h (default 10).
     parameters : sequence of str
-        Default all of :data:`hcobs.sensitivity.SENSITIVITY_PARAMETERS`. The
+        Default all of :data:`hcobs.sensitivity.systems.SENSITIVITY_PARAMETERS`. The
         identifiability table needs mH, mf and mr (the total mass is fixed).
     noise_std : mapping, optional
         Measurement noise per 100 Hz sample, ``{"acc": m/s², "gyro": rad/s}``;
-        default :data:`hcobs.sensitivity.DEFAULT_NOISE_STD`.
+        default :data:`hcobs.sensitivity.systems.DEFAULT_NOISE_STD`.
     frequencies_hz : array_like, optional
         Frequencies of the frequency-domain sensitivities (default 0.1–30 Hz, log).
     include_series : bool
         Include the time histories and frequency curves (``"series"``) for figures.
     **drive
-        Hump drive options of :func:`hcobs.sensitivity.hump_sensitivity`.
+        Hump drive options of :func:`hcobs.sensitivity.systems.hump_sensitivity`.
 
     Returns
     -------
@@ -102,7 +102,7 @@ def sensitivity_report(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> rep = sensitivity_report(preset("table3"), locations_m=[2.87], include_series=False)
     >>> row = next(r for r in rep["rows"] if r["parameter"] == "ktr" and r["channel"] == "acc")
     >>> sorted(row), round(row["peak_relative"], 1)

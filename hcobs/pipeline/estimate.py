@@ -2,7 +2,7 @@
 
 Steps of :func:`estimate_profile`:
 
-1. **Preparation** (:mod:`hcobs.signals`): jittered time stamps are resampled by
+1. **Preparation** (:mod:`hcobs.signals.preparation`): jittered time stamps are resampled by
    time stamp and short gaps filled (:func:`uniform_recording`, with a warning); acc and gyro are
    high-passed at 0.15 Hz (zero-phase Butterworth) and integrated to the
    displacement at the phone (twice) and the pitch angle (once), each integration
@@ -14,12 +14,12 @@ Steps of :func:`estimate_profile`:
 3. **Noise**: ``R`` from the sensor noise of acc and gyro (physical, or ``noise_percent``
    of their standard deviation, Eq. 55), carried through each channel's preparation
    chain (:func:`measurement_noise`), ``S`` from the ISO 8608 class and the
-   mean speed (:func:`hcobs.noise.profile_noise`), ``Q`` on the vehicle velocities
+   mean speed (:func:`hcobs.estimation.noise.profile_noise`), ``Q`` on the vehicle velocities
    as an unmodelled force of ``model_error_percent`` of each coordinate's
    acceleration (:func:`default_process_noise`; 0 by default: in simulation a
    non-zero ``Q`` did not reduce the IRI error of the Table 6 model error and
    increased it without model error).
-4. **Filter and smoother** (:mod:`hcobs.kalman`): time-varying (default, with its
+4. **Filter and smoother** (:mod:`hcobs.estimation.kalman`): time-varying (default, with its
    converged fast path) or steady-state; RTS smoothing unless turned off.
 5. **Distance**: the rear axle is at road distance 0 at the first sample and moves
    with the GPS speed (linear between fixes, held outside); the front tyre is the
@@ -56,8 +56,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import InputError, check_choice, check_positive
-from .sensors import parse_sensors
+from hcobs._validation import InputError, check_choice, check_positive
+from hcobs.models.sensors import parse_sensors
 
 __all__ = [
     "PIPELINE_CHANNELS",
@@ -145,19 +145,19 @@ class ProfileEstimate:
     wheelbase_m: float
 
     def front_profile(self):
-        """The front-tyre estimate as a :class:`hcobs.road.Profile` (where it exists)."""
+        """The front-tyre estimate as a :class:`hcobs.roads.profile.Profile` (where it exists)."""
         return self._profile(self.front_m)
 
     def rear_profile(self):
-        """The rear-tyre estimate as a :class:`hcobs.road.Profile` (where it exists)."""
+        """The rear-tyre estimate as a :class:`hcobs.roads.profile.Profile` (where it exists)."""
         return self._profile(self.rear_m)
 
     def track_profile(self):
-        """Both tyres combined (:func:`combine_tyres`) as a :class:`hcobs.road.Profile`."""
+        """Both tyres combined (:func:`combine_tyres`) as a :class:`hcobs.roads.profile.Profile`."""
         return self._profile(self.track_m)
 
     def _profile(self, values):
-        from .road import Profile
+        from hcobs.roads.profile import Profile
 
         ok = np.isfinite(values)
         return Profile(self.distance_m[ok], values[ok])
@@ -183,13 +183,13 @@ def prepare_channels(
 
     ``acc`` and ``gyro`` are high-passed; ``vel`` and ``disp`` are the single and
     double integral of ``acc``, ``angle`` the integral of ``gyro``, each by
-    :func:`hcobs.signals.integrate` (high-pass, integrate, high-pass). With
+    :func:`hcobs.signals.preparation.integrate` (high-pass, integrate, high-pass). With
     ``highpass_hz=None`` nothing is high-passed (only sensible with
     ``integration="exact"``, the noise-free Case 1 reference). With
     ``integration="exact"`` the recording's exact ``disp_m`` and ``angle_rad``
     columns (from a simulation) are used for ``disp`` and ``angle``.
     """
-    from .signals import highpass, integrate
+    from hcobs.signals.preparation import highpass, integrate
 
     integration = check_choice("integration", integration, ("spectral", "trapezoid", "exact"))
     fs = recording.sample_rate_hz
@@ -252,7 +252,7 @@ def measurement_noise(
 
         R_ii = σ² · (2 / fs) ∫₀^{fs/2} |G_p(f) / (j 2π f)^p|² df
 
-    with ``G_p`` the zero-phase gain of :func:`hcobs.signals.preparation_response`
+    with ``G_p`` the zero-phase gain of :func:`hcobs.signals.preparation.preparation_response`
     (``p`` = 0 for acc and gyro, 1 for vel and angle, 2 for disp). The integrated
     channels are thus weighted by the noise they really carry (strongly reduced at
     high frequency, dominated by the band near the high-pass), instead of an
@@ -313,8 +313,8 @@ def preparation_gain(
     """Zero-phase gain of a prepared channel relative to the true quantity it stands for.
 
     ``acc`` and ``gyro`` are high-passed once (``|H_b|²``, zero-phase Butterworth of
-    :func:`hcobs.signals.highpass`); ``vel``, ``angle`` and ``disp`` go through
-    :func:`hcobs.signals.integrate` (``|H_b|^(2 (p + 1))``, ``p`` integrations).
+    :func:`hcobs.signals.preparation.highpass`); ``vel``, ``angle`` and ``disp`` go through
+    :func:`hcobs.signals.preparation.integrate` (``|H_b|^(2 (p + 1))``, ``p`` integrations).
 
     Parameters
     ----------
@@ -326,7 +326,7 @@ def preparation_gain(
     -------
     ndarray, same shape as ``frequency_hz``, in [0, 1].
     """
-    from .signals import DEFAULT_ORDER, preparation_response
+    from hcobs.signals.preparation import DEFAULT_ORDER, preparation_response
 
     f = np.asarray(frequency_hz, dtype=float)
     _, p = _SOURCE[kind]
@@ -390,8 +390,8 @@ def default_process_noise(
     -------
     ndarray of shape (8, 8), diagonal, SI units squared.
     """
-    from .models import first_order
-    from .road import iso8608_gd_n0
+    from hcobs.models.statespace import first_order
+    from hcobs.roads.profile import iso8608_gd_n0
 
     p = check_positive("model_error_percent", model_error_percent, allow_zero=True)
     Q = np.zeros((8, 8))
@@ -492,9 +492,9 @@ def uniform_recording(recording, *, max_gap_s: float = 0.1):
     A recording whose time stamps are uniform and complete is returned as is.
     Otherwise acc and gyro are resampled by their time stamps onto
     ``t0 + k / rate`` (``rate`` = the median sample rate rounded to 1 Hz) with a
-    not-a-knot cubic spline (:func:`hcobs.signals.resample_uniform`): rows with a
+    not-a-knot cubic spline (:func:`hcobs.signals.preparation.resample_uniform`): rows with a
     NaN are dropped, gaps up to ``max_gap_s`` are interpolated over with a
-    :class:`hcobs.signals.SignalWarning`, longer gaps are an error. Each GPS fix
+    :class:`hcobs.signals.preparation.SignalWarning`, longer gaps are an error. Each GPS fix
     moves to the nearest new row.
 
     Raises
@@ -505,7 +505,7 @@ def uniform_recording(recording, *, max_gap_s: float = 0.1):
     import warnings
     from dataclasses import replace
 
-    from .signals import SignalWarning, resample_uniform
+    from hcobs.signals.preparation import SignalWarning, resample_uniform
 
     if recording.is_uniform and recording.n_missing == 0:
         return recording
@@ -556,7 +556,7 @@ def estimate_profile(
 
     Parameters
     ----------
-    recording : hcobs.recording.Recording
+    recording : hcobs.recordings.recording.Recording
         Acc, gyro and GPS speed. Jittered time stamps and short gaps (NaN rows, up
         to 0.1 s) are handled by :func:`uniform_recording`, with a warning.
     vehicle : HalfCar
@@ -582,7 +582,8 @@ def estimate_profile(
     road_class : str, keyword-only
         ISO 8608 class for the profile noise ``S`` (default C).
     profile_model : {"mixed", "double-integrator", "random-walk"}, keyword-only
-        How the profile noise ``S`` matches the ISO road (:func:`hcobs.noise.profile_noise`).
+        How the profile noise ``S`` matches the ISO road
+        (:func:`hcobs.estimation.noise.profile_noise`).
     model_error_percent : float, keyword-only
         Scale of ``Q`` on the vehicle states (default 0: the model is trusted; see
         :func:`default_process_noise`).
@@ -601,13 +602,18 @@ def estimate_profile(
 
     Warns
     -----
-    hcobs.signals.SignalWarning
+    hcobs.signals.preparation.SignalWarning
         When time stamps were resampled or gaps interpolated.
     """
-    from .kalman import kalman_filter, rts_smoother, steady_state, steady_state_filter
-    from .models import augmented, discretize
-    from .noise import process_covariance, profile_noise
-    from .observability import observability
+    from hcobs.estimation.kalman import (
+        kalman_filter,
+        rts_smoother,
+        steady_state,
+        steady_state_filter,
+    )
+    from hcobs.estimation.noise import process_covariance, profile_noise
+    from hcobs.lti.observability import observability
+    from hcobs.models.statespace import augmented, discretize
 
     filter = check_choice("filter", filter, ("time-varying", "steady-state"))
     dx_m = check_positive("dx_m", dx_m)

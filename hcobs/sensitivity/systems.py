@@ -7,7 +7,7 @@ system of the same form for ``s = ∂q/∂a``, driven by an equivalent force::
 
 (the paper prints only the stiffness term; for the tyre stiffnesses ``ktf, ktr``
 the ``∂P/∂a`` term matters). The output sensitivities follow from the output rows
-(:mod:`hcobs.sensors`): ``∂acc/∂a = s_x'' + (d − Lf) s_θ''`` and so on, and for
+(:mod:`hcobs.models.sensors`): ``∂acc/∂a = s_x'' + (d − Lf) s_θ''`` and so on, and for
 ``a = Lf`` (the wheelbase ``L`` fixed, so ``Lr = L − Lf``) the output map itself
 changes: ``acc``, ``vel`` and ``disp`` at ``d`` contain ``(d − Lf)``, which adds
 ``−θ''``, ``−θ'`` and ``−θ`` to their sensitivities.
@@ -24,14 +24,14 @@ simulated with the lifted first-order-hold recursion in its loop form.
 Relative sensitivities ``p ∂y/∂p`` (the channel's unit per unit relative change
 of ``p``) compare parameters of different units. :func:`hump_sensitivity` gives
 them over the calibration hump drive (half-sine 0.30 m x 0.05 m at 10 km/h by
-default, the road layout of :func:`hcobs.simulate.simulate_hump_drive`),
+default, the road layout of :func:`hcobs.simulation.drive.simulate_hump_drive`),
 :func:`frequency_sensitivity` the magnitudes ``|p ∂H/∂p|`` of the transfer
 functions from each profile, and :func:`identifiability` the Fisher information
 of a hump drive, the Cramér–Rao bounds and the parameter correlations.
 
 Accuracy, measured against central finite differences of the responses of
-:func:`hcobs.simulate.simulate_hump_drive` (an independent path through
-:func:`hcobs.models.plant`; Table 3 vehicle, 10 km/h, acc at 2.87 m and gyro):
+:func:`hcobs.simulation.drive.simulate_hump_drive` (an independent path through
+:func:`hcobs.models.statespace.plant`; Table 3 vehicle, 10 km/h, acc at 2.87 m and gyro):
 the largest difference over the drive, as a fraction of the largest sensitivity,
 is 6e-6 with a relative step of 1e-3 and 6e-8 with 1e-4 (the O(step²) error of
 the difference quotient), for every one of the eleven parameters; the nominal
@@ -47,9 +47,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import InputError, as_finite_array, check_choice, check_finite, check_positive
-from .sensors import DEFAULT_LOCATION_M, TYPICAL_NOISE_STD, parse_sensors
-from .vehicle import HalfCar
+from hcobs._validation import (
+    InputError,
+    as_finite_array,
+    check_choice,
+    check_finite,
+    check_positive,
+)
+from hcobs.models.sensors import DEFAULT_LOCATION_M, TYPICAL_NOISE_STD, parse_sensors
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = [
     "DEFAULT_NOISE_STD",
@@ -79,7 +85,7 @@ PAPER_PARAMETERS = ("kf", "ktf", "cf", "mf", "kr", "ktr", "cr", "mr")
 PAPER_LOCATIONS_M = (2.87, 1.8, 1.4)
 
 #: Default white measurement noise per 100 Hz sample (for :func:`identifiability`):
-#: :data:`hcobs.sensors.TYPICAL_NOISE_STD`.
+#: :data:`hcobs.models.sensors.TYPICAL_NOISE_STD`.
 DEFAULT_NOISE_STD = TYPICAL_NOISE_STD
 
 _DEFAULT_SPEED_MPS = 10 / 3.6
@@ -171,7 +177,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> d = matrix_derivatives(preset("table3"), "ktr")
     >>> float(d.dK[3, 3]), float(d.dP[3, 1]), float(abs(d.dM).sum())
     (1.0, 1.0, 0.0)
@@ -213,7 +219,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
 
 def _z_names():
-    from .models import PLANT_STATES
+    from hcobs.models.statespace import PLANT_STATES
 
     q = PLANT_STATES[:4]
     return [f"z_{n}" for n in PLANT_STATES] + [f"z_{n}_ddot" for n in q] + ["z_yf", "z_yr"]
@@ -255,7 +261,7 @@ def sensitivity_system(
     parameters : str or sequence of str, default all of :data:`SENSITIVITY_PARAMETERS`
         Parameters (``"kf,ktr"`` or a sequence); one copy of the model each.
     sensors : str or SensorSet, default ``"acc,gyro"``
-        Channels, see :func:`hcobs.sensors.parse_sensors` (several locations allowed:
+        Channels, see :func:`hcobs.models.sensors.parse_sensors` (several locations allowed:
         ``"acc@2.87,acc@1.4,gyro"``).
     location_m : float, keyword-only
         Location of channels given without one, m behind the front axle (default 1.8).
@@ -275,14 +281,14 @@ def sensitivity_system(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> sys = sensitivity_system(preset("table3"), "ktr", "acc@2.87,gyro")
     >>> sys.nstates, sys.input_labels, sys.output_labels
     (16, ['yf', 'yr'], ['d(acc@2p87)/d(ktr)', 'd(gyro)/d(ktr)'])
     """
     import control
 
-    from .models import PLANT_STATES, first_order
+    from hcobs.models.statespace import PLANT_STATES, first_order
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -431,7 +437,7 @@ def hump_inputs(
 ):
     """Profile inputs ``[yf, yr]`` of a hump drive on the internal grid of the FOH integrator.
 
-    The road layout is that of :func:`hcobs.simulate.simulate_hump_drive` on a flat
+    The road layout is that of :func:`hcobs.simulation.drive.simulate_hump_drive` on a flat
     road with ``after_m = after_s · V``: the wheelbase of flat road under the car at
     rest, ``approach_m`` to the hump, the hump, then the wheelbase plus ``after_m``; the
     profile is sampled every ``dx_m`` and read as piecewise linear; the rear tyre is at
@@ -445,7 +451,8 @@ def hump_inputs(
     speed_mps : float
         Constant speed, m/s (default 10 km/h).
     shape, hump_length_m, hump_height_m
-        The hump, see :func:`hcobs.road.hump_elevation` (default half-sine 0.30 m x 0.05 m).
+        The hump, see :func:`hcobs.roads.profile.hump_elevation` (default half-sine
+        0.30 m x 0.05 m).
     approach_m : float
         Front-tyre run-up to the hump, m (default 1; the car rests on flat road before).
     after_s : float
@@ -455,7 +462,7 @@ def hump_inputs(
     dt_s : float
         Phone sampling interval, s (default 0.01).
     substeps : int, optional
-        Internal steps per sample; default :func:`hcobs.simulate.auto_substeps`.
+        Internal steps per sample; default :func:`hcobs.simulation.drive.auto_substeps`.
 
     Returns
     -------
@@ -467,13 +474,13 @@ def hump_inputs(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> u, n_sub, n = hump_inputs(preset("table3"))
     >>> u.shape == ((n - 1) * n_sub + 1, 2), n_sub, round(float(u.max()), 3)
     (True, 20, 0.05)
     """
-    from .road import hump
-    from .simulate import auto_substeps
+    from hcobs.roads.profile import hump
+    from hcobs.simulation.drive import auto_substeps
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -587,7 +594,7 @@ def hump_sensitivity(
 
     Simulates :func:`sensitivity_system` (with the nominal channels) over the inputs
     of :func:`hump_inputs` with the exact first-order-hold integrator
-    (:func:`hcobs.simulate.simulate_foh`), from rest.
+    (:func:`hcobs.simulation.drive.simulate_foh`), from rest.
 
     Parameters
     ----------
@@ -607,13 +614,13 @@ def hump_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> hs = hump_sensitivity(preset("table3"), parameters="ktf,ktr", sensors="acc@2.87")
     >>> peak = hs.peak_relative()
     >>> bool(peak[1, 0] > 3 * peak[0, 0])      # above the rear axle: ktr >> ktf
     True
     """
-    from .simulate import simulate_foh
+    from hcobs.simulation.drive import simulate_foh
 
     params = _check_parameters(parameters)
     sensor_set = parse_sensors(sensors, location_m=location_m)
@@ -721,7 +728,7 @@ def frequency_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> fs = frequency_sensitivity(preset("table3"), parameters="ktr", sensors="acc@2.87",
     ...                            frequencies_hz=[1.0, 8.4])
     >>> fs.magnitude.shape
@@ -901,7 +908,7 @@ def identifiability(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> ident = identifiability(preset("table3"), location_m=2.87)
     >>> bool(ident.crb_relative[ident.parameters.index("ktr")]
     ...      < ident.crb_relative[ident.parameters.index("ktf")])

@@ -21,7 +21,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ._validation import InputError, check_finite
+from hcobs._validation import InputError, check_finite
+from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
     "COORDINATES",
@@ -104,7 +105,7 @@ def coupling_matrix(Lf, Lr, front, rear, tyre_front, tyre_rear) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True)
-class HalfCar:
+class HalfCar(VehicleModel):
     """Pitch half-car parameters (Table 1 of the paper), validated and immutable.
 
     Parameters
@@ -159,6 +160,8 @@ class HalfCar:
     name: str = "vehicle"
     meta: Mapping = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
+    model_kind = "half-car"
+
     def __post_init__(self):
         for key in PARAMETER_NAMES:
             value = check_finite(
@@ -187,6 +190,46 @@ class HalfCar:
         if not isinstance(self.meta, Mapping):
             raise InputError(f"vehicle meta must be a mapping, got {type(self.meta).__name__}")
         object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    # -- labels and body geometry (the VehicleModel interface) -----------------------------
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return COORDINATES
+
+    @property
+    def road_inputs(self) -> tuple[str, ...]:
+        return ("yf", "yr")
+
+    @property
+    def tyre_positions_m(self) -> tuple[float, ...]:
+        return (0.0, self.L)
+
+    @property
+    def mode_labels(self) -> tuple[str, ...]:
+        return MODE_LABELS
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return PARAMETER_NAMES
+
+    @property
+    def mass_parameters(self) -> tuple[str, ...]:
+        return ("mH", "mf", "mr")
+
+    @property
+    def has_pitch(self) -> bool:
+        return True
+
+    def body_point_row(self, location_m: float | None) -> np.ndarray:
+        """``[1, d - Lf, 0, 0]``: a body point ``d`` m behind the front axle."""
+        if location_m is None:
+            raise InputError(
+                "a half-car body point needs a location in metres behind the front axle"
+            )
+        return np.array([1.0, float(location_m) - self.Lf, 0.0, 0.0])
+
+    def pitch_row(self) -> np.ndarray:
+        return np.array([0.0, 1.0, 0.0, 0.0])
 
     # -- derived quantities ------------------------------------------------------------------
     @property

@@ -8,14 +8,14 @@ builder        states  state vector                                        input
 ``augmented``  12      the 8, then ``yf yf_dot yr yr_dot`` (Eq. 40–44)     ``eta_f eta_r``
 =============  ======  ==================================================  ==========
 
-Outputs are the channels of a :class:`~hcobs.sensors.SensorSet`, named like
+Outputs are the channels of a :class:`~hcobs.models.sensors.SensorSet`, named like
 ``acc@1p80`` (python-control rejects ``.`` in names). The augmented models carry
 the road profile in the state. Their inputs are the white noises ``eta_f, eta_r``
 that drive the profiles: in the 10-state model each profile is a random walk
 (``y' = eta``); in the 12-state model a double integrator (``y' = y_dot``,
 ``y_dot' = eta``). The Kalman filter uses ``A`` and ``C`` only: its process noise
 enters additively in discrete time with covariance ``blkdiag(Q, S)`` (Eq. 22),
-see :mod:`hcobs.noise`. Front and rear profiles are
+see :mod:`hcobs.estimation.noise`. Front and rear profiles are
 independent (the wheelbase delay is not imposed).
 
 Discretisation (Eq. 25) is :func:`discretize`: ``Aa = expm(Aca dt)``, ``Ca = Cca``.
@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import InputError, check_choice, check_positive
-from .sensors import DEFAULT_LOCATION_M, PAPER_SENSORS, parse_sensors
-from .vehicle import HalfCar
+from hcobs._validation import InputError, check_choice, check_positive
+from hcobs.models.sensors import DEFAULT_LOCATION_M, PAPER_SENSORS, parse_sensors
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = [
     "DEFAULT_DT_S",
@@ -65,7 +65,7 @@ def first_order(vehicle: HalfCar) -> tuple[np.ndarray, np.ndarray]:
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> Ac, Bc = first_order(preset("table3"))
     >>> Ac.shape, Bc.shape
     ((8, 8), (8, 2))
@@ -104,7 +104,7 @@ def plant(vehicle: HalfCar, sensors=PAPER_SENSORS, *, location_m: float = DEFAUL
     ----------
     vehicle : HalfCar
     sensors : str or SensorSet, default ``"acc,gyro,disp,angle"``
-        Channels, see :func:`hcobs.sensors.parse_sensors`.
+        Channels, see :func:`hcobs.models.sensors.parse_sensors`.
     location_m : float, keyword-only
         Location of channels given without one, m behind the front axle (default 1.8).
 
@@ -116,7 +116,7 @@ def plant(vehicle: HalfCar, sensors=PAPER_SENSORS, *, location_m: float = DEFAUL
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> sys = plant(preset("table3"), "acc,gyro")
     >>> sys.nstates, sys.ninputs, sys.output_labels
     (8, 2, ['acc@1p80', 'gyro'])
@@ -168,7 +168,7 @@ def augmented(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> sys = augmented(preset("table3"))
     >>> sys.state_labels[8:]
     ['yf', 'yf_dot', 'yr', 'yr_dot']
@@ -221,7 +221,7 @@ def discretize(sys, dt: float = DEFAULT_DT_S):
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> d = discretize(augmented(preset("table3")), 0.01)
     >>> d.dt, d.nstates
     (0.01, 12)

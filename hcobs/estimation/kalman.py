@@ -92,7 +92,7 @@ from scipy.linalg.blas import idamax as _idamax
 from scipy.linalg.lapack import dgesv as _dgesv
 from scipy.linalg.lapack import dpotrf as _dpotrf
 
-from ._validation import InputError, as_finite_array, check_positive
+from hcobs._validation import InputError, as_finite_array, check_positive
 
 __all__ = [
     "DEFAULT_CONVERGENCE_TOLERANCE",
@@ -378,7 +378,7 @@ def model_matrices(sys) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     sys : control.StateSpace
-        Discrete-time model (``sys.dt > 0``), e.g. ``hcobs.models.discretize(...)``.
+        Discrete-time model (``sys.dt > 0``), e.g. ``hcobs.models.statespace.discretize(...)``.
 
     Returns
     -------
@@ -832,7 +832,7 @@ def kalman_filter(
         Measurement matrix.
     Q : array_like of shape (n_states, n_states)
         Discrete process noise covariance, symmetric PSD (``blkdiag(Q, S)``, see
-        :mod:`hcobs.noise`), state units squared.
+        :mod:`hcobs.estimation.noise`), state units squared.
     R : array_like of shape (n_outputs, n_outputs)
         Measurement noise covariance, symmetric positive definite, channel units squared.
     measurements : array_like of shape (n_steps, n_outputs)

@@ -1,6 +1,6 @@
 """Noise covariances for the Kalman filter: Q, R, S (Eq. 22) and their physical defaults.
 
-The filter (:mod:`hcobs.kalman`) takes discrete covariances::
+The filter (:mod:`hcobs.estimation.kalman`) takes discrete covariances::
 
     X(k+1) = A X(k) + w(k),  E[w wᵀ] = blkdiag(Q, S)   (Q: 8 vehicle states, S: profile block)
     u(k)   = C X(k) + v(k),  E[v vᵀ] = R
@@ -76,7 +76,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ._validation import InputError, as_finite_array, check_choice, check_positive
+from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
 
 __all__ = [
     "DEFAULT_HIGHPASS_HZ",
@@ -356,7 +356,7 @@ def _gd_n0(road_class, gd_n0_m3) -> float:
         )
     if gd_n0_m3 is not None:
         return check_positive("gd_n0_m3", gd_n0_m3)
-    from .road import iso8608_gd_n0
+    from hcobs.roads.profile import iso8608_gd_n0
 
     return float(iso8608_gd_n0(road_class))
 
@@ -373,7 +373,7 @@ def iso8608_rate_intensity(speed_mps, *, road_class=None, gd_n0_m3=None) -> floa
     speed_mps : float
         Drive speed, m/s.
     road_class : str, keyword-only, optional
-        ISO 8608 class ``"A"`` … ``"H"`` (via :func:`hcobs.road.iso8608_gd_n0`).
+        ISO 8608 class ``"A"`` … ``"H"`` (via :func:`hcobs.roads.profile.iso8608_gd_n0`).
     gd_n0_m3 : float, keyword-only, optional
         ``Gd(n0)`` at ``n0 = 0.1`` cycle/m, m³ (instead of ``road_class``).
 

@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ._validation import (
+from hcobs._validation import (
     InputError,
     as_finite_array,
     check_choice,

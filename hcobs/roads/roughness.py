@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import InputError, check_choice, check_positive
-from .road import Profile
+from hcobs._validation import InputError, check_choice, check_positive
+from hcobs.roads.profile import Profile
 
 __all__ = [
     "GOLDEN_CAR_C",

@@ -13,7 +13,7 @@ samples (``numpy.interp``), whatever its spacing compared with ``V dt``.
 
 Integration
 -----------
-The plant is :func:`hcobs.models.plant` (the same ``control.StateSpace`` the
+The plant is :func:`hcobs.models.statespace.plant` (the same ``control.StateSpace`` the
 estimators use). Its inputs ``[yf, yr]`` are evaluated on an internal grid of
 step ``h = dt / N`` (``N`` substeps per phone sample) and held **first-order**
 (linear) between grid points; over each internal step the state is propagated
@@ -46,7 +46,7 @@ channel over the drive, and/or white noise of a given standard deviation in
 physical units (both: the variances add). GPS speed is sampled every
 ``1 / gps_rate_hz`` s (one row in 100 at 100 Hz and 1 Hz), with optional white
 noise, and carried in the recording on the rows of the fixes only (NaN
-between, see :mod:`hcobs.recording`).
+between, see :mod:`hcobs.recordings.recording`).
 
 Randomness: one ``seed`` gives independent streams (``numpy.random.SeedSequence``
 children) for the acc noise, the gyro noise and the GPS noise, in that order; the
@@ -61,11 +61,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._validation import InputError, as_finite_array, check_choice, check_finite, check_positive
-from .recording import Recording, SpeedProfile
-from .road import Profile
-from .sensors import DEFAULT_LOCATION_M
-from .vehicle import HalfCar
+from hcobs._validation import (
+    InputError,
+    as_finite_array,
+    check_choice,
+    check_finite,
+    check_positive,
+)
+from hcobs.models.sensors import DEFAULT_LOCATION_M
+from hcobs.recordings.recording import Recording, SpeedProfile
+from hcobs.roads.profile import Profile
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = [
     "APPROACH_RANGE_M",
@@ -289,7 +295,7 @@ def auto_substeps(profile: Profile, max_speed_mps: float, dt_s: float) -> int:
 
     Examples
     --------
-    >>> from hcobs.road import Profile
+    >>> from hcobs.roads.profile import Profile
     >>> auto_substeps(Profile.from_uniform(np.zeros(11), dx_m=0.05), 130 / 3.6, 0.01)
     20
     >>> auto_substeps(Profile.from_uniform(np.zeros(11), dx_m=0.005), 130 / 3.6, 0.01)
@@ -322,7 +328,7 @@ class DriveSimulation:
     front_profile_m, rear_profile_m : ndarray of shape (n_steps,)
         True profile under each tyre, m (the plant inputs ``yf``, ``yr``).
     states : ndarray of shape (n_steps, 8)
-        Plant states :data:`hcobs.models.PLANT_STATES` (m, rad, m/s, rad/s).
+        Plant states :data:`hcobs.models.statespace.PLANT_STATES` (m, rad, m/s, rad/s).
     acc_mps2, gyro_radps : ndarray of shape (n_steps,)
         Noise-free vertical acceleration at the phone (m/s²) and pitch rate (rad/s).
     disp_m, angle_rad : ndarray of shape (n_steps,)
@@ -494,8 +500,8 @@ def simulate_drive(
 
     Examples
     --------
-    >>> from hcobs.road import generate_iso8608
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.roads.profile import generate_iso8608
+    >>> from hcobs.vehicles.halfcar import preset
     >>> road = generate_iso8608(length_m=100.0, road_class="C", seed=1).profile
     >>> drive = simulate_drive(preset("table3"), road, speed_mps=10.0, noise_percent=10, seed=1)
     >>> drive.n_steps, drive.recording.gps_time_s.size
@@ -547,7 +553,7 @@ def simulate_drive(
     v_max = float(np.max(speed_profile.speed_mps))
     N = auto_substeps(profile, v_max, dt) if substeps is None else _check_substeps(substeps)
 
-    from .models import plant
+    from hcobs.models.statespace import plant
 
     sys = plant(vehicle, _CHANNELS, location_m=location)
     A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
@@ -741,7 +747,7 @@ def simulate_hump_drive(
     The road, from 0, is: ``L`` of road under the car at rest, an approach of
     ``approach_m`` (drawn uniformly from ``approach_range_m`` by the seed when not
     given, so the hump's time in the record is unknown to a calibrator), the hump
-    (:func:`hcobs.road.hump_elevation`), then the wheelbase plus ``after_m`` of
+    (:func:`hcobs.roads.profile.hump_elevation`), then the wheelbase plus ``after_m`` of
     road so that the rear tyre runs ``after_m`` past the hump (free vibration) before
     the front tyre reaches the end. On ``road_class`` the hump sits on a random ISO
     8608 road sampled every ``dx_m``. The hump times are stored in the result and in
@@ -779,14 +785,14 @@ def simulate_hump_drive(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> hd = simulate_hump_drive(preset("table3"), seed=1)
     >>> round(hd.approach_m, 3), round(hd.front_hump_time_s, 3)
     (11.99, 4.317)
     >>> hd.recording.metadata["truth_front_hump_time_s"]
     '4.31652'
     """
-    from .road import add_hump, generate_iso8608, hump
+    from hcobs.roads.profile import add_hump, generate_iso8608, hump
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")

@@ -111,9 +111,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import InputError, check_choice, check_finite, check_positive
-from .recording import Recording
-from .vehicle import HalfCar
+from hcobs._validation import InputError, check_choice, check_finite, check_positive
+from hcobs.recordings.recording import Recording
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = [
     "DEFAULT_SPEED_RANGE_KMH",
@@ -193,7 +193,7 @@ class Hump:
     Parameters
     ----------
     shape : {"half-sine", "trapezoid", "circular"}
-        As :func:`hcobs.road.hump_elevation`.
+        As :func:`hcobs.roads.profile.hump_elevation`.
     length_m, height_m : float
         Length along the road and height, m (default 0.30 x 0.05, the paper's).
     ramp_length_m : float, optional
@@ -212,7 +212,7 @@ class Hump:
     ramp_length_m: float | None = None
 
     def __post_init__(self):
-        from .road import hump_elevation
+        from hcobs.roads.profile import hump_elevation
 
         check_choice("hump shape", self.shape, ("half-sine", "trapezoid", "circular"))
         object.__setattr__(self, "length_m", check_positive("hump length_m", self.length_m))
@@ -262,7 +262,7 @@ class Hump:
             slopes = np.array([h / r, -h / r, -h / r, h / r])
             area = h * (ell - r)
         else:
-            from .road import hump_elevation
+            from hcobs.roads.profile import hump_elevation
 
             x = np.linspace(0.0, ell, 401)
             y = hump_elevation(x, shape="circular", length_m=ell, height_m=h)
@@ -329,7 +329,7 @@ def frequency_response(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> p = np.array([[car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH,
     ...                car.mf, car.Iz, 10 / 3.6]])
@@ -384,7 +384,7 @@ def frequency_response_matrix(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> acc, gyro = frequency_response_matrix(preset("table3"), [1.0], speed_mps=2.8,
     ...                                       location_m=1.8)
     >>> acc.shape
@@ -549,8 +549,8 @@ def measure_record(
 
     Examples
     --------
-    >>> from hcobs.simulate import simulate_hump_drive
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.vehicles.halfcar import preset
     >>> m = measure_record(simulate_hump_drive(preset("table3"), seed=1).recording)
     >>> m.n_fft, m.frequency_hz.size, round(m.event_start_s, 2)
     (2000, 200, 4.3)
@@ -716,8 +716,8 @@ def objective(
 
     Examples
     --------
-    >>> from hcobs.simulate import simulate_hump_drive
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> m = measure_record(simulate_hump_drive(car, seed=1).recording)
     >>> p = np.array([[car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH,
@@ -783,7 +783,7 @@ def natural_frequencies(params, *, total_mass_kg: float, wheelbase_m: float) -> 
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> p = [car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH, car.mf, car.Iz, 3]
     >>> natural_frequencies(np.array([p]), total_mass_kg=1098, wheelbase_m=2.87).round(2)
@@ -824,7 +824,7 @@ def feasible(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> p = [car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH, car.mf, car.Iz, 3]
     >>> heavy = list(p); heavy[7] = 1000.0                    # mH + mf > m_total
@@ -955,7 +955,7 @@ def search_space(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> space = search_space(preset("table3"), total_mass_kg=1098, location_m=1.8)
     >>> round(float(space.upper[0] * 1098))        # kf up to 3 x 20000 N/m
     60000
@@ -1153,8 +1153,8 @@ class HumpProblem:
 
     Examples
     --------
-    >>> from hcobs.simulate import simulate_hump_drive
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> space = search_space(car, total_mass_kg=1098, location_m=1.8)
     >>> problem = HumpProblem(space, measure_record(simulate_hump_drive(car, seed=1).recording),
@@ -1527,7 +1527,7 @@ def relative_errors_percent(
 
     Examples
     --------
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.vehicles.halfcar import preset
     >>> e = relative_errors_percent(preset("table6"), preset("table3"))
     >>> round(e["mf"], 1), round(e["Lf"], 1)
     (7.5, 5.7)
@@ -1616,8 +1616,8 @@ def calibrate(
 
     Examples
     --------
-    >>> from hcobs.simulate import simulate_hump_drive
-    >>> from hcobs.vehicle import preset
+    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> rec = simulate_hump_drive(car, seed=1).recording
     >>> res = calibrate(rec, nominal=car, total_mass_kg=1098, location_m=1.8,

@@ -36,7 +36,7 @@ import scipy.fft
 import scipy.interpolate
 import scipy.signal
 
-from ._validation import InputError, as_finite_array, check_choice, check_positive
+from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
 
 __all__ = [
     "DEFAULT_CUTOFF_HZ",

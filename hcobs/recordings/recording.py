@@ -34,7 +34,7 @@ CSV format (one file per drive, UTF-8)::
   Keys starting with ``truth_`` are simulation truth for validation only (e.g.
   where a hump lies); an estimator or calibrator must not use them.
 
-Every writer is atomic (:func:`hcobs.io.atomic_write`). Readers raise
+Every writer is atomic (:func:`hcobs._files.atomic_write`). Readers raise
 :class:`hcobs.InputError` with the file, line and column for missing columns,
 non-numeric or NaN values in ``t_s``/``acc_mps2``/``gyro_radps``, and
 non-monotonic or duplicated time stamps.
@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validation import InputError, check_positive
+from hcobs._validation import InputError, check_positive
 
 __all__ = [
     "RECORDING_COLUMNS",
@@ -339,7 +339,7 @@ def write_recording(path, recording: Recording) -> None:
     >>> read_recording(path).acc_mps2
     array([0.5 , 0.25])
     """
-    from .io import write_text_atomic
+    from hcobs._files import write_text_atomic
 
     text = format_recording(recording)
     path = Path(path)

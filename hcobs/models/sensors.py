@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from ._validation import InputError, check_finite
+from hcobs._validation import InputError, check_finite
 
 __all__ = [
     "CHANNELS",

@@ -18,7 +18,7 @@ the result:
 
 ``band="preparation"`` (default)
     the truth is passed through the same zero-phase gain the estimator's
-    displacement channel went through (:func:`hcobs.signals.preparation_response`
+    displacement channel went through (:func:`hcobs.signals.preparation.preparation_response`
     for a double integration at the high-pass cut-off, mapped to space with the
     speed, ``f = n V``), and both truth and estimate are cut at the Nyquist
     wavenumber ``f_Nyquist / V``: the estimate is judged on the content it could see.
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import InputError, check_positive
+from hcobs._validation import InputError, check_positive
 
 __all__ = [
     "ProfileComparison",
@@ -79,7 +79,7 @@ def _gains(band, *, speed_mps, highpass_hz, sample_rate_hz):
             raise InputError(
                 f"band must be 'preparation' or (lower, upper) in cycle/m, got {band!r}"
             )
-        from .signals import preparation_response
+        from hcobs.signals.preparation import preparation_response
 
         v = check_positive("speed_mps", speed_mps)
         upper = 0.5 * sample_rate_hz / v
@@ -128,7 +128,7 @@ def relative_rms_errors(
 
     Parameters
     ----------
-    estimate, truth : hcobs.road.Profile
+    estimate, truth : hcobs.roads.profile.Profile
         The estimate must be uniformly sampled; the truth is interpolated onto it.
     segment_m : float, keyword-only
         Segment length, m (default 200, as in the paper's Table 10).
@@ -188,8 +188,8 @@ def iri_relative_error(
     iri_estimate, iri_truth : ndarray of shape (n_windows,)
         Per-window IRI, m/km.
     """
-    from .iri import iri
-    from .road import Profile
+    from hcobs.roads.profile import Profile
+    from hcobs.roads.roughness import iri
 
     x, est, true = _on_grid(estimate, truth)
     a = np.array(
@@ -226,7 +226,7 @@ def psd_agreement_band(
 ) -> tuple[float, float] | None:
     """Band of wavenumbers where the estimated PSD is within ±``tolerance_db`` of the truth.
 
-    Welch PSDs (:func:`hcobs.road.profile_psd`) of both on the estimate's grid are
+    Welch PSDs (:func:`hcobs.roads.profile.profile_psd`) of both on the estimate's grid are
     averaged in log-spaced bins (``bins_per_decade``); the result is the widest
     contiguous run of bins whose ratio is within the tolerance.
 
@@ -234,7 +234,7 @@ def psd_agreement_band(
     -------
     (lower, upper) in cycle/m, or None if no bin agrees.
     """
-    from .road import Profile, profile_psd
+    from hcobs.roads.profile import Profile, profile_psd
 
     x, est, true = _on_grid(estimate, truth)
     kwargs = {} if segment_length_m is None else {"segment_length_m": segment_length_m}

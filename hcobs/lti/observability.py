@@ -33,7 +33,7 @@ cluster at a time, never forming powers of the whole ``A``:
 
 The rank is ``n`` minus the sum of the clusters' unobservable dimensions. It is
 the dimension of the observable subspace of the pair given: for a discrete
-model built by :func:`hcobs.models.discretize` it equals that of the continuous
+model built by :func:`hcobs.models.statespace.discretize` it equals that of the continuous
 pair (no pathological sampling for the half-car: ``exp(lambda dt)`` keeps the
 modes distinct), and hcobs reports the continuous pair in its tables.
 Tests check every sensor subset against exact rational arithmetic (sympy) for
@@ -57,7 +57,7 @@ import dataclasses
 
 import numpy as np
 
-from ._validation import InputError, check_positive
+from hcobs._validation import InputError, check_positive
 
 __all__ = [
     "ModeObservability",
@@ -253,8 +253,8 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
     --------
     Table 2 of the paper, for the 12-state model:
 
-    >>> from hcobs.vehicle import preset
-    >>> from hcobs.models import augmented
+    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.models.statespace import augmented
     >>> car = preset("table3")
     >>> observability(augmented(car, "acc,gyro")).rank
     9
@@ -419,7 +419,7 @@ def describe_direction(vector: np.ndarray, state_names) -> str:
     """Put an unobservable direction of a half-car model into words.
 
     Recognises the patterns of the augmented models (state names of
-    :mod:`hcobs.models`): a constant offset of a profile with the car settled on
+    :mod:`hcobs.models.statespace`): a constant offset of a profile with the car settled on
     it, and a steady ramp of both profiles with the car rising with them; any other
     vector is written out as a combination of named states.
 

@@ -1,85 +1,33 @@
-"""File input and output: atomic writes, and the readers/writers of hcobs's formats.
+"""Road profile files: the readers and writers of CSV, two-column text and ProVAL ERD.
 
 Road profiles: :func:`read_profile` / :func:`write_profile` for CSV
 (``distance_m,elevation_m``), two-column text and ProVAL ERD files; units are
 always stated (in the file or by the caller) and converted to SI on reading.
 
-Every writer goes through :func:`atomic_write`: the content goes to a temporary
-file in the destination folder, which is then renamed over the destination, so a
-failed run never leaves a half-written file and never destroys good data.
+Every writer goes through :func:`hcobs._files.atomic_write`, so a failed run
+never leaves a half-written file and never destroys good data.
 """
 
 from __future__ import annotations
 
-import contextlib
 import io
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from ._validation import InputError
+from hcobs._files import write_text_atomic
+from hcobs._validation import InputError
 
 __all__ = [
     "LENGTH_UNITS",
     "PROFILE_FORMATS",
-    "atomic_write",
     "format_profile",
     "profile_format",
     "read_profile",
     "write_profile",
-    "write_text_atomic",
 ]
 
-
-@contextlib.contextmanager
-def atomic_write(path, mode: str = "w", *, encoding: str | None = "utf-8", newline=None):
-    """Open a temporary file beside ``path``; on success rename it to ``path``.
-
-    If the block raises, the temporary file is removed and ``path`` is untouched.
-
-    Examples
-    --------
-    >>> import pathlib, tempfile
-    >>> target = pathlib.Path(tempfile.mkdtemp()) / "out.txt"
-    >>> with atomic_write(target) as f:
-    ...     _ = f.write("hello")
-    >>> target.read_text()
-    'hello'
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if "b" in mode:
-        encoding = None
-        newline = None
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        # mkstemp creates the file 0600; give it the permissions a plain open() would.
-        os.chmod(tmp, 0o666 & ~_umask())
-        with os.fdopen(fd, mode, encoding=encoding, newline=newline) as handle:
-            yield handle
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_text_atomic(path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (UTF-8)."""
-    with atomic_write(path) as handle:
-        handle.write(text)
-
-
-# ------------------------------------------------------------------ road profiles
 
 #: Profile file formats: CSV with a ``distance_<unit>,elevation_<unit>`` header,
 #: two whitespace-separated columns, and ProVAL / UMTRI ERD text.
@@ -124,7 +72,7 @@ def profile_format(path, format: str | None = None) -> str:
     >>> profile_format("road.erd"), profile_format("road.txt"), profile_format("x", "csv")
     ('erd', 'text', 'csv')
     """
-    from ._validation import check_choice
+    from hcobs._validation import check_choice
 
     if format is not None:
         return check_choice("format", format, PROFILE_FORMATS)
@@ -303,7 +251,7 @@ def read_profile(
     channel: int = 0,
     start_m: float | None = None,
 ):
-    """Read a road profile file into a :class:`hcobs.road.Profile` (SI units).
+    """Read a road profile file into a :class:`hcobs.roads.profile.Profile` (SI units).
 
     Formats (``format``, default from the extension: ``.csv``, ``.txt``/``.dat``/``.prn``,
     ``.erd``):
@@ -351,7 +299,7 @@ def read_profile(
     >>> read_profile(f).elevation_m
     array([0.001, 0.002])
     """
-    from .road import Profile
+    from hcobs.roads.profile import Profile
 
     fmt = profile_format(path, format)
     with open(path, encoding="utf-8-sig", errors="strict") as handle:
@@ -369,7 +317,7 @@ def read_profile(
         x, y, stated, _title = _read_erd(path, lines, channel=int(channel))
     kx, ky = _resolve_units(path, stated, {"distance": distance_unit, "elevation": elevation_unit})
     if fmt == "erd" and start_m is not None:
-        from ._validation import check_finite
+        from hcobs._validation import check_finite
 
         distance = check_finite("start_m", start_m) + (x - x[0]) * kx
     else:
@@ -388,15 +336,15 @@ def format_profile(profile, *, format: str, title: str = "") -> str:
 
     Examples
     --------
-    >>> from hcobs.road import Profile
+    >>> from hcobs.roads.profile import Profile
     >>> print(format_profile(Profile([0, 0.5], [0.0, 0.001]), format="csv"))
     distance_m,elevation_m
     0,0
     0.5,0.001
     <BLANKLINE>
     """
-    from ._validation import check_choice
-    from .road import Profile
+    from hcobs._validation import check_choice
+    from hcobs.roads.profile import Profile
 
     check_choice("format", format, PROFILE_FORMATS)
     if not isinstance(profile, Profile):
@@ -438,7 +386,7 @@ def write_profile(path, profile, *, format: str | None = None, title: str = "") 
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> from hcobs.road import Profile
+    >>> from hcobs.roads.profile import Profile
     >>> f = pathlib.Path(tempfile.mkdtemp()) / "p.erd"
     >>> write_profile(f, Profile.from_uniform([0.0, 0.002, 0.001], dx_m=0.25), title="demo")
     >>> read_profile(f).elevation_m

@@ -1,0 +1,21 @@
+"""Generic linear time-invariant tools: observability that does not depend on units or sampling."""
+
+from __future__ import annotations
+
+from .observability import (
+    ModeObservability,
+    ObservabilityResult,
+    UnobservableDirection,
+    describe_direction,
+    naive_rank,
+    observability,
+)
+
+__all__ = [
+    "ModeObservability",
+    "ObservabilityResult",
+    "UnobservableDirection",
+    "describe_direction",
+    "naive_rank",
+    "observability",
+]
