@@ -10,7 +10,7 @@ Each fast implementation is timed against a plain implementation in the same run
   algorithm as a plain Python loop over samples (the published FORTRAN, one 4x4
   update per sample). The loop runs on a prefix (default 200 000 samples) and is
   extrapolated linearly (its cost is O(n)); both give the same IRI on the prefix.
-- ISO 8608: :func:`hcobs.roads.profile.generate_iso8608` with ``method="fft"`` against the
+- ISO 8608: :func:`hcobs.roads.iso8608.generate_iso8608` with ``method="fft"`` against the
   direct harmonic sum of Eq. 53 (``method="sum"``, numpy over samples, a Python
   loop over blocks of harmonics). The sum is O(D N) = O(L²): it is timed on a
   1 km road and extrapolated by (100 km / 1 km)² = 10⁴ to 100 km; the FFT is timed
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="best of N runs")
     args = parser.parse_args(argv)
 
-    from hcobs.roads.profile import Profile, generate_iso8608
+    from hcobs.roads import Profile, generate_iso8608
     from hcobs.roads.roughness import golden_car_discrete, iri
 
     dx = 0.05

@@ -5,7 +5,7 @@ integrator ``q [[dt³/3, dt²/2], [dt²/2, dt]]`` (e.g. Bar-Shalom, Li & Kirubar
 *Estimation with Applications to Tracking*, 2001, §6.2); direct quadrature of
 ``∫ expm(Aτ) Qc expm(Aτ)ᵀ dτ`` (scipy.integrate.quad_vec); the ISO 8608 PSD
 integrated numerically into a structure function; the ISO road generator of
-:mod:`hcobs.roads.profile` (another module, written independently).
+:mod:`hcobs.roads.iso8608` (another module, written independently).
 """
 
 from __future__ import annotations
@@ -75,8 +75,8 @@ def test_iso_rate_intensity_equals_the_structure_function_of_the_iso_psd():
 
 
 def test_iso_rate_intensity_against_a_generated_iso_road():
-    """Reference: hcobs.roads.profile.generate_iso8608; increment variance at lag V·dt over 2 km."""
-    from hcobs.roads.profile import generate_iso8608
+    """Reference: hcobs.roads.iso8608.generate_iso8608; increment variance at lag V·dt over 2 km."""
+    from hcobs.roads import generate_iso8608
 
     road = generate_iso8608(length_m=2000.0, dx_m=0.05, road_class="C", seed=3)
     h = road.profile.elevation_m

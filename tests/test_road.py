@@ -1,8 +1,9 @@
-"""Tests of hcobs.roads.profile: Profile, space <-> time, ISO 8608 generator, humps, PSD.
+"""Tests of hcobs.roads: Profile, space <-> time, ISO 8608 generator, humps, PSD.
 
 Reference values: closed forms (exact interpolation of polynomials, Parseval's
 identity for a sum of harmonics, hump areas), the ISO 8608 class definition
-(SPEC section 6), SPEC Table 7 formulas, and Welch's variance formula.
+(ISO 8608:2016, Gd(n0) = 16e-6 * 4^k m^3), the paper's Table 7 formulas, and
+Welch's variance formula.
 """
 
 from pathlib import Path
@@ -11,8 +12,8 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.roads.profile import (
-    ISO8608_CLASSES,
+from hcobs.constants import ISO8608_CLASSES
+from hcobs.roads import (
     Profile,
     add_hump,
     classify,

@@ -21,7 +21,7 @@ import pytest
 from hcobs import InputError
 from hcobs.models.statespace import plant
 from hcobs.recordings.recording import SpeedProfile
-from hcobs.roads.profile import Profile, generate_iso8608
+from hcobs.roads import Profile, generate_iso8608
 from hcobs.simulation.drive import (
     auto_substeps,
     simulate_drive,

@@ -193,7 +193,7 @@ class Hump:
     Parameters
     ----------
     shape : {"half-sine", "trapezoid", "circular"}
-        As :func:`hcobs.roads.profile.hump_elevation`.
+        As :func:`hcobs.roads.humps.hump_elevation`.
     length_m, height_m : float
         Length along the road and height, m (default 0.30 x 0.05, the paper's).
     ramp_length_m : float, optional
@@ -212,7 +212,7 @@ class Hump:
     ramp_length_m: float | None = None
 
     def __post_init__(self):
-        from hcobs.roads.profile import hump_elevation
+        from hcobs.roads.humps import hump_elevation
 
         check_choice("hump shape", self.shape, ("half-sine", "trapezoid", "circular"))
         object.__setattr__(self, "length_m", check_positive("hump length_m", self.length_m))
@@ -262,7 +262,7 @@ class Hump:
             slopes = np.array([h / r, -h / r, -h / r, h / r])
             area = h * (ell - r)
         else:
-            from hcobs.roads.profile import hump_elevation
+            from hcobs.roads.humps import hump_elevation
 
             x = np.linspace(0.0, ell, 401)
             y = hump_elevation(x, shape="circular", length_m=ell, height_m=h)

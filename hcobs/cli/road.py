@@ -53,7 +53,7 @@ def _write_or_print(profile, args, title: str) -> str:
 
 def _generate(args) -> int:
     from hcobs._validation import InputError
-    from hcobs.roads.profile import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
 
     if args.road_class is not None and args.gd_n0_m3 is not None:
         raise InputError("give --class or --gd-n0-m3, not both")
@@ -94,7 +94,7 @@ def _positive(name, value):
 
 
 def _hump(args) -> int:
-    from hcobs.roads.profile import add_hump, hump
+    from hcobs.roads.humps import add_hump, hump
 
     if args.output not in (None, "-"):
         from hcobs.roads.files import profile_format
@@ -148,7 +148,7 @@ def _psd(args) -> int:
     band = parse_float_list("--fit-band", args.fit_band)
     if len(band) != 2:
         raise InputError(f"--fit-band must be two numbers LOW,HIGH, got {args.fit_band!r}")
-    from hcobs.roads.profile import plot_psd, profile_psd
+    from hcobs.roads.psd import plot_psd, profile_psd
 
     profile = read_input(args)
     if not profile.is_uniform:

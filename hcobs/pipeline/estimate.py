@@ -391,7 +391,7 @@ def default_process_noise(
     ndarray of shape (8, 8), diagonal, SI units squared.
     """
     from hcobs.models.statespace import first_order
-    from hcobs.roads.profile import iso8608_gd_n0
+    from hcobs.roads.iso8608 import iso8608_gd_n0
 
     p = check_positive("model_error_percent", model_error_percent, allow_zero=True)
     Q = np.zeros((8, 8))

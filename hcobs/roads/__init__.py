@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .accuracy import (
+from hcobs.roads.accuracy import (
     ProfileComparison,
     band_limit,
     compare_profiles,
@@ -11,7 +11,7 @@ from .accuracy import (
     relative_rms_errors,
     widest_band,
 )
-from .files import (
+from hcobs.roads.files import (
     LENGTH_UNITS,
     PROFILE_FORMATS,
     format_profile,
@@ -19,31 +19,36 @@ from .files import (
     read_profile,
     write_profile,
 )
-from .profile import (
-    ISO8608_CLASSES,
-    ISO8608_N0,
+from hcobs.roads.humps import (
+    HUMP_SHAPES,
+    add_hump,
+    hump,
+    hump_elevation,
+)
+from hcobs.roads.iso8608 import (
+    ISO8608Road,
+    classify,
+    generate_iso8608,
+    iso8608_gd_n0,
+    iso8608_psd,
+)
+from hcobs.roads.profile import (
     UNIFORM_RTOL,
     EstimableBand,
-    ISO8608Road,
     Profile,
-    PSDResult,
-    add_hump,
-    classify,
     distance_to_time,
     elevation_at_times,
     estimable_band,
     frequency_to_wavenumber,
-    generate_iso8608,
-    hump,
-    hump_elevation,
-    iso8608_gd_n0,
-    iso8608_psd,
-    plot_psd,
-    profile_psd,
     time_to_distance,
     wavenumber_to_frequency,
 )
-from .roughness import (
+from hcobs.roads.psd import (
+    PSDResult,
+    plot_psd,
+    profile_psd,
+)
+from hcobs.roads.roughness import (
     GOLDEN_CAR_C,
     GOLDEN_CAR_K1,
     GOLDEN_CAR_K2,
@@ -64,11 +69,10 @@ __all__ = [
     "GOLDEN_CAR_K1",
     "GOLDEN_CAR_K2",
     "GOLDEN_CAR_MU",
+    "HUMP_SHAPES",
     "IRI_BASE_LENGTH_M",
     "IRI_INITIAL_LENGTH_M",
     "IRI_SPEED_M_S",
-    "ISO8608_CLASSES",
-    "ISO8608_N0",
     "LENGTH_UNITS",
     "PROFILE_FORMATS",
     "UNIFORM_RTOL",

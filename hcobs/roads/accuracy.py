@@ -37,6 +37,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcobs._validation import InputError, check_positive
+from hcobs.constants import DEFAULT_DT_S, HIGHPASS_CUTOFF_HZ
+from hcobs.roads.profile import Profile
+from hcobs.roads.psd import profile_psd
+from hcobs.roads.roughness import iri
 
 __all__ = [
     "ProfileComparison",
@@ -121,8 +125,8 @@ def relative_rms_errors(
     segment_m: float = 200.0,
     band="preparation",
     speed_mps: float | None = None,
-    highpass_hz: float = 0.15,
-    sample_rate_hz: float = 100.0,
+    highpass_hz: float = HIGHPASS_CUTOFF_HZ,
+    sample_rate_hz: float = 1.0 / DEFAULT_DT_S,
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """Relative RMS error per segment, Eq. 61: ``|rms(est) − rms(true)| / rms(true)``.
 
@@ -137,7 +141,8 @@ def relative_rms_errors(
     speed_mps : float, keyword-only
         Drive speed (needed for ``band="preparation"``).
     highpass_hz, sample_rate_hz : float, keyword-only
-        Of the preparation (defaults 0.15 Hz and 100 Hz).
+        Of the preparation (defaults :data:`hcobs.constants.HIGHPASS_CUTOFF_HZ`, 0.15 Hz,
+        and the rate of :data:`hcobs.constants.DEFAULT_DT_S`, 100 Hz).
 
     Returns
     -------
@@ -188,9 +193,6 @@ def iri_relative_error(
     iri_estimate, iri_truth : ndarray of shape (n_windows,)
         Per-window IRI, m/km.
     """
-    from hcobs.roads.profile import Profile
-    from hcobs.roads.roughness import iri
-
     x, est, true = _on_grid(estimate, truth)
     a = np.array(
         [
@@ -226,7 +228,7 @@ def psd_agreement_band(
 ) -> tuple[float, float] | None:
     """Band of wavenumbers where the estimated PSD is within ±``tolerance_db`` of the truth.
 
-    Welch PSDs (:func:`hcobs.roads.profile.profile_psd`) of both on the estimate's grid are
+    Welch PSDs (:func:`hcobs.roads.psd.profile_psd`) of both on the estimate's grid are
     averaged in log-spaced bins (``bins_per_decade``); the result is the widest
     contiguous run of bins whose ratio is within the tolerance.
 
@@ -234,8 +236,6 @@ def psd_agreement_band(
     -------
     (lower, upper) in cycle/m, or None if no bin agrees.
     """
-    from hcobs.roads.profile import Profile, profile_psd
-
     x, est, true = _on_grid(estimate, truth)
     kwargs = {} if segment_length_m is None else {"segment_length_m": segment_length_m}
     pe = profile_psd(Profile(x, est), **kwargs)
@@ -313,8 +313,8 @@ def compare_profiles(
     *,
     speed_mps: float,
     band="preparation",
-    highpass_hz: float = 0.15,
-    sample_rate_hz: float = 100.0,
+    highpass_hz: float = HIGHPASS_CUTOFF_HZ,
+    sample_rate_hz: float = 1.0 / DEFAULT_DT_S,
     rms_segment_m: float = 200.0,
     iri_segment_m: float = 200.0,
     iri_step_m: float = 10.0,

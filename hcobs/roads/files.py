@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from hcobs._files import write_text_atomic
-from hcobs._validation import InputError
+from hcobs._validation import InputError, check_choice, check_finite
+from hcobs.roads.profile import Profile
 
 __all__ = [
     "LENGTH_UNITS",
@@ -72,8 +73,6 @@ def profile_format(path, format: str | None = None) -> str:
     >>> profile_format("road.erd"), profile_format("road.txt"), profile_format("x", "csv")
     ('erd', 'text', 'csv')
     """
-    from hcobs._validation import check_choice
-
     if format is not None:
         return check_choice("format", format, PROFILE_FORMATS)
     suffix = Path(path).suffix.lower()
@@ -299,8 +298,6 @@ def read_profile(
     >>> read_profile(f).elevation_m
     array([0.001, 0.002])
     """
-    from hcobs.roads.profile import Profile
-
     fmt = profile_format(path, format)
     with open(path, encoding="utf-8-sig", errors="strict") as handle:
         try:
@@ -317,8 +314,6 @@ def read_profile(
         x, y, stated, _title = _read_erd(path, lines, channel=int(channel))
     kx, ky = _resolve_units(path, stated, {"distance": distance_unit, "elevation": elevation_unit})
     if fmt == "erd" and start_m is not None:
-        from hcobs._validation import check_finite
-
         distance = check_finite("start_m", start_m) + (x - x[0]) * kx
     else:
         distance = x * kx
@@ -343,8 +338,6 @@ def format_profile(profile, *, format: str, title: str = "") -> str:
     0.5,0.001
     <BLANKLINE>
     """
-    from hcobs._validation import check_choice
-    from hcobs.roads.profile import Profile
 
     check_choice("format", format, PROFILE_FORMATS)
     if not isinstance(profile, Profile):

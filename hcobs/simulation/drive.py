@@ -500,7 +500,7 @@ def simulate_drive(
 
     Examples
     --------
-    >>> from hcobs.roads.profile import generate_iso8608
+    >>> from hcobs.roads.iso8608 import generate_iso8608
     >>> from hcobs.vehicles.halfcar import preset
     >>> road = generate_iso8608(length_m=100.0, road_class="C", seed=1).profile
     >>> drive = simulate_drive(preset("table3"), road, speed_mps=10.0, noise_percent=10, seed=1)
@@ -747,7 +747,7 @@ def simulate_hump_drive(
     The road, from 0, is: ``L`` of road under the car at rest, an approach of
     ``approach_m`` (drawn uniformly from ``approach_range_m`` by the seed when not
     given, so the hump's time in the record is unknown to a calibrator), the hump
-    (:func:`hcobs.roads.profile.hump_elevation`), then the wheelbase plus ``after_m`` of
+    (:func:`hcobs.roads.humps.hump_elevation`), then the wheelbase plus ``after_m`` of
     road so that the rear tyre runs ``after_m`` past the hump (free vibration) before
     the front tyre reaches the end. On ``road_class`` the hump sits on a random ISO
     8608 road sampled every ``dx_m``. The hump times are stored in the result and in
@@ -792,7 +792,8 @@ def simulate_hump_drive(
     >>> hd.recording.metadata["truth_front_hump_time_s"]
     '4.31652'
     """
-    from hcobs.roads.profile import add_hump, generate_iso8608, hump
+    from hcobs.roads.humps import add_hump, hump
+    from hcobs.roads.iso8608 import generate_iso8608
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
