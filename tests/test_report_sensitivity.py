@@ -1,10 +1,10 @@
 """Tests of `hcobs report sensitivity`: JSON contract, renderers, files, errors, headless Chromium.
 
 Reference values: the library's own sensitivities
-(:func:`hcobs.sensitivity.systems.hump_sensitivity`,
+(:func:`hcobs.sensitivity.hump.hump_sensitivity`,
 themselves checked against finite differences in test_sensitivity.py), the PNG header of
 every embedded figure (width and height read from its IHDR chunk), and the paper's findings
-in the measurable form of SPEC section 8.
+(section 3.3) in a measurable form.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from hcobs.cli import build_parser, main
-from hcobs.sensitivity.systems import hump_sensitivity
+from hcobs.sensitivity import hump_sensitivity
 from hcobs.vehicles.halfcar import preset
 from tests._cli import run
 from tests._html import (
@@ -119,7 +119,7 @@ def test_json_shows_the_papers_findings(json_report):
                 == rows[(p, "gyro", 1.8, kmh)]
                 == rows[(p, "gyro", 1.4, kmh)]
             )
-    # Rear/front tyre ratio of acc: SPEC section 8 measured 6.1, 3.3, 1.3 at 10 km/h.
+    # Rear/front tyre ratio of acc: 6.1, 3.3, 1.3 at 10 km/h (independent finite differences).
     ratio = {
         (r["location_m"], r["speed_kmh"]): r["ratio"]
         for r in json_report["ratios"]

@@ -4,8 +4,8 @@ Reference values: central finite differences of the responses of the simulator
 (:func:`hcobs.simulation.drive.simulate_hump_drive`, an independent path through
 :func:`hcobs.models.statespace.plant`) and of python-control frequency responses of the perturbed
 plant; the exact polynomial dependence of M, C, K, P on the parameters; the scale
-invariance of Eq. 1; the paper's findings in the measurable form of SPEC section 8
-(ratios measured there with independent finite differences: 6.1, 3.3, 1.3).
+invariance of Eq. 1; the paper's section 3.3 findings in a measurable form (the
+rear/front tyre ratios 6.1, 3.3, 1.3, measured with independent finite differences).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pytest
 
 from hcobs._validation import InputError
 from hcobs.models.statespace import first_order, plant
-from hcobs.sensitivity.systems import (
+from hcobs.sensitivity import (
     PAPER_LOCATIONS_M,
     SENSITIVITY_PARAMETERS,
     frequency_sensitivity,
@@ -266,8 +266,8 @@ def test_gyro_sensitivity_does_not_depend_on_location(car):
 
 
 def test_rear_front_tyre_ratio_falls_as_the_phone_moves_forward(paper_hump):
-    # SPEC section 8, measured with independent finite differences: ktr/ktf peak |p dacc/dp|
-    # is 6.1 at 2.87 m, 3.3 at 1.8 m and 1.3 at 1.4 m. Our numbers: 6.13, 3.26, 1.29.
+    # The paper's section 3.3, measured with independent finite differences: ktr/ktf peak
+    # |p dacc/dp| is 6.1 at 2.87 m, 3.3 at 1.8 m and 1.3 at 1.4 m. Our numbers: 6.13, 3.26, 1.29.
     peak = paper_hump.peak_relative()
     P = paper_hump.parameters
     ratios = [peak[P.index("ktr"), j] / peak[P.index("ktf"), j] for j in range(3)]
@@ -278,7 +278,7 @@ def test_rear_front_tyre_ratio_falls_as_the_phone_moves_forward(paper_hump):
 
 
 def test_suspension_stiffness_sensitivities_fall_from_10_to_50_kmh(car):
-    # SPEC section 8: kf and kr sensitivities fall steadily from 10 to 50 km/h.
+    # The paper's section 3.3: kf and kr sensitivities fall steadily from 10 to 50 km/h.
     peaks = []
     for kmh in (10, 20, 30, 40, 50):
         hs = hump_sensitivity(

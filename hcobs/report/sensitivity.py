@@ -1,6 +1,6 @@
 """Builder of the sensitivity report (plain, JSON-ready data): Figs. 8–11 and identifiability.
 
-:func:`sensitivity_report` runs :mod:`hcobs.sensitivity.systems` over the hump drive at
+:func:`sensitivity_report` runs :mod:`hcobs.sensitivity` over the hump drive at
 each speed, with the phone's acc at each location and the gyro, and returns the
 peaks of the relative sensitivities, the rear/front ratios, the frequency-domain
 peaks, the identifiability table, and (under ``"series"``) the curves the figures
@@ -12,14 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from hcobs._validation import InputError, check_finite, check_positive
-from hcobs.sensitivity.systems import (
-    DEFAULT_NOISE_STD,
-    PAPER_LOCATIONS_M,
-    SENSITIVITY_PARAMETERS,
-    frequency_sensitivity,
-    hump_sensitivity,
-    identifiability,
-)
+from hcobs.sensitivity.hump import frequency_sensitivity, hump_sensitivity
+from hcobs.sensitivity.identifiability import DEFAULT_NOISE_STD, identifiability
+from hcobs.sensitivity.systems import PAPER_LOCATIONS_M, SENSITIVITY_PARAMETERS
 from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = ["DEFAULT_SPEEDS_KMH", "REAR_FRONT_PAIRS", "sensitivity_report"]
@@ -81,13 +76,13 @@ def sensitivity_report(
         identifiability table needs mH, mf and mr (the total mass is fixed).
     noise_std : mapping, optional
         Measurement noise per 100 Hz sample, ``{"acc": m/s², "gyro": rad/s}``;
-        default :data:`hcobs.sensitivity.systems.DEFAULT_NOISE_STD`.
+        default :data:`hcobs.sensitivity.identifiability.DEFAULT_NOISE_STD`.
     frequencies_hz : array_like, optional
         Frequencies of the frequency-domain sensitivities (default 0.1–30 Hz, log).
     include_series : bool
         Include the time histories and frequency curves (``"series"``) for figures.
     **drive
-        Hump drive options of :func:`hcobs.sensitivity.systems.hump_sensitivity`.
+        Hump drive options of :func:`hcobs.sensitivity.hump.hump_sensitivity`.
 
     Returns
     -------
