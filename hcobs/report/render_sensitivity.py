@@ -130,13 +130,33 @@ def _figure_list(report) -> list[dict]:
 
 def _blocks(report, figure_names) -> list[tuple]:
     """The report as blocks: ("h1"|"h2"|"p", text), ("table", headers, rows), ("fig", name, cap)."""
+    return [
+        *_intro_blocks(report),
+        *_peak_blocks(report),
+        *_ratio_blocks(report),
+        *_figure_blocks(figure_names, ("time",)),
+        *_frequency_blocks(report),
+        *_figure_blocks(figure_names, ("frequency", "speed")),
+        *_identifiability_blocks(report),
+        *_figure_blocks(figure_names, ("identifiability",)),
+    ]
+
+
+def _channels(report) -> list[tuple[str, float | None]]:
+    """The table columns: acc at each location, then the gyro (no location)."""
+    return [("acc", d) for d in report["locations_m"]] + [("gyro", None)]
+
+
+def _figure_blocks(figure_names, kinds) -> list[tuple]:
+    return [("fig", f["name"], f["caption"]) for f in figure_names if f["kind"] in kinds]
+
+
+def _intro_blocks(report) -> list[tuple]:
     vehicle = report["vehicle"]
     drive = report["drive"]
     locs = report["locations_m"]
     speeds = report["speeds_kmh"]
-    params = report["parameters"]
-    channels = [("acc", d) for d in locs] + [("gyro", None)]
-    blocks = [
+    return [
         ("h1", f"hcobs report sensitivity: {vehicle['name']}"),
         (
             "p",
@@ -152,50 +172,59 @@ def _blocks(report, figure_names) -> list[tuple]:
             "copies).",
         ),
     ]
+
+
+def _peak_blocks(report) -> list[tuple]:
+    """One table of peak relative sensitivities per speed."""
+    locs = report["locations_m"]
+    channels = _channels(report)
     peaks = {
         (r["parameter"], r["channel"], r["location_m"], r["speed_kmh"]): r["peak_relative"]
         for r in report["rows"]
     }
-    for kmh in speeds:
+    blocks: list[tuple] = []
+    for kmh in report["speeds_kmh"]:
         blocks.append(("h2", f"Peak relative sensitivity max_t |p ∂y/∂p| at {kmh:g} km/h"))
         headers = ["parameter"] + [f"{_label(c, d)} ({_UNITS[c]})" for c, d in channels]
         rows = [
             [p]
             + [f"{peaks[(p, c, d if d is not None else locs[0], kmh)]:.4g}" for c, d in channels]
-            for p in params
+            for p in report["parameters"]
         ]
         blocks.append(("table", headers, rows))
-    if report["ratios"]:
-        blocks.append(("h2", "Rear/front ratio of the acc peaks"))
-        blocks.append(
-            (
-                "p",
-                "Large above the rear axle, falling as the phone moves forward to "
-                "near 1 at the centre of gravity (paper section 3.3).",
-            )
-        )
-        pairs = []
-        for r in report["ratios"]:
-            if (r["rear"], r["front"]) not in pairs:
-                pairs.append((r["rear"], r["front"]))
-        ratio = {(r["location_m"], r["speed_kmh"], r["rear"]): r["ratio"] for r in report["ratios"]}
-        headers = ["location (m)", "speed (km/h)"] + [f"{a}/{b}" for a, b in pairs]
-        rows = [
-            [_loc(d), f"{kmh:g}"] + [f"{ratio[(d, kmh, a)]:.2f}" for a, _ in pairs]
-            for kmh in speeds
-            for d in locs
-        ]
-        blocks.append(("table", headers, rows))
-    blocks += [("fig", f["name"], f["caption"]) for f in figure_names if f["kind"] == "time"]
+    return blocks
 
-    blocks.append(("h2", "Frequency-domain sensitivity: peak |p ∂H/∂p| and its frequency"))
-    blocks.append(
+
+def _ratio_blocks(report) -> list[tuple]:
+    """The rear/front ratios of the acc peaks, per location and speed (none if no pair)."""
+    if not report["ratios"]:
+        return []
+    pairs: list[tuple[str, str]] = []
+    for r in report["ratios"]:
+        if (r["rear"], r["front"]) not in pairs:
+            pairs.append((r["rear"], r["front"]))
+    ratio = {(r["location_m"], r["speed_kmh"], r["rear"]): r["ratio"] for r in report["ratios"]}
+    headers = ["location (m)", "speed (km/h)"] + [f"{a}/{b}" for a, b in pairs]
+    rows = [
+        [_loc(d), f"{kmh:g}"] + [f"{ratio[(d, kmh, a)]:.2f}" for a, _ in pairs]
+        for kmh in report["speeds_kmh"]
+        for d in report["locations_m"]
+    ]
+    return [
+        ("h2", "Rear/front ratio of the acc peaks"),
         (
             "p",
-            "Per input profile (yf front, yr rear), the channel's unit per metre of "
-            "profile; 'value @ Hz'.",
-        )
-    )
+            "Large above the rear axle, falling as the phone moves forward to "
+            "near 1 at the centre of gravity (paper section 3.3).",
+        ),
+        ("table", headers, rows),
+    ]
+
+
+def _frequency_blocks(report) -> list[tuple]:
+    """The frequency-domain peaks ``value @ Hz`` per parameter, channel and input profile."""
+    locs = report["locations_m"]
+    channels = _channels(report)
     freq = {
         (r["parameter"], r["channel"], r["location_m"], r["input"]): (
             r["peak_relative"],
@@ -206,35 +235,33 @@ def _blocks(report, figure_names) -> list[tuple]:
     inputs = [i for i in ("yf", "yr") if any(k[3] == i for k in freq)]
     headers = ["parameter"] + [f"{_label(c, d)} {i}" for c, d in channels for i in inputs]
     rows = []
-    for p in params:
+    for p in report["parameters"]:
         row = [p]
         for c, d in channels:
             for i in inputs:
                 value, f = freq[(p, c, d if d is not None else locs[0], i)]
                 row.append(f"{value:.3g} @ {f:.2f}")
         rows.append(row)
-    blocks.append(("table", headers, rows))
-    blocks += [
-        ("fig", f["name"], f["caption"])
-        for f in figure_names
-        if f["kind"] in ("frequency", "speed")
-    ]
-
-    ident = report["identifiability"]
-    blocks.append(("h2", "Identifiability from one hump drive: Cramér–Rao bound (% of value)"))
-    noise = ident["noise_std"]
-    blocks.append(
+    return [
+        ("h2", "Frequency-domain sensitivity: peak |p ∂H/∂p| and its frequency"),
         (
             "p",
-            f"{ident['note']}. Noise: acc {noise['acc']:g} m/s², gyro "
-            f"{noise['gyro']:g} rad/s per sample. The bound scales with the noise "
-            "and inversely with the hump height; the correlations do not.",
-        )
-    )
+            "Per input profile (yf front, yr rear), the channel's unit per metre of "
+            "profile; 'value @ Hz'.",
+        ),
+        ("table", headers, rows),
+    ]
+
+
+def _identifiability_blocks(report) -> list[tuple]:
+    """The Cramér–Rao bounds (% of value) and the strongest correlations per drive."""
+    ident = report["identifiability"]
+    noise = ident["noise_std"]
     irows = ident["rows"]
     headers = ["parameter"] + [f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h" for r in irows]
-    rows = [[p] + [f"{100 * r['crb_relative'][p]:.3g}" for r in irows] for p in params]
-    blocks.append(("table", headers, rows))
+    rows = [
+        [p] + [f"{100 * r['crb_relative'][p]:.3g}" for r in irows] for p in report["parameters"]
+    ]
     corr_rows = [
         [
             f"{_loc(r['location_m'])} m, {r['speed_kmh']:g} km/h",
@@ -245,11 +272,17 @@ def _blocks(report, figure_names) -> list[tuple]:
         ]
         for r in irows
     ]
-    blocks.append(("table", ["drive", "condition number", "strongest correlations"], corr_rows))
-    blocks += [
-        ("fig", f["name"], f["caption"]) for f in figure_names if f["kind"] == "identifiability"
+    return [
+        ("h2", "Identifiability from one hump drive: Cramér–Rao bound (% of value)"),
+        (
+            "p",
+            f"{ident['note']}. Noise: acc {noise['acc']:g} m/s², gyro "
+            f"{noise['gyro']:g} rad/s per sample. The bound scales with the noise "
+            "and inversely with the hump height; the correlations do not.",
+        ),
+        ("table", headers, rows),
+        ("table", ["drive", "condition number", "strongest correlations"], corr_rows),
     ]
-    return blocks
 
 
 # ------------------------------------------------------------------------ figures

@@ -107,13 +107,7 @@ def sensitivity_report(
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
     locations = _floats("location (m)", locations_m)
     speeds = _floats("speed (km/h)", speeds_kmh, positive=True)
-    unknown = set(drive) - set(_DRIVE_DEFAULTS) - {"substeps"}
-    if unknown:
-        raise InputError(
-            f"unknown drive option {sorted(unknown)[0]!r}; expected one of "
-            f"{', '.join(_DRIVE_DEFAULTS)}, substeps"
-        )
-    drive_opts = {**_DRIVE_DEFAULTS, **drive}
+    drive_opts = _drive_options(drive)
     noise = dict(DEFAULT_NOISE_STD if noise_std is None else noise_std)
     sensors = ",".join(f"acc@{d!r}" for d in locations) + ",gyro"
     labels_acc = [f"acc@{d:.2f}" for d in locations]
@@ -121,103 +115,29 @@ def sensitivity_report(
         raise InputError(f"locations must differ by at least 0.01 m, got {locations}")
     labels = [*labels_acc, "gyro"]
 
-    rows, ratios, ident_rows = [], [], []
-    series_time = []
-    params = None
+    rows: list[dict] = []
+    ratios: list[dict] = []
+    ident_rows: list[dict] = []
+    series_time: list[dict] = []
+    params: tuple[str, ...] = ()
     for kmh in speeds:
-        v = kmh / 3.6
         hs = hump_sensitivity(
-            vehicle, parameters=parameters, sensors=sensors, speed_mps=v, **drive_opts
+            vehicle, parameters=parameters, sensors=sensors, speed_mps=kmh / 3.6, **drive_opts
         )
         params = hs.parameters
         peak = hs.peak_relative()  # (n_par, n_loc + 1)
-        for i, p in enumerate(params):
-            for j, d in enumerate(locations):
-                for channel, col in (("acc", j), ("gyro", len(locations))):
-                    rows.append(
-                        {
-                            "parameter": p,
-                            "channel": channel,
-                            "location_m": d,
-                            "speed_kmh": kmh,
-                            "peak_relative": float(peak[i, col]),
-                        }
-                    )
-        for j, d in enumerate(locations):
-            for rear, front in REAR_FRONT_PAIRS:
-                if rear in params and front in params:
-                    ratios.append(
-                        {
-                            "location_m": d,
-                            "speed_kmh": kmh,
-                            "channel": "acc",
-                            "rear": rear,
-                            "front": front,
-                            "ratio": float(
-                                peak[params.index(rear), j] / peak[params.index(front), j]
-                            ),
-                        }
-                    )
-        for j, d in enumerate(locations):
-            idx = [j, len(locations)]
-            sub = _select(hs, idx)
-            ident = identifiability(
-                vehicle,
-                location_m=d,
-                speed_mps=v,
-                noise_std=noise,
-                parameters=params,
-                sensitivity=sub,
-                sensors=f"acc@{d!r},gyro",
-            )
-            ident_rows.append(_ident_row(ident, kmh))
+        rows += _peak_rows(params, peak, locations, kmh)
+        ratios += _ratio_rows(params, peak, locations, kmh)
+        ident_rows += _identifiability_rows(vehicle, hs, locations, kmh, noise)
         if include_series:
-            series_time.append(
-                {
-                    "speed_kmh": kmh,
-                    "time_s": [_rounded(t, 6) for t in hs.time_s],
-                    "relative": {
-                        label: {
-                            p: [_rounded(x, 6) for x in hs.relative[:, i, j]]
-                            for i, p in enumerate(params)
-                        }
-                        for j, label in enumerate(labels)
-                    },
-                }
-            )
-
+            series_time.append(_time_series(hs, labels, kmh))
     fs = frequency_sensitivity(
         vehicle, parameters=params, sensors=sensors, frequencies_hz=frequencies_hz
     )
-    peak_mag, peak_f = fs.peak()
-    frequency_rows = []
-    for i, p in enumerate(params):
-        for j, label in enumerate(labels):
-            channel = "gyro" if label == "gyro" else "acc"
-            for k, inp in enumerate(fs.inputs):
-                for d in locations if channel == "gyro" else [locations[j]]:
-                    frequency_rows.append(
-                        {
-                            "parameter": p,
-                            "channel": channel,
-                            "location_m": d,
-                            "input": inp,
-                            "peak_relative": float(peak_mag[i, j, k]),
-                            "peak_frequency_hz": float(peak_f[i, j, k]),
-                        }
-                    )
     report = {
         "report": "sensitivity",
         "vehicle": vehicle.to_dict(),
-        "drive": {
-            **drive_opts,
-            "substeps": drive_opts.get("substeps"),
-            "description": (
-                f"{drive_opts['shape']} hump {drive_opts['hump_length_m']:g} m "
-                f"long x {drive_opts['hump_height_m']:g} m high on a flat "
-                f"road, from rest, sampled every {drive_opts['dt_s']:g} s"
-            ),
-        },
+        "drive": _drive_section(drive_opts),
         "parameters": list(params),
         "channels": ["acc", "gyro"],
         "locations_m": locations,
@@ -230,7 +150,7 @@ def sensitivity_report(
         },
         "rows": rows,
         "ratios": ratios,
-        "frequency": frequency_rows,
+        "frequency": _frequency_rows(fs, params, labels, locations),
         "identifiability": {
             "noise_std": {"acc": float(noise["acc"]), "gyro": float(noise["gyro"])},
             "total_mass_known": True,
@@ -244,24 +164,137 @@ def sensitivity_report(
         },
     }
     if include_series:
-        report["series"] = {
-            "time": series_time,
-            "frequency": {
-                "frequency_hz": [_rounded(f, 8) for f in fs.frequency_hz],
-                "inputs": list(fs.inputs),
-                "magnitude": {
-                    label: {
-                        p: {
-                            inp: [_rounded(x, 6) for x in fs.magnitude[:, i, j, k]]
-                            for k, inp in enumerate(fs.inputs)
-                        }
-                        for i, p in enumerate(params)
-                    }
-                    for j, label in enumerate(labels)
-                },
-            },
-        }
+        report["series"] = {"time": series_time, "frequency": _frequency_series(fs, params, labels)}
     return report
+
+
+def _drive_options(drive: dict) -> dict:
+    """The hump drive options: the defaults updated by ``drive`` (unknown keys refused)."""
+    unknown = set(drive) - set(_DRIVE_DEFAULTS) - {"substeps"}
+    if unknown:
+        raise InputError(
+            f"unknown drive option {sorted(unknown)[0]!r}; expected one of "
+            f"{', '.join(_DRIVE_DEFAULTS)}, substeps"
+        )
+    return {**_DRIVE_DEFAULTS, **drive}
+
+
+def _drive_section(drive_opts: dict) -> dict:
+    """The report's ``drive``: the options, the substeps (None: automatic) and a description."""
+    return {
+        **drive_opts,
+        "substeps": drive_opts.get("substeps"),
+        "description": (
+            f"{drive_opts['shape']} hump {drive_opts['hump_length_m']:g} m "
+            f"long x {drive_opts['hump_height_m']:g} m high on a flat "
+            f"road, from rest, sampled every {drive_opts['dt_s']:g} s"
+        ),
+    }
+
+
+def _peak_rows(params, peak: np.ndarray, locations: list[float], kmh: float) -> list[dict]:
+    """One row per parameter, channel and location (the gyro's repeated per location)."""
+    return [
+        {
+            "parameter": p,
+            "channel": channel,
+            "location_m": d,
+            "speed_kmh": kmh,
+            "peak_relative": float(peak[i, col]),
+        }
+        for i, p in enumerate(params)
+        for j, d in enumerate(locations)
+        for channel, col in (("acc", j), ("gyro", len(locations)))
+    ]
+
+
+def _ratio_rows(params, peak: np.ndarray, locations: list[float], kmh: float) -> list[dict]:
+    """Rear/front ratios of the acc peaks, for the pairs of :data:`REAR_FRONT_PAIRS` present."""
+    return [
+        {
+            "location_m": d,
+            "speed_kmh": kmh,
+            "channel": "acc",
+            "rear": rear,
+            "front": front,
+            "ratio": float(peak[params.index(rear), j] / peak[params.index(front), j]),
+        }
+        for j, d in enumerate(locations)
+        for rear, front in REAR_FRONT_PAIRS
+        if rear in params and front in params
+    ]
+
+
+def _identifiability_rows(vehicle, hs, locations: list[float], kmh: float, noise) -> list[dict]:
+    """The identifiability of one drive per location, from acc there and the gyro."""
+    out = []
+    for j, d in enumerate(locations):
+        ident = identifiability(
+            vehicle,
+            location_m=d,
+            speed_mps=kmh / 3.6,
+            noise_std=noise,
+            parameters=hs.parameters,
+            sensitivity=_select(hs, [j, len(locations)]),
+            sensors=f"acc@{d!r},gyro",
+        )
+        out.append(_ident_row(ident, kmh))
+    return out
+
+
+def _time_series(hs, labels: list[str], kmh: float) -> dict:
+    """The relative sensitivities over the drive, by channel label and parameter."""
+    return {
+        "speed_kmh": kmh,
+        "time_s": [_rounded(t, 6) for t in hs.time_s],
+        "relative": {
+            label: {
+                p: [_rounded(x, 6) for x in hs.relative[:, i, j]]
+                for i, p in enumerate(hs.parameters)
+            }
+            for j, label in enumerate(labels)
+        },
+    }
+
+
+def _frequency_rows(fs, params, labels: list[str], locations: list[float]) -> list[dict]:
+    """Peaks of ``|p ∂H/∂p|`` per parameter, channel, input and location."""
+    peak_mag, peak_f = fs.peak()
+    rows = []
+    for i, p in enumerate(params):
+        for j, label in enumerate(labels):
+            channel = "gyro" if label == "gyro" else "acc"
+            for k, inp in enumerate(fs.inputs):
+                for d in locations if channel == "gyro" else [locations[j]]:
+                    rows.append(
+                        {
+                            "parameter": p,
+                            "channel": channel,
+                            "location_m": d,
+                            "input": inp,
+                            "peak_relative": float(peak_mag[i, j, k]),
+                            "peak_frequency_hz": float(peak_f[i, j, k]),
+                        }
+                    )
+    return rows
+
+
+def _frequency_series(fs, params, labels: list[str]) -> dict:
+    """The frequency curves ``|p ∂H/∂p|`` by channel label, parameter and input."""
+    return {
+        "frequency_hz": [_rounded(f, 8) for f in fs.frequency_hz],
+        "inputs": list(fs.inputs),
+        "magnitude": {
+            label: {
+                p: {
+                    inp: [_rounded(x, 6) for x in fs.magnitude[:, i, j, k]]
+                    for k, inp in enumerate(fs.inputs)
+                }
+                for i, p in enumerate(params)
+            }
+            for j, label in enumerate(labels)
+        },
+    }
 
 
 def _select(hs, columns):
