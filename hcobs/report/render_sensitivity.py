@@ -52,7 +52,10 @@ def _loc(d: float) -> str:
 
 
 def _label(channel: str, location_m: float | None) -> str:
-    return "gyro" if channel == "gyro" else f"acc@{_loc(location_m)}"
+    if channel == "gyro":
+        return "gyro"
+    assert location_m is not None, "an acc channel has a location"
+    return f"acc@{_loc(location_m)}"
 
 
 def _fig_name(kind: str, location_m=None, speed_kmh=None) -> str:

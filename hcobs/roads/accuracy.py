@@ -237,9 +237,8 @@ def psd_agreement_band(
     (lower, upper) in cycle/m, or None if no bin agrees.
     """
     x, est, true = _on_grid(estimate, truth)
-    kwargs = {} if segment_length_m is None else {"segment_length_m": segment_length_m}
-    pe = profile_psd(Profile(x, est), **kwargs)
-    pt = profile_psd(Profile(x, true), **kwargs)
+    pe = profile_psd(Profile(x, est), segment_length_m=segment_length_m)
+    pt = profile_psd(Profile(x, true), segment_length_m=segment_length_m)
     n = pt.wavenumber_cycle_per_m
     keep = n > 0
     n, se, st = n[keep], pe.psd_m3[keep], pt.psd_m3[keep]

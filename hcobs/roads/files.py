@@ -148,8 +148,8 @@ def _read_csv(path, lines):
         raise InputError(f"{Path(path).name} contains no data rows")
     header = lines[body_start].split(",")
     stated: dict = {}
-    names = [_CSV_HEADER.match(cell) for cell in header]
-    if all(names) and len(names) == 2:
+    names = [m for m in (_CSV_HEADER.match(cell) for cell in header) if m is not None]
+    if len(names) == len(header) == 2:
         kinds = [m.group(1).lower() for m in names]
         if kinds != ["distance", "elevation"]:
             raise InputError(

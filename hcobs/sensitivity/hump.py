@@ -352,7 +352,7 @@ def frequency_sensitivity(
     resp = control.frequency_response(sys, 2 * np.pi * f)
     H = np.asarray(resp.complex)  # (n_outputs, n_inputs, n_freq)
     H = np.moveaxis(H, -1, 0)  # (n_freq, n_outputs, 2)
-    inputs = ("yf", "yr")
+    inputs: tuple[str, ...] = ("yf", "yr")
     if speed_mps is not None:
         v = check_positive("speed_mps", speed_mps)
         delay = np.exp(-2j * np.pi * f * vehicle.L / v)
