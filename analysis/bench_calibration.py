@@ -61,7 +61,7 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     import control
 
     from hcobs.models.statespace import plant
-    from hcobs.roads import hump_elevation
+    from hcobs.roads.humps import hump_elevation
 
     vehicle = space.vehicle(params)
     speed = float(params[-1])

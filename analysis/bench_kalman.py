@@ -57,7 +57,7 @@ def simulate(A, C, n_steps, seed):
     columns of the augmented transition matrix (a simple discretisation: benchmark
     data, not the accurate drive simulation of ``hcobs.simulation.drive``).
     """
-    from hcobs.roads import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
 
     L = 2.87
     dx = SPEED_MPS * DT_S

@@ -73,7 +73,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="best of N runs")
     args = parser.parse_args(argv)
 
-    from hcobs.roads import Profile, generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
+    from hcobs.roads.profile import Profile
     from hcobs.roads.roughness import golden_car_discrete, iri
 
     dx = 0.05

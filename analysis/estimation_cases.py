@@ -37,7 +37,8 @@ import numpy as np
 
 from hcobs.pipeline.estimate import estimate_profile
 from hcobs.roads.accuracy import compare_profiles
-from hcobs.roads import generate_iso8608, profile_psd
+from hcobs.roads.iso8608 import generate_iso8608
+from hcobs.roads.psd import profile_psd
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles.halfcar import preset
 

@@ -93,7 +93,7 @@ def misfit(model, data):
 
 @pytest.mark.parametrize("shape", ["half-sine", "trapezoid", "circular"])
 def test_hump_transform_equals_quadrature(shape):
-    from hcobs.roads import hump_elevation
+    from hcobs.roads.humps import hump_elevation
 
     hump = Hump(shape=shape, length_m=0.4, height_m=0.06)
     x = np.linspace(0, 0.4, 200001)
@@ -358,7 +358,7 @@ def test_search_space_normalisation_and_errors():
 
 
 def test_records_without_hump_too_short_or_at_a_wrong_rate_are_rejected(drive):
-    from hcobs.roads import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
 
     road = generate_iso8608(length_m=60.0, road_class="C", seed=2).profile
     rough = simulate_drive(preset("table3"), road, speed_mps=V10, seed=2).recording

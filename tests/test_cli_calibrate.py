@@ -210,7 +210,7 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
 
 
 def _bad_records(tmp_path, hump_record):
-    from hcobs.roads import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
     from hcobs.simulation.drive import simulate_drive
 
     fields = {

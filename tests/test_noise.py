@@ -76,7 +76,7 @@ def test_iso_rate_intensity_equals_the_structure_function_of_the_iso_psd():
 
 def test_iso_rate_intensity_against_a_generated_iso_road():
     """Reference: hcobs.roads.iso8608.generate_iso8608; increment variance at lag V·dt over 2 km."""
-    from hcobs.roads import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
 
     road = generate_iso8608(length_m=2000.0, dx_m=0.05, road_class="C", seed=3)
     h = road.profile.elevation_m

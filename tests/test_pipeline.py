@@ -20,7 +20,8 @@ from hcobs.roads.accuracy import (
     psd_agreement_band,
     relative_rms_errors,
 )
-from hcobs.roads import Profile, generate_iso8608
+from hcobs.roads.iso8608 import generate_iso8608
+from hcobs.roads.profile import Profile
 from hcobs.signals.preparation import SignalWarning
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles.halfcar import preset

@@ -21,7 +21,8 @@ import pytest
 from hcobs import InputError
 from hcobs.models.statespace import plant
 from hcobs.recordings.recording import SpeedProfile
-from hcobs.roads import Profile, generate_iso8608
+from hcobs.roads.iso8608 import generate_iso8608
+from hcobs.roads.profile import Profile
 from hcobs.simulation.drive import (
     auto_substeps,
     simulate_drive,
