@@ -224,6 +224,19 @@ def test_generator_is_reproducible_and_records_fresh_seeds():
     assert np.array_equal(fresh.profile.elevation_m, again.profile.elevation_m)
 
 
+def test_generator_follows_the_one_seed_policy():
+    # Reference: numpy seeds default_rng(n) with SeedSequence(n), so a SeedSequence of
+    # the same entropy draws the same phases; a Generator is accepted, neither recorded.
+    by_int = generate_iso8608(length_m=50.0, seed=11)
+    by_sequence = generate_iso8608(length_m=50.0, seed=np.random.SeedSequence(11))
+    assert np.array_equal(by_int.profile.elevation_m, by_sequence.profile.elevation_m)
+    assert by_int.seed == 11 and by_sequence.seed is None
+    by_generator = generate_iso8608(length_m=50.0, seed=np.random.default_rng(11))
+    assert by_generator.seed is None and "seed" not in by_generator.describe()
+    with pytest.raises(InputError, match="seed"):
+        generate_iso8608(length_m=50.0, seed=1.5)
+
+
 def test_band_limited_road_shares_phases_with_full_band_road():
     full = generate_iso8608(length_m=100.0, seed=5)
     low = generate_iso8608(length_m=100.0, seed=5, max_wavenumber_cycle_per_m=1.0)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hcobs._files import write_text_atomic
-from hcobs._validation import InputError, check_choice, check_finite
+from hcobs._validation import InputError, check_choice, check_finite, check_int
 from hcobs.roads.profile import Profile
 
 __all__ = [
@@ -309,9 +309,7 @@ def read_profile(
     elif fmt == "text":
         x, y, stated = _read_text(path, lines)
     else:
-        if isinstance(channel, bool) or not isinstance(channel, (int, np.integer)):
-            raise InputError(f"channel must be an integer, got {channel!r}")
-        x, y, stated, _title = _read_erd(path, lines, channel=int(channel))
+        x, y, stated, _title = _read_erd(path, lines, channel=check_int("channel", channel))
     kx, ky = _resolve_units(path, stated, {"distance": distance_unit, "elevation": elevation_unit})
     if fmt == "erd" and start_m is not None:
         distance = check_finite("start_m", start_m) + (x - x[0]) * kx
