@@ -833,7 +833,7 @@ def simulate_hump_drive(
         )
     else:
         rough = generate_iso8608(
-            length_m=total, dx_m=dx, road_class=road_class, seed=np.random.default_rng(road_seq)
+            length_m=total, dx_m=dx, road_class=road_class, seed=road_seq
         ).profile
         profile = add_hump(
             rough,
