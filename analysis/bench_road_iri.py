@@ -5,12 +5,12 @@ IRI loop on all 2 million samples instead of extrapolating from a prefix).
 
 Each fast implementation is timed against a plain implementation in the same run:
 
-- IRI: :func:`hcobs.roads.roughness.iri` (exact state transition in modal form, four
+- IRI: :func:`hcobs.roads.iri` (exact state transition in modal form, four
   first-order IIR filters through ``scipy.signal.lfilter``) against Sayers'
   algorithm as a plain Python loop over samples (the published FORTRAN, one 4x4
   update per sample). The loop runs on a prefix (default 200 000 samples) and is
   extrapolated linearly (its cost is O(n)); both give the same IRI on the prefix.
-- ISO 8608: :func:`hcobs.roads.iso8608.generate_iso8608` with ``method="fft"`` against the
+- ISO 8608: :func:`hcobs.roads.generate_iso8608` with ``method="fft"`` against the
   direct harmonic sum of Eq. 53 (``method="sum"``, numpy over samples, a Python
   loop over blocks of harmonics). The sum is O(D N) = O(L²): it is timed on a
   1 km road and extrapolated by (100 km / 1 km)² = 10⁴ to 100 km; the FFT is timed

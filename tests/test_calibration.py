@@ -2,7 +2,7 @@
 
 Reference values and where they come from:
 
-- the hump's Fourier transform: numerical quadrature of :func:`hcobs.roads.humps.hump_elevation`;
+- the hump's Fourier transform: numerical quadrature of :func:`hcobs.roads.hump_elevation`;
 - the condensed frequency responses: ``numpy.linalg.solve`` of ``(−ω²M + jωC + K) q = P y``
   on the vehicle's own matrices, and python-control's evaluation of the plant
   :func:`hcobs.models.statespace.plant` at ``jω``;

@@ -1,7 +1,7 @@
 """Tests of `hcobs report sensitivity`: JSON contract, renderers, files, errors, headless Chromium.
 
 Reference values: the library's own sensitivities
-(:func:`hcobs.sensitivity.hump.hump_sensitivity`,
+(:func:`hcobs.sensitivity.hump_sensitivity`,
 themselves checked against finite differences in test_sensitivity.py), the PNG header of
 every embedded figure (width and height read from its IHDR chunk), and the paper's findings
 (section 3.3) in a measurable form.

@@ -193,7 +193,7 @@ class Hump:
     Parameters
     ----------
     shape : {"half-sine", "trapezoid", "circular"}
-        As :func:`hcobs.roads.humps.hump_elevation`.
+        As :func:`hcobs.roads.hump_elevation`.
     length_m, height_m : float
         Length along the road and height, m (default 0.30 x 0.05, the paper's).
     ramp_length_m : float, optional

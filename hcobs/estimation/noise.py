@@ -373,7 +373,7 @@ def iso8608_rate_intensity(speed_mps, *, road_class=None, gd_n0_m3=None) -> floa
     speed_mps : float
         Drive speed, m/s.
     road_class : str, keyword-only, optional
-        ISO 8608 class ``"A"`` … ``"H"`` (via :func:`hcobs.roads.iso8608.iso8608_gd_n0`).
+        ISO 8608 class ``"A"`` … ``"H"`` (via :func:`hcobs.roads.iso8608_gd_n0`).
     gd_n0_m3 : float, keyword-only, optional
         ``Gd(n0)`` at ``n0 = 0.1`` cycle/m, m³ (instead of ``road_class``).
 

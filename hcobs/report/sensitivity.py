@@ -72,17 +72,17 @@ def sensitivity_report(
     speeds_kmh : sequence of float
         Drive speeds, km/h (default 10).
     parameters : sequence of str
-        Default all of :data:`hcobs.sensitivity.systems.SENSITIVITY_PARAMETERS`. The
+        Default all of :data:`hcobs.sensitivity.SENSITIVITY_PARAMETERS`. The
         identifiability table needs mH, mf and mr (the total mass is fixed).
     noise_std : mapping, optional
         Measurement noise per 100 Hz sample, ``{"acc": m/s², "gyro": rad/s}``;
-        default :data:`hcobs.sensitivity.identifiability.DEFAULT_NOISE_STD`.
+        default :data:`hcobs.sensitivity.DEFAULT_NOISE_STD`.
     frequencies_hz : array_like, optional
         Frequencies of the frequency-domain sensitivities (default 0.1–30 Hz, log).
     include_series : bool
         Include the time histories and frequency curves (``"series"``) for figures.
     **drive
-        Hump drive options of :func:`hcobs.sensitivity.hump.hump_sensitivity`.
+        Hump drive options of :func:`hcobs.sensitivity.hump_sensitivity`.
 
     Returns
     -------

@@ -228,7 +228,7 @@ def psd_agreement_band(
 ) -> tuple[float, float] | None:
     """Band of wavenumbers where the estimated PSD is within ±``tolerance_db`` of the truth.
 
-    Welch PSDs (:func:`hcobs.roads.psd.profile_psd`) of both on the estimate's grid are
+    Welch PSDs (:func:`hcobs.roads.profile_psd`) of both on the estimate's grid are
     averaged in log-spaced bins (``bins_per_decade``); the result is the widest
     contiguous run of bins whose ratio is within the tolerance.
 

@@ -250,7 +250,7 @@ def read_profile(
     channel: int = 0,
     start_m: float | None = None,
 ):
-    """Read a road profile file into a :class:`hcobs.roads.profile.Profile` (SI units).
+    """Read a road profile file into a :class:`hcobs.roads.Profile` (SI units).
 
     Formats (``format``, default from the extension: ``.csv``, ``.txt``/``.dat``/``.prn``,
     ``.erd``):

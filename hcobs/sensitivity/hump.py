@@ -62,7 +62,7 @@ def hump_inputs(
     speed_mps : float
         Constant speed, m/s (default 10 km/h).
     shape, hump_length_m, hump_height_m
-        The hump, see :func:`hcobs.roads.humps.hump_elevation` (default half-sine
+        The hump, see :func:`hcobs.roads.hump_elevation` (default half-sine
         0.30 m x 0.05 m).
     approach_m : float
         Front-tyre run-up to the hump, m (default 1; the car rests on flat road before).

@@ -1,7 +1,7 @@
 """Identifiability from a hump drive: Fisher information, Cramér–Rao bounds, correlations.
 
 The information is built from the relative sensitivities of
-:func:`hcobs.sensitivity.hump.hump_sensitivity` under white Gaussian measurement
+:func:`hcobs.sensitivity.hump_sensitivity` under white Gaussian measurement
 noise (see :func:`identifiability`).
 """
 

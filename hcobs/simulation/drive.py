@@ -747,7 +747,7 @@ def simulate_hump_drive(
     The road, from 0, is: ``L`` of road under the car at rest, an approach of
     ``approach_m`` (drawn uniformly from ``approach_range_m`` by the seed when not
     given, so the hump's time in the record is unknown to a calibrator), the hump
-    (:func:`hcobs.roads.humps.hump_elevation`), then the wheelbase plus ``after_m`` of
+    (:func:`hcobs.roads.hump_elevation`), then the wheelbase plus ``after_m`` of
     road so that the rear tyre runs ``after_m`` past the hump (free vibration) before
     the front tyre reaches the end. On ``road_class`` the hump sits on a random ISO
     8608 road sampled every ``dx_m``. The hump times are stored in the result and in
