@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from hcobs._files import write_text_atomic
-from hcobs._validation import InputError
+from hcobs._validation import InputError, check_choice, check_finite, check_int
+from hcobs.roads.profile import Profile
 
 __all__ = [
     "LENGTH_UNITS",
@@ -72,8 +73,6 @@ def profile_format(path, format: str | None = None) -> str:
     >>> profile_format("road.erd"), profile_format("road.txt"), profile_format("x", "csv")
     ('erd', 'text', 'csv')
     """
-    from hcobs._validation import check_choice
-
     if format is not None:
         return check_choice("format", format, PROFILE_FORMATS)
     suffix = Path(path).suffix.lower()
@@ -149,8 +148,8 @@ def _read_csv(path, lines):
         raise InputError(f"{Path(path).name} contains no data rows")
     header = lines[body_start].split(",")
     stated: dict = {}
-    names = [_CSV_HEADER.match(cell) for cell in header]
-    if all(names) and len(names) == 2:
+    names = [m for m in (_CSV_HEADER.match(cell) for cell in header) if m is not None]
+    if len(names) == len(header) == 2:
         kinds = [m.group(1).lower() for m in names]
         if kinds != ["distance", "elevation"]:
             raise InputError(
@@ -251,7 +250,7 @@ def read_profile(
     channel: int = 0,
     start_m: float | None = None,
 ):
-    """Read a road profile file into a :class:`hcobs.roads.profile.Profile` (SI units).
+    """Read a road profile file into a :class:`hcobs.roads.Profile` (SI units).
 
     Formats (``format``, default from the extension: ``.csv``, ``.txt``/``.dat``/``.prn``,
     ``.erd``):
@@ -299,8 +298,6 @@ def read_profile(
     >>> read_profile(f).elevation_m
     array([0.001, 0.002])
     """
-    from hcobs.roads.profile import Profile
-
     fmt = profile_format(path, format)
     with open(path, encoding="utf-8-sig", errors="strict") as handle:
         try:
@@ -312,13 +309,9 @@ def read_profile(
     elif fmt == "text":
         x, y, stated = _read_text(path, lines)
     else:
-        if isinstance(channel, bool) or not isinstance(channel, (int, np.integer)):
-            raise InputError(f"channel must be an integer, got {channel!r}")
-        x, y, stated, _title = _read_erd(path, lines, channel=int(channel))
+        x, y, stated, _title = _read_erd(path, lines, channel=check_int("channel", channel))
     kx, ky = _resolve_units(path, stated, {"distance": distance_unit, "elevation": elevation_unit})
     if fmt == "erd" and start_m is not None:
-        from hcobs._validation import check_finite
-
         distance = check_finite("start_m", start_m) + (x - x[0]) * kx
     else:
         distance = x * kx
@@ -343,8 +336,6 @@ def format_profile(profile, *, format: str, title: str = "") -> str:
     0.5,0.001
     <BLANKLINE>
     """
-    from hcobs._validation import check_choice
-    from hcobs.roads.profile import Profile
 
     check_choice("format", format, PROFILE_FORMATS)
     if not isinstance(profile, Profile):
