@@ -45,7 +45,7 @@ from hcobs.calibration.core import (
     search_space,
 )
 from hcobs.simulation.drive import simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8

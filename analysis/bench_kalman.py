@@ -39,7 +39,7 @@ DT_S = 0.01
 def build_model():
     """The discrete 12-state model (A, C) and its noise covariances (Q, R)."""
     from hcobs.models.statespace import augmented, discretize
-    from hcobs.vehicles.halfcar import preset
+    from hcobs.vehicles import preset
 
     sysd = discretize(augmented(preset("table3"), "acc,gyro,disp,angle", location_m=1.8), DT_S)
     A, C = kalman.model_matrices(sysd)

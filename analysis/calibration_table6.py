@@ -41,7 +41,7 @@ from hcobs.calibration.core import (
     relative_errors_percent,
 )
 from hcobs.simulation.drive import simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8

@@ -39,7 +39,7 @@ from hcobs.pipeline.estimate import estimate_profile
 from hcobs.roads.accuracy import compare_profiles
 from hcobs.roads.profile import generate_iso8608, profile_psd
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 
 def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):

@@ -29,7 +29,7 @@ from hcobs.cli import main as hcobs_main
 from hcobs.report.design import observability_table, spatial_band
 from hcobs.report.render import render_observability_table
 from hcobs.report.sensitivity import sensitivity_report
-from hcobs.vehicles.halfcar import modal_analysis, preset
+from hcobs.vehicles import modal_analysis, preset
 
 #: Paper, section 3.1: natural frequencies of the Table 3 vehicle, Hz.
 PAPER_FREQUENCIES_HZ = (1.11, 1.46, 8.43, 10.02)

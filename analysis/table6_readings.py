@@ -33,7 +33,7 @@ from hcobs.roads.accuracy import compare_profiles
 from hcobs.roads.profile import generate_iso8608
 from hcobs.signals.preparation import SignalWarning
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 #: relative errors printed in Table 6 for the three entries, percent
 PRINTED_ERRORS = {"cf": 8.1, "cr": 2.2, "kr": 8.3}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from hcobs.vehicles.halfcar import HalfCar, preset
+from hcobs.vehicles import HalfCar, preset
 
 
 def scale_model_car() -> HalfCar:

@@ -3,7 +3,7 @@
 import numpy as np
 
 from analysis.table6_readings import PRINTED_VALUES, readings
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 
 def test_table6_readings_cover_the_sign_choices_and_the_preset():

@@ -45,7 +45,7 @@ from hcobs.calibration.core import (
 )
 from hcobs.recordings.recording import Recording
 from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
-from hcobs.vehicles.halfcar import preset, read_vehicle_toml, vehicle_to_toml
+from hcobs.vehicles import preset, read_vehicle_toml, vehicle_to_toml
 
 V10 = 10 / 3.6
 

@@ -18,7 +18,7 @@ from hcobs.recordings.recording import read_recording
 from hcobs.roads.files import write_profile
 from hcobs.roads.profile import generate_iso8608
 from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 from tests._cli import run
 
 

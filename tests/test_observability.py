@@ -13,8 +13,8 @@ from sympy.polys.matrices import DomainMatrix
 from hcobs import InputError
 from hcobs.lti.observability import describe_direction, naive_rank, observability
 from hcobs.models.sensors import CHANNELS, parse_sensors
-from hcobs.models.statespace import augmented, discretize
-from hcobs.vehicles.halfcar import HalfCar, preset
+from hcobs.models.statespace import augmented, direction_words, discretize
+from hcobs.vehicles import HalfCar, preset
 from tests.conftest import scale_model_car, truck
 
 ALL_SUBSETS = [",".join(c) for r in range(1, 6) for c in itertools.combinations(CHANNELS, r)]
@@ -136,7 +136,7 @@ def test_several_phones_equal_exact_rank(table3, sensors):
 
 
 def test_naive_rank_is_wrong_here(table3):
-    # SPEC section 4: matrix_rank(obsv(A, C)) of the continuous 12-state pair gives 7 for the
+    # docs/method.md: matrix_rank(obsv(A, C)) of the continuous 12-state pair gives 7 for the
     # observable acc,gyro,disp,angle set; the exact rank is 12.
     sys = augmented(table3)
     assert exact_rank(table3, "acc,gyro,disp,angle", 1.8) == 12
@@ -198,8 +198,8 @@ def test_tolerance_margin_is_wide(table3):
 
 
 def test_acc_gyro_unobservable_directions(table3):
-    # SPEC section 4: for acc & gyro, a constant offset of each profile and a common ramp.
-    result = observability(augmented(table3, "acc,gyro"))
+    # docs/method.md: for acc & gyro, a constant offset of each profile and a common ramp.
+    result = observability(augmented(table3, "acc,gyro"), words=direction_words(table3))
     assert result.rank == 9
     texts = [d.description for d in result.directions]
     assert texts[0].startswith("a constant offset of the front profile (yf)")

@@ -23,7 +23,7 @@ from hcobs.roads.accuracy import (
 from hcobs.roads.profile import Profile, generate_iso8608
 from hcobs.signals.preparation import SignalWarning
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED = 30 / 3.6
 

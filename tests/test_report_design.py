@@ -12,7 +12,7 @@ from hcobs.pipeline.estimate import estimate_profile
 from hcobs.report.design import estimation_accuracy, observability_vs_location
 from hcobs.roads.profile import generate_iso8608
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 from tests._html import CHROMIUM, SKIP_REASON, embedded_png_sizes, images_as_loaded
 
 

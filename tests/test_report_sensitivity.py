@@ -18,7 +18,7 @@ import pytest
 
 from hcobs.cli import build_parser, main
 from hcobs.sensitivity.systems import hump_sensitivity
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 from tests._cli import run
 from tests._html import (
     CHROMIUM,

@@ -27,7 +27,7 @@ from hcobs.sensitivity.systems import (
     sensitivity_system,
 )
 from hcobs.simulation.drive import simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 from .conftest import scale_model_car, truck
 

@@ -1,4 +1,4 @@
-"""Tests of hcobs.vehicles.halfcar: validation, matrices (Eq. 1–7), presets, files, modes."""
+"""Tests of the half-car (hcobs.vehicles): validation, matrices (Eq. 1–7), presets, files, modes."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.vehicles.halfcar import (
+from hcobs.vehicles import (
     PARAMETER_NAMES,
     HalfCar,
     load_vehicle,
@@ -56,7 +56,7 @@ def test_modes_of_other_scales_are_labelled_uniquely(car):
 
 
 def test_stiffness_matrix_pattern(table3):
-    # Eq. 1–7 entry by entry (SPEC section 1).
+    # Eq. 1–7 entry by entry (docs/method.md).
     K = table3.stiffness_matrix()
     kf, kr, Lf, Lr = table3.kf, table3.kr, table3.Lf, table3.Lr
     assert K[0, 0] == kf + kr

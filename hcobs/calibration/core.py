@@ -329,7 +329,7 @@ def frequency_response(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> p = np.array([[car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH,
     ...                car.mf, car.Iz, 10 / 3.6]])
@@ -384,7 +384,7 @@ def frequency_response_matrix(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> acc, gyro = frequency_response_matrix(preset("table3"), [1.0], speed_mps=2.8,
     ...                                       location_m=1.8)
     >>> acc.shape
@@ -550,7 +550,7 @@ def measure_record(
     Examples
     --------
     >>> from hcobs.simulation.drive import simulate_hump_drive
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> m = measure_record(simulate_hump_drive(preset("table3"), seed=1).recording)
     >>> m.n_fft, m.frequency_hz.size, round(m.event_start_s, 2)
     (2000, 200, 4.3)
@@ -717,7 +717,7 @@ def objective(
     Examples
     --------
     >>> from hcobs.simulation.drive import simulate_hump_drive
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> m = measure_record(simulate_hump_drive(car, seed=1).recording)
     >>> p = np.array([[car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH,
@@ -783,7 +783,7 @@ def natural_frequencies(params, *, total_mass_kg: float, wheelbase_m: float) -> 
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> p = [car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH, car.mf, car.Iz, 3]
     >>> natural_frequencies(np.array([p]), total_mass_kg=1098, wheelbase_m=2.87).round(2)
@@ -824,7 +824,7 @@ def feasible(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> p = [car.kf, car.kr, car.cf, car.cr, car.ktf, car.ktr, car.Lf, car.mH, car.mf, car.Iz, 3]
     >>> heavy = list(p); heavy[7] = 1000.0                    # mH + mf > m_total
@@ -955,7 +955,7 @@ def search_space(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> space = search_space(preset("table3"), total_mass_kg=1098, location_m=1.8)
     >>> round(float(space.upper[0] * 1098))        # kf up to 3 x 20000 N/m
     60000
@@ -1154,7 +1154,7 @@ class HumpProblem:
     Examples
     --------
     >>> from hcobs.simulation.drive import simulate_hump_drive
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> space = search_space(car, total_mass_kg=1098, location_m=1.8)
     >>> problem = HumpProblem(space, measure_record(simulate_hump_drive(car, seed=1).recording),
@@ -1527,7 +1527,7 @@ def relative_errors_percent(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> e = relative_errors_percent(preset("table6"), preset("table3"))
     >>> round(e["mf"], 1), round(e["Lf"], 1)
     (7.5, 5.7)
@@ -1617,7 +1617,7 @@ def calibrate(
     Examples
     --------
     >>> from hcobs.simulation.drive import simulate_hump_drive
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> car = preset("table3")
     >>> rec = simulate_hump_drive(car, seed=1).recording
     >>> res = calibrate(rec, nominal=car, total_mass_kg=1098, location_m=1.8,

@@ -75,7 +75,7 @@ def _calibrate(args) -> int:
     from hcobs.calibration.core import GAOptions, Hump, ObjectiveOptions, Screening, calibrate
     from hcobs.cli._common import check_output_path, to_json
     from hcobs.recordings.recording import read_recording
-    from hcobs.vehicles.halfcar import load_vehicle, vehicle_to_toml
+    from hcobs.vehicles import load_vehicle, vehicle_to_toml
 
     check_output_path("-o/--output", args.output)
     started = time.perf_counter()

@@ -98,7 +98,7 @@ def _design(args) -> int:
         render_design,
         render_design_html,
     )
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.vehicles import load_vehicle
 
     file, folder = _destination(args.output, "design", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
@@ -145,7 +145,7 @@ def _report_observability(args) -> int:
         render_observability_html,
         render_observability_table,
     )
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.vehicles import load_vehicle
 
     file, folder = _destination(args.output, "observability", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)

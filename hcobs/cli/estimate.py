@@ -131,7 +131,7 @@ def _estimate(args) -> int:
     from hcobs.pipeline.estimate import estimate_profile
     from hcobs.recordings.recording import read_recording
     from hcobs.roads.files import read_profile
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.vehicles import load_vehicle
 
     check_output_path("-o/--output", args.output)
     if args.output is not None and not args.output.endswith(".csv"):

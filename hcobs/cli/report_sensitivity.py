@@ -59,7 +59,7 @@ def _run(args) -> int:
         sensitivity_figures,
     )
     from hcobs.report.sensitivity import sensitivity_report
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.vehicles import load_vehicle
 
     folder = _output_folder(args.output)  # fail before any work
     vehicle = load_vehicle(args.vehicle)

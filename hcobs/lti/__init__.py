@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .observability import (
+    DirectionWords,
     ModeObservability,
     ObservabilityResult,
     UnobservableDirection,
@@ -12,6 +13,7 @@ from .observability import (
 )
 
 __all__ = [
+    "DirectionWords",
     "ModeObservability",
     "ObservabilityResult",
     "UnobservableDirection",

@@ -6,7 +6,7 @@ The observability matrix of the 12-state half-car spans ~21–40 orders of
 magnitude (the axle-hop eigenvalues, ~63 rad/s, raised to the 11th power), so
 its numerical rank is meaningless: ``acc,gyro,disp,angle`` comes out 7 instead
 of 12, and the discrete pair's rank changes with the units and the sampling
-interval (SPEC section 4).
+interval (``docs/method.md``).
 
 Method used here
 ----------------
@@ -54,12 +54,14 @@ does not depend on the units of states or outputs or on the time unit.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from hcobs._validation import InputError, check_positive
 
 __all__ = [
+    "DirectionWords",
     "ModeObservability",
     "ObservabilityResult",
     "UnobservableDirection",
@@ -68,7 +70,42 @@ __all__ = [
     "observability",
 ]
 
-_PREFERRED_PIVOTS = ("yf", "yr", "yf_dot", "yr_dot")
+
+@dataclasses.dataclass(frozen=True)
+class DirectionWords:
+    """Words for the unobservable directions of one kind of model, supplied by the caller.
+
+    Without them a direction is written out as a combination of named states. The
+    model's side knows what its states mean (for a vehicle,
+    :func:`hcobs.models.statespace.direction_words`); the conventions read here are
+    only that a state named ``s_dot`` is the rate of ``s``.
+
+    Attributes
+    ----------
+    inputs : mapping of str to str
+        The states that drive the rest (e.g. the road profiles ``yf``, ``yr``), each
+        with its name in words (``front profile``), in the order to pivot on them;
+        their rates ``<input>_dot`` are pivots next.
+    settled : str
+        What settles on a constant offset of the inputs (e.g. ``the body and axles``).
+    together : str
+        All the inputs at once (e.g. ``both profiles``).
+    mover : str
+        What follows a ramp of the inputs (e.g. ``the car``).
+    rotation_rates : mapping of str to str
+        Rate states of rotations, in words (e.g. ``{"theta_dot": "pitch rate"}``):
+        a ramp that leaves one at rest says so.
+    """
+
+    inputs: Mapping[str, str]
+    settled: str = "the other states"
+    together: str = "the inputs"
+    mover: str = "the other states"
+    rotation_rates: Mapping[str, str] = dataclasses.field(default_factory=dict)
+
+    def pivots(self) -> tuple[str, ...]:
+        """Input states, then their rates: the preferred pivots of the unobservable basis."""
+        return (*self.inputs, *(f"{name}_dot" for name in self.inputs))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,7 +168,8 @@ class ObservabilityResult:
         One per eigenvalue cluster, in order of increasing ``|eigenvalue|``.
     unobservable_basis : ndarray of shape (n_states, n_states - rank)
         Real basis of the unobservable subspace in the model's own coordinates,
-        in reduced echelon form on the profile states first (for readability).
+        in reduced echelon form, pivoting first on the driving states of the
+        :class:`DirectionWords` given (for readability; the road profiles of a vehicle).
     directions : tuple of UnobservableDirection
         The columns of ``unobservable_basis`` with named components and words.
     state_names, output_names : tuple of str
@@ -156,7 +194,7 @@ class ObservabilityResult:
 def naive_rank(sys) -> int:
     """``numpy.linalg.matrix_rank(control.obsv(A, C))``: shown for comparison only.
 
-    It is wrong for the half-car (SPEC section 4); use :func:`observability`.
+    It is wrong for the half-car (see the module docstring); use :func:`observability`.
     """
     import control
 
@@ -227,13 +265,87 @@ def _clusters(eigenvalues: np.ndarray, radius: float) -> list[np.ndarray]:
     return [np.array(g) for g in groups.values()]
 
 
-def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> ObservabilityResult:
+def _check_pair(sys):
+    """A and C of ``sys`` as float arrays, with the state and output names, or InputError."""
+    A = np.asarray(sys.A, dtype=float)
+    C = np.asarray(sys.C, dtype=float)
+    n = A.shape[0]
+    if n == 0:
+        raise InputError("sys must have at least one state, got 0")
+    if C.shape[0] == 0:
+        raise InputError("sys must have at least one output (a channel), got 0")
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(C))):
+        raise InputError("sys must have finite A and C matrices")
+    state_names = tuple(getattr(sys, "state_labels", None) or [f"x[{i}]" for i in range(n)])
+    output_names = tuple(getattr(sys, "output_labels", None) or [])
+    return A, C, state_names, output_names
+
+
+def _cluster(A_s, C_s, eigenvalues, group, *, cluster_rtol, spectral_radius, rtol, state_names):
+    """PBH on one eigenvalue cluster: its :class:`ModeObservability` and unobservable vectors.
+
+    The vectors are in the scaled coordinates, as columns of the cluster's Schur basis
+    combined by the right singular vectors of its restricted observability stack.
+    """
+    import scipy.linalg
+
+    n = A_s.shape[0]
+    norm_A = max(np.linalg.norm(A_s, 2), np.finfo(float).tiny)
+    norm_C = np.linalg.norm(C_s, 2)
+    members = eigenvalues[group]
+    center = members.mean()
+    radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * norm_A
+    # Schur recomputes the eigenvalues: select within a margin of the cluster.
+    margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
+    T, Z, sdim = scipy.linalg.schur(
+        A_s.astype(complex),
+        output="complex",
+        sort=lambda z, c=center, r=margin: abs(z - c) <= r,
+    )
+    m = group.size
+    if sdim != m:  # pragma: no cover - defensive: reordering failed to isolate the cluster
+        raise RuntimeError(f"Schur reordering isolated {sdim} eigenvalues instead of {m}")
+    V = Z[:, :m]
+    lam = np.trace(T[:m, :m]) / m
+    scale = max(np.linalg.norm(A_s - lam * np.eye(n), 2), np.finfo(float).tiny)
+    N = (T[:m, :m] - lam * np.eye(m)) / scale
+    blocks, power = [], np.eye(m)
+    for _ in range(m):
+        blocks.append(C_s @ V @ power)
+        power = power @ N
+    _, sigma, vh = np.linalg.svd(np.vstack(blocks))
+    rel = np.zeros(m)
+    rel[: sigma.size] = sigma / norm_C
+    n_unobs = int(np.count_nonzero(rel <= rtol))
+    observable_count = m - n_unobs
+    weights = np.abs(V) ** 2 @ np.ones(m)
+    order = np.argsort(weights)[::-1]
+    mode = ModeObservability(
+        eigenvalue=complex(center),
+        multiplicity=int(m),
+        unobservable_dimension=n_unobs,
+        singular_values=rel,
+        degree=float(rel[observable_count - 1]) if observable_count else 0.0,
+        dominant_states=tuple(
+            state_names[i] for i in order if weights[i] >= 0.25 * weights[order[0]]
+        ),
+    )
+    return mode, [V @ vh[k].conj() for k in range(observable_count, m)]
+
+
+def observability(
+    sys,
+    *,
+    rtol: float = 1e-8,
+    cluster_rtol: float = 1e-6,
+    words: DirectionWords | None = None,
+) -> ObservabilityResult:
     """Dimension of the observable subspace, PBH per mode, and the unobservable directions.
 
     Parameters
     ----------
     sys : control.StateSpace
-        Continuous or discrete model; only ``A`` and ``C`` are used.
+        Continuous or discrete model; only ``A`` and ``C`` (and the state names) are used.
     rtol : float, keyword-only, default 1e-8
         A restricted singular value below ``rtol`` (relative to the scaled
         ``||C||``) counts as zero. Unobservable directions of the half-car give
@@ -244,6 +356,10 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
     cluster_rtol : float, keyword-only, default 1e-6
         Eigenvalues closer than ``cluster_rtol`` times the spectral radius of
         ``A`` form one cluster.
+    words : DirectionWords, keyword-only, optional
+        What the states mean, for the pivots of the unobservable basis and the
+        descriptions of its directions (:func:`describe_direction`); for a vehicle's
+        augmented model, :func:`hcobs.models.statespace.direction_words`.
 
     Returns
     -------
@@ -253,7 +369,7 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
     --------
     Table 2 of the paper, for the 12-state model:
 
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> from hcobs.models.statespace import augmented
     >>> car = preset("table3")
     >>> observability(augmented(car, "acc,gyro")).rank
@@ -267,83 +383,35 @@ def observability(sys, *, rtol: float = 1e-8, cluster_rtol: float = 1e-6) -> Obs
 
     rtol = check_positive("rtol", rtol)
     cluster_rtol = check_positive("cluster_rtol", cluster_rtol)
-    A = np.asarray(sys.A, dtype=float)
-    C = np.asarray(sys.C, dtype=float)
+    A, C, state_names, output_names = _check_pair(sys)
     n = A.shape[0]
-    if n == 0:
-        raise InputError("sys must have at least one state, got 0")
-    if C.shape[0] == 0:
-        raise InputError("sys must have at least one output (a channel), got 0")
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(C))):
-        raise InputError("sys must have finite A and C matrices")
-    state_names = tuple(getattr(sys, "state_labels", None) or [f"x[{i}]" for i in range(n)])
-    output_names = tuple(getattr(sys, "output_labels", None) or [])
-
     A_s, C_s, d = _scale(A, C)
-    norm_A = max(np.linalg.norm(A_s, 2), np.finfo(float).tiny)
-    norm_C = np.linalg.norm(C_s, 2)
-    if norm_C == 0:
+    if np.linalg.norm(C_s, 2) == 0:
         raise InputError("sys must have a non-zero output matrix C")
     eigenvalues = scipy.linalg.eigvals(A_s)
     spectral_radius = max(np.abs(eigenvalues).max(), np.finfo(float).tiny)
-    groups = _clusters(eigenvalues, cluster_rtol * spectral_radius)
-
-    modes = []
-    null_vectors = []
-    for group in groups:
-        members = eigenvalues[group]
-        center = members.mean()
-        radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * norm_A
-        # Schur recomputes the eigenvalues: select within a margin of the cluster.
-        margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
-        T, Z, sdim = scipy.linalg.schur(
-            A_s.astype(complex),
-            output="complex",
-            sort=lambda z, c=center, r=margin: abs(z - c) <= r,
+    modes, null_vectors = [], []
+    for group in _clusters(eigenvalues, cluster_rtol * spectral_radius):
+        mode, vectors = _cluster(
+            A_s,
+            C_s,
+            eigenvalues,
+            group,
+            cluster_rtol=cluster_rtol,
+            spectral_radius=spectral_radius,
+            rtol=rtol,
+            state_names=state_names,
         )
-        m = group.size
-        if sdim != m:  # pragma: no cover - defensive: reordering failed to isolate the cluster
-            raise RuntimeError(f"Schur reordering isolated {sdim} eigenvalues instead of {m}")
-        V = Z[:, :m]
-        lam = np.trace(T[:m, :m]) / m
-        scale = max(np.linalg.norm(A_s - lam * np.eye(n), 2), np.finfo(float).tiny)
-        N = (T[:m, :m] - lam * np.eye(m)) / scale
-        blocks, power = [], np.eye(m)
-        for _ in range(m):
-            blocks.append(C_s @ V @ power)
-            power = power @ N
-        stack = np.vstack(blocks)
-        _, sigma, vh = np.linalg.svd(stack)
-        sigma_full = np.zeros(m)
-        sigma_full[: sigma.size] = sigma
-        rel = sigma_full / norm_C
-        n_unobs = int(np.count_nonzero(rel <= rtol))
-        observable_count = m - n_unobs
-        degree = float(rel[observable_count - 1]) if observable_count else 0.0
-        weights = np.abs(V) ** 2 @ np.ones(m)
-        order = np.argsort(weights)[::-1]
-        dominant = tuple(state_names[i] for i in order if weights[i] >= 0.25 * weights[order[0]])
-        modes.append(
-            ModeObservability(
-                eigenvalue=complex(center),
-                multiplicity=int(m),
-                unobservable_dimension=n_unobs,
-                singular_values=rel,
-                degree=degree,
-                dominant_states=dominant,
-            )
-        )
-        for k in range(observable_count, m):
-            null_vectors.append(d * (V @ vh[k].conj()))  # back to the model's coordinates
-
+        modes.append(mode)
+        null_vectors += [d * v for v in vectors]  # back to the model's coordinates
     unobservable_dim = sum(mode.unobservable_dimension for mode in modes)
-    basis = _real_basis(null_vectors, unobservable_dim, n)
-    basis = _echelon(basis, state_names)
+    pivots = () if words is None else words.pivots()
+    basis = _echelon(_real_basis(null_vectors, unobservable_dim, n), state_names, pivots)
     directions = tuple(
         UnobservableDirection(
             vector=basis[:, k],
             components={state_names[i]: float(basis[i, k]) for i in np.flatnonzero(basis[:, k])},
-            description=describe_direction(basis[:, k], state_names),
+            description=describe_direction(basis[:, k], state_names, words),
         )
         for k in range(basis.shape[1])
     )
@@ -375,8 +443,10 @@ def _real_basis(vectors, dim: int, n: int) -> np.ndarray:
     return u[:, :dim]
 
 
-def _echelon(basis: np.ndarray, state_names, *, tol: float = 1e-9) -> np.ndarray:
-    """Reduced column-echelon form, pivoting on the profile states first.
+def _echelon(
+    basis: np.ndarray, state_names, pivots: Sequence[str] = (), *, tol: float = 1e-9
+) -> np.ndarray:
+    """Reduced column-echelon form, pivoting on the named ``pivots`` first, then in state order.
 
     Each column gets a 1 in its pivot state and 0 in the other columns' pivots;
     entries below ``tol`` times the column's largest are set to exactly zero.
@@ -384,7 +454,7 @@ def _echelon(basis: np.ndarray, state_names, *, tol: float = 1e-9) -> np.ndarray
     if basis.shape[1] == 0:
         return basis
     n, k = basis.shape
-    order = [state_names.index(s) for s in _PREFERRED_PIVOTS if s in state_names]
+    order = [state_names.index(s) for s in pivots if s in state_names]
     order += [i for i in range(n) if i not in order]
     W = basis.T.copy()  # rows: basis vectors
     row = 0
@@ -415,63 +485,72 @@ def _format_terms(vector, names, indices) -> str:
     return text[2:] if text.startswith("+ ") else "-" + text[1:]
 
 
-def describe_direction(vector: np.ndarray, state_names) -> str:
-    """Put an unobservable direction of a half-car model into words.
+def _describe_offset(vector, names, words: DirectionWords, values) -> str:
+    """A constant offset of driving states, with the rest settled on it."""
+    idx = {name: i for i, name in enumerate(names)}
+    if len(values) == 1:
+        which = f"{words.inputs[values[0]]} ({values[0]})"
+    else:
+        terms = _format_terms(vector / vector[idx[values[0]]], names, [idx[v] for v in values])
+        which = f"{' and '.join(words.inputs[v] for v in values)} ({terms})"
+    return f"a constant offset of the {which}, with {words.settled} settled on it"
 
-    Recognises the patterns of the augmented models (state names of
-    :mod:`hcobs.models.statespace`): a constant offset of a profile with the car settled on
-    it, and a steady ramp of both profiles with the car rising with them; any other
-    vector is written out as a combination of named states.
+
+def _describe_ramp(vector, names, words: DirectionWords, rates, velocities) -> str:
+    """A steady ramp of the driving states' rates, with the rest moving along."""
+    idx = {name: i for i, name in enumerate(names)}
+    terms = [idx[r] for r in rates]
+    every_rate = [f"{name}_dot" for name in words.inputs if f"{name}_dot" in idx]
+    if rates == every_rate and np.allclose(vector[terms], vector[terms[0]], rtol=1e-6):
+        moving = " = ".join(v for v in velocities if v not in words.rotation_rates)
+        still = "".join(
+            f", no {text}" for rate, text in words.rotation_rates.items() if rate not in velocities
+        )
+        them = "them" if len(rates) > 1 else "it"
+        return (
+            f"a steady ramp of {words.together} ({' = '.join(rates)}), "
+            f"with {words.mover} rising with {them} ({moving}{still})"
+        )
+    return (
+        f"a steady ramp of {words.together} ({_format_terms(vector, names, terms)}), "
+        f"with {words.mover} following it"
+    )
+
+
+def describe_direction(vector: np.ndarray, state_names, words: DirectionWords | None = None) -> str:
+    """Put an unobservable direction into words.
+
+    With ``words`` (what the driving states are, see :class:`DirectionWords`), two
+    patterns are recognised: a constant offset of driving states with the rest
+    settled on it (no rate state moves), and a steady ramp of their rates with the
+    rest moving along; any other vector, or any vector without ``words``, is
+    written out as a combination of named states.
 
     Examples
     --------
-    >>> names = ("x", "theta", "xf", "xr", "x_dot", "theta_dot", "xf_dot", "xr_dot",
-    ...          "yf", "yf_dot", "yr", "yr_dot")
-    >>> v = np.zeros(12); v[[0, 1, 2, 3, 8]] = [0.5, -0.3, 1.0, 0.0, 1.0]
-    >>> describe_direction(v, names)
-    'a constant offset of the front profile (yf), with the body and axles settled on it'
+    >>> names = ("zs", "zu", "zs_dot", "zu_dot", "y", "y_dot")
+    >>> words = DirectionWords({"y": "profile"}, "the body and axle", "the profile", "the car")
+    >>> describe_direction(np.array([1.0, 1, 0, 0, 1, 0]), names, words)
+    'a constant offset of the profile (y), with the body and axle settled on it'
+    >>> describe_direction(np.array([0.0, 0, 1, 1, 0, 1]), names, words)
+    'a steady ramp of the profile (y_dot), with the car rising with it (zs_dot = zu_dot)'
+    >>> describe_direction(np.array([0.0, 2.0, -1.0]), ("a", "b", "c"))
+    'the combination b - 0.5 c'
     """
     names = tuple(state_names)
     vector = np.asarray(vector, dtype=float)
     scale = np.abs(vector).max()
     if scale == 0:
         return "the zero vector"
-    nz = {names[i] for i in np.flatnonzero(np.abs(vector) > 1e-9 * scale)}
-    idx = {name: i for i, name in enumerate(names)}
-    positions = {"x", "theta", "xf", "xr"}
-    velocities = {"x_dot", "theta_dot", "xf_dot", "xr_dot"}
-    values = {"yf", "yr"}
-    rates = {"yf_dot", "yr_dot"}
-    known = positions | velocities | values | rates
-    if nz <= known:
-        profile_values = sorted(nz & values, key=names.index)
-        profile_rates = sorted(nz & rates, key=names.index)
-        if profile_values and not profile_rates and not (nz & velocities):
-            which = {("yf",): "front profile (yf)", ("yr",): "rear profile (yr)"}.get(
-                tuple(profile_values),
-                "front and rear profiles ("
-                + _format_terms(
-                    vector / vector[idx[profile_values[0]]], names, [idx[v] for v in profile_values]
-                )
-                + ")",
-            )
-            return f"a constant offset of the {which}, with the body and axles settled on it"
-        if profile_rates and nz & velocities:
-            equal = np.isclose(vector[idx["yf_dot"]], vector[idx["yr_dot"]], rtol=1e-6)
-            if set(profile_rates) == rates and equal:
-                moving = [v for v in ("x_dot", "xf_dot", "xr_dot") if v in nz]
-                tilt = "theta_dot" not in nz
-                text = (
-                    "a steady ramp of both profiles (yf_dot = yr_dot), with the car rising "
-                    f"with them ({' = '.join(moving)}"
-                )
-                text += ", no pitch rate)" if tilt else ")"
-                return text
-            return (
-                "a steady ramp of the profiles ("
-                + _format_terms(vector, names, [idx[r] for r in profile_rates])
-                + "), with the car following it"
-            )
+    nz = [names[i] for i in np.flatnonzero(np.abs(vector) > 1e-9 * scale)]
+    if words is not None:
+        values = [s for s in nz if s in words.inputs]
+        rates = [s for s in nz if s.endswith("_dot") and s[:-4] in words.inputs]
+        velocities = [s for s in nz if s.endswith("_dot") and s not in rates]
+        if values and not rates and not velocities:
+            return _describe_offset(vector, names, words, values)
+        if rates and velocities:
+            return _describe_ramp(vector, names, words, rates, velocities)
     order = np.argsort(-np.abs(vector))
     keep = [i for i in order if abs(vector[i]) > 1e-9 * scale]
     return "the combination " + _format_terms(vector / vector[keep[0]], names, keep)

@@ -10,7 +10,7 @@ from hcobs._validation import InputError, check_positive
 from hcobs.lti.observability import observability
 from hcobs.models.sensors import CHANNELS, DEFAULT_LOCATION_M, Channel, SensorSet, parse_sensors
 from hcobs.models.statespace import DEFAULT_DT_S, augmented
-from hcobs.vehicles.halfcar import HalfCar, modal_analysis
+from hcobs.vehicles import HalfCar, modal_analysis
 
 __all__ = [
     "DEFAULT_HIGHPASS_HZ",
@@ -116,7 +116,7 @@ def design_report(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> report = design_report(preset("table3"), "acc,gyro")
     >>> report["observability"]["rank"], report["observability"]["smallest_additions"]
     (9, [['disp@1.80', 'angle']])
@@ -215,7 +215,7 @@ def observability_table(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> rows = observability_table(preset("table3"), "disp,angle")["rows"]
     >>> [(r["sensors"], r["rank"]) for r in rows]
     [(['disp'], 10), (['angle'], 10), (['disp', 'angle'], 12)]

@@ -469,7 +469,7 @@ def render_sensitivity_text(
     Examples
     --------
     >>> from hcobs.report.sensitivity import sensitivity_report
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> rep = sensitivity_report(preset("table3"), locations_m=[2.87],
     ...                          parameters="mH,mf,mr,ktf,ktr", include_series=False)
     >>> text = render_sensitivity_text(rep)
@@ -506,7 +506,7 @@ def render_sensitivity_json(report: dict) -> str:
     Examples
     --------
     >>> from hcobs.report.sensitivity import sensitivity_report
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> rep = sensitivity_report(preset("table3"), locations_m=[1.4],
     ...                          parameters="mH,mf,mr,kf")
     >>> data = json.loads(render_sensitivity_json(rep))
@@ -530,7 +530,7 @@ def render_sensitivity_html(report: dict, *, figures: dict | None = None) -> str
     Examples
     --------
     >>> from hcobs.report.sensitivity import sensitivity_report
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> rep = sensitivity_report(preset("table3"), locations_m=[1.4], parameters="mH,mf,mr,kf")
     >>> page = render_sensitivity_html(rep)
     >>> page.count('<img alt='), page.count('src="data:image/png;base64,')

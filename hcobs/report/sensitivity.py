@@ -102,7 +102,7 @@ def sensitivity_report(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> rep = sensitivity_report(preset("table3"), locations_m=[2.87], include_series=False)
     >>> row = next(r for r in rep["rows"] if r["parameter"] == "ktr" and r["channel"] == "acc")
     >>> sorted(row), round(row["peak_relative"], 1)

@@ -177,7 +177,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> d = matrix_derivatives(preset("table3"), "ktr")
     >>> float(d.dK[3, 3]), float(d.dP[3, 1]), float(abs(d.dM).sum())
     (1.0, 1.0, 0.0)
@@ -219,7 +219,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
 
 def _z_names():
-    from hcobs.models.statespace import PLANT_STATES
+    from hcobs.vehicles.halfcar import PLANT_STATES
 
     q = PLANT_STATES[:4]
     return [f"z_{n}" for n in PLANT_STATES] + [f"z_{n}_ddot" for n in q] + ["z_yf", "z_yr"]
@@ -281,14 +281,15 @@ def sensitivity_system(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> sys = sensitivity_system(preset("table3"), "ktr", "acc@2.87,gyro")
     >>> sys.nstates, sys.input_labels, sys.output_labels
     (16, ['yf', 'yr'], ['d(acc@2p87)/d(ktr)', 'd(gyro)/d(ktr)'])
     """
     import control
 
-    from hcobs.models.statespace import PLANT_STATES, first_order
+    from hcobs.models.statespace import first_order
+    from hcobs.vehicles.halfcar import PLANT_STATES
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -309,7 +310,7 @@ def sensitivity_system(
         )
     ]
     # Rows of the channels over the copy's states, and feedthrough of its force.
-    C_out = sensor_set.output_matrix(Ac, vehicle.Lf)
+    C_out = sensor_set.output_matrix(vehicle, Ac)
     D_force = np.zeros((len(channels), 4))
     # Rows over z of the quantity multiplied by (d - Lf) in each channel (for Lf).
     arm_rows = np.zeros((len(channels), len(z)))
@@ -474,7 +475,7 @@ def hump_inputs(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> u, n_sub, n = hump_inputs(preset("table3"))
     >>> u.shape == ((n - 1) * n_sub + 1, 2), n_sub, round(float(u.max()), 3)
     (True, 20, 0.05)
@@ -614,7 +615,7 @@ def hump_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> hs = hump_sensitivity(preset("table3"), parameters="ktf,ktr", sensors="acc@2.87")
     >>> peak = hs.peak_relative()
     >>> bool(peak[1, 0] > 3 * peak[0, 0])      # above the rear axle: ktr >> ktf
@@ -728,7 +729,7 @@ def frequency_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> fs = frequency_sensitivity(preset("table3"), parameters="ktr", sensors="acc@2.87",
     ...                            frequencies_hz=[1.0, 8.4])
     >>> fs.magnitude.shape
@@ -908,7 +909,7 @@ def identifiability(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> ident = identifiability(preset("table3"), location_m=2.87)
     >>> bool(ident.crb_relative[ident.parameters.index("ktr")]
     ...      < ident.crb_relative[ident.parameters.index("ktf")])

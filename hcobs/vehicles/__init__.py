@@ -5,19 +5,29 @@ from __future__ import annotations
 from .base import (
     VehicleModel,
 )
-from .halfcar import (
-    COORDINATES,
-    PARAMETER_NAMES,
+from .files import (
+    MODELS,
     PRESETS,
-    HalfCar,
-    ModalAnalysis,
-    Mode,
-    coupling_matrix,
     load_vehicle,
-    modal_analysis,
     preset,
     read_vehicle_toml,
+    vehicle_from_mapping,
     vehicle_to_toml,
+)
+from .halfcar import (
+    COORDINATES,
+    MODE_LABELS,
+    PARAMETER_NAMES,
+    PLANT_STATES,
+    HalfCar,
+    coupling_matrix,
+    table3,
+    table6,
+)
+from .modal import (
+    ModalAnalysis,
+    Mode,
+    modal_analysis,
 )
 from .quartercar import (
     QUARTER_CAR_PARAMETERS,
@@ -27,7 +37,10 @@ from .quartercar import (
 
 __all__ = [
     "COORDINATES",
+    "MODELS",
+    "MODE_LABELS",
     "PARAMETER_NAMES",
+    "PLANT_STATES",
     "PRESETS",
     "QUARTER_CAR_PARAMETERS",
     "HalfCar",
@@ -41,5 +54,8 @@ __all__ = [
     "modal_analysis",
     "preset",
     "read_vehicle_toml",
+    "table3",
+    "table6",
+    "vehicle_from_mapping",
     "vehicle_to_toml",
 ]

@@ -15,15 +15,21 @@ quarter-car (:class:`hcobs.vehicles.QuarterCar`) implement it. See
 
 Conventions: SI units; heave positive up; a pitch coordinate is positive when the
 rear rises; ``tyre_positions_m`` are distances **behind the front tyre** along the
-wheel path (the rear tyre meets the front tyre's road ``L / V`` seconds later).
+wheel path (the rear tyre meets the front tyre's road ``L / V`` seconds later);
+road inputs are named ``y`` followed by the tyre's suffix (``yf``, ``yr``; ``y``).
+``M`` is diagonal (lumped masses, coordinates at the centres of gravity). A body
+that does not pitch moves alike at every point, so its channels carry no location.
 """
 
 from __future__ import annotations
 
 import abc
 from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
+
+from hcobs._validation import InputError, check_finite
 
 __all__ = ["VehicleModel"]
 
@@ -32,7 +38,19 @@ class VehicleModel(abc.ABC):
     """Abstract vehicle model (see the module docstring for the conventions)."""
 
     #: The model's name in vehicle files (``model = "..."``), e.g. ``"half-car"``.
-    model_kind: str = ""
+    model_kind: ClassVar[str] = ""
+
+    #: Names of the model's parameters, in vehicle-file order (SI units).
+    parameter_names: ClassVar[tuple[str, ...]] = ()
+
+    #: Unit of each parameter, e.g. ``{"ms": "kg"}``.
+    parameter_units: ClassVar[Mapping[str, str]] = {}
+
+    #: What each parameter is, e.g. ``{"ms": "sprung (body) mass"}`` (for messages and files).
+    parameter_descriptions: ClassVar[Mapping[str, str]] = {}
+
+    #: Parameters that may be zero (dampings); every other parameter must be positive.
+    non_negative_parameters: ClassVar[frozenset[str]] = frozenset()
 
     name: str
     meta: Mapping
@@ -50,6 +68,16 @@ class VehicleModel(abc.ABC):
 
     @property
     @abc.abstractmethod
+    def road_input_descriptions(self) -> tuple[str, ...]:
+        """The road input in words, in :attr:`road_inputs` order (e.g. ``front profile``)."""
+
+    @property
+    @abc.abstractmethod
+    def body_description(self) -> str:
+        """What settles on a steady road, in words (e.g. ``the body and axles``)."""
+
+    @property
+    @abc.abstractmethod
     def tyre_positions_m(self) -> tuple[float, ...]:
         """Distance of each tyre behind the front tyre, m, in :attr:`road_inputs` order."""
 
@@ -60,14 +88,14 @@ class VehicleModel(abc.ABC):
 
     @property
     @abc.abstractmethod
-    def parameter_names(self) -> tuple[str, ...]:
-        """Names of the model's parameters, as in its vehicle file (SI units)."""
+    def mass_parameters(self) -> tuple[str, ...]:
+        """Names of the parameters that are masses (their sum is the total mass), kg."""
 
     # -- geometry of the body --------------------------------------------------------------
     @property
     @abc.abstractmethod
     def has_pitch(self) -> bool:
-        """Whether the body pitches (a gyro and an angle channel make sense)."""
+        """Whether the body pitches (gyro and angle channels, and channel locations, apply)."""
 
     @abc.abstractmethod
     def body_point_row(self, location_m: float | None) -> np.ndarray:
@@ -84,7 +112,7 @@ class VehicleModel(abc.ABC):
     # -- matrices of M q'' + C q' + K q = P y ----------------------------------------------
     @abc.abstractmethod
     def mass_matrix(self) -> np.ndarray:
-        """M, shape (n_q, n_q)."""
+        """M, shape (n_q, n_q), diagonal."""
 
     @abc.abstractmethod
     def damping_matrix(self) -> np.ndarray:
@@ -99,23 +127,18 @@ class VehicleModel(abc.ABC):
         """P, shape (n_q, n_y): forces from the road inputs."""
 
     @abc.abstractmethod
-    def parameters(self) -> dict[str, float]:
-        """The parameters by name, in :attr:`parameter_names` order."""
-
-    @abc.abstractmethod
     def replace(self, **changes) -> VehicleModel:
         """A copy with some parameters changed (validated again)."""
 
     # -- derived, the same for every model -------------------------------------------------
-    @property
-    def total_mass(self) -> float:
-        """Total mass (trace of the translational part of M), kg."""
-        return float(sum(self.parameters()[name] for name in self.mass_parameters))
+    def parameters(self) -> dict[str, float]:
+        """The parameters by name, in :attr:`parameter_names` order."""
+        return {key: getattr(self, key) for key in self.parameter_names}
 
     @property
-    @abc.abstractmethod
-    def mass_parameters(self) -> tuple[str, ...]:
-        """Names of the parameters that are masses (their sum is the total mass), kg."""
+    def total_mass(self) -> float:
+        """Total mass (the sum of the mass parameters), kg."""
+        return float(sum(self.parameters()[name] for name in self.mass_parameters))
 
     @property
     def wheelbase_m(self) -> float:
@@ -130,3 +153,36 @@ class VehicleModel(abc.ABC):
             self.stiffness_matrix(),
             self.input_matrix(),
         )
+
+    def to_dict(self) -> dict:
+        """Name, model, parameters, total mass and the parameters' units as plain data."""
+        return {
+            "name": self.name,
+            "model": self.model_kind,
+            **self.parameters(),
+            "total_mass": self.total_mass,
+            "units": dict(self.parameter_units),
+        }
+
+    def _validate(self) -> None:
+        """Check every parameter (finite; positive, or non-negative for dampings), name, meta.
+
+        For ``__post_init__`` of the frozen dataclasses that implement the interface.
+        """
+        from types import MappingProxyType
+
+        for key in self.parameter_names:
+            what = f"vehicle parameter {key} ({self.parameter_descriptions[key]}"
+            value = check_finite(f"{what}, {self.parameter_units[key]})", getattr(self, key))
+            object.__setattr__(self, key, value)
+            zero_allowed = key in self.non_negative_parameters
+            if value < 0 or (value == 0 and not zero_allowed):
+                least = "non-negative" if zero_allowed else "positive"
+                raise InputError(
+                    f"{what}) must be {least}, got {value!r} {self.parameter_units[key]}"
+                )
+        if not isinstance(self.name, str):
+            raise InputError(f"vehicle name must be a string, got {self.name!r}")
+        if not isinstance(self.meta, Mapping):
+            raise InputError(f"vehicle meta must be a mapping, got {type(self.meta).__name__}")
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))

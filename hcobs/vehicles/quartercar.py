@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from types import MappingProxyType
+from typing import ClassVar
 
 import numpy as np
 
-from hcobs._validation import InputError, check_finite
+from hcobs._validation import InputError, check_positive
 from hcobs.vehicles.base import VehicleModel
 
 __all__ = ["QUARTER_CAR_PARAMETERS", "QuarterCar", "golden_car"]
@@ -71,25 +71,14 @@ class QuarterCar(VehicleModel):
     name: str = "quarter-car"
     meta: Mapping = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
-    model_kind = "quarter-car"
+    model_kind: ClassVar[str] = "quarter-car"
+    parameter_names: ClassVar[tuple[str, ...]] = QUARTER_CAR_PARAMETERS
+    parameter_units: ClassVar[Mapping[str, str]] = _UNITS
+    parameter_descriptions: ClassVar[Mapping[str, str]] = _DESCRIPTIONS
+    non_negative_parameters: ClassVar[frozenset[str]] = frozenset({"cs"})
 
     def __post_init__(self):
-        for key in QUARTER_CAR_PARAMETERS:
-            value = check_finite(
-                f"vehicle parameter {key} ({_DESCRIPTIONS[key]}, {_UNITS[key]})", getattr(self, key)
-            )
-            object.__setattr__(self, key, value)
-            least = "non-negative" if key == "cs" else "positive"
-            if value < 0 or (value == 0 and key != "cs"):
-                raise InputError(
-                    f"vehicle parameter {key} ({_DESCRIPTIONS[key]}) must be {least}, "
-                    f"got {value!r} {_UNITS[key]}"
-                )
-        if not isinstance(self.name, str):
-            raise InputError(f"vehicle name must be a string, got {self.name!r}")
-        if not isinstance(self.meta, Mapping):
-            raise InputError(f"vehicle meta must be a mapping, got {type(self.meta).__name__}")
-        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+        self._validate()
 
     # -- labels ------------------------------------------------------------------------------
     @property
@@ -101,16 +90,20 @@ class QuarterCar(VehicleModel):
         return ("y",)
 
     @property
+    def road_input_descriptions(self) -> tuple[str, ...]:
+        return ("profile",)
+
+    @property
+    def body_description(self) -> str:
+        return "the body and axle"
+
+    @property
     def tyre_positions_m(self) -> tuple[float, ...]:
         return (0.0,)
 
     @property
     def mode_labels(self) -> tuple[str, ...]:
         return ("bounce", "axle hop")
-
-    @property
-    def parameter_names(self) -> tuple[str, ...]:
-        return QUARTER_CAR_PARAMETERS
 
     @property
     def mass_parameters(self) -> tuple[str, ...]:
@@ -145,9 +138,6 @@ class QuarterCar(VehicleModel):
     def input_matrix(self) -> np.ndarray:
         return np.array([[0.0], [self.kt]])
 
-    def parameters(self) -> dict[str, float]:
-        return {key: getattr(self, key) for key in QUARTER_CAR_PARAMETERS}
-
     def replace(self, **changes) -> QuarterCar:
         return dataclasses.replace(self, **changes)
 
@@ -159,9 +149,7 @@ def golden_car(sprung_mass_kg: float = 250.0) -> QuarterCar:
     ``kt/ms = 653 s⁻²``, ``cs/ms = 6 s⁻¹``, ``mu/ms = 0.15``); its responses do not
     depend on the scale, which only sets the units of force.
     """
-    ms = check_finite("sprung_mass_kg", sprung_mass_kg)
-    if ms <= 0:
-        raise InputError(f"sprung_mass_kg must be positive, got {ms!r}")
+    ms = check_positive("sprung_mass_kg", sprung_mass_kg)
     return QuarterCar(
         ms=ms, mu=0.15 * ms, cs=6.0 * ms, ks=63.3 * ms, kt=653.0 * ms, name="golden-car"
     )
