@@ -47,3 +47,42 @@ def check_output_path(option: str, value: str | None) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"{option}: the folder {str(folder)!r} does not exist")
+
+
+def location_option(vehicle, text: str | None, option: str = "--location") -> float:
+    """The phone location of a location option (None: not given, the default 1.8 m).
+
+    A location given for a vehicle whose body does not pitch (every point of it moves
+    alike) is refused with the vehicle's reason; the default never gets in its way.
+    """
+    from hcobs._validation import check_finite
+    from hcobs.constants import DEFAULT_LOCATION_M
+
+    if text is None:
+        return DEFAULT_LOCATION_M
+    location = check_finite(f"{option} (m)", text)
+    if not vehicle.has_pitch:
+        try:
+            vehicle.body_point_row(location)
+        except InputError as exc:
+            raise InputError(f"{option}: {exc}") from None
+    return location
+
+
+def model_option(vehicle, text: str | None, option: str = "--model") -> int | None:
+    """The augmented model's size of a ``--model N`` option (None: not given, the default).
+
+    The default is the model with the road-rate states, whatever its size (12 for the
+    half-car, 6 for the quarter-car); a size must be one the vehicle has.
+    """
+    from hcobs.models.statespace import augmented_sizes
+
+    if text is None:
+        return None
+    sizes = augmented_sizes(vehicle)
+    if text not in {str(size) for size in sizes}:
+        raise InputError(
+            f"{option} must be {sizes[0]} (with the road-rate states) or {sizes[1]} "
+            f"(without) for the vehicle {vehicle.name}, got {text!r}"
+        )
+    return int(text)

@@ -2,37 +2,43 @@
 
 from __future__ import annotations
 
-from hcobs.cli._common import parse_float_list, to_json
+from hcobs.cli._common import location_option, model_option, parse_float_list, to_json
 
 
-def _add_model_options(parser, *, sensors_default: str | None):
-    if sensors_default is None:
+def _add_model_options(parser, *, sensors_required: bool):
+    if sensors_required:
         parser.add_argument(
             "--sensors",
             required=True,
-            help="channels, e.g. acc,gyro,disp,angle or acc@0.43,acc@2.47,gyro",
+            help="channels, e.g. acc,gyro,disp,angle or acc@0.43,acc@2.47,gyro (acc,disp for a "
+            "quarter-car)",
         )
     else:
         parser.add_argument(
             "--sensors",
-            default=sensors_default,
-            help=f"channels whose subsets are tabulated (default {sensors_default})",
+            default=None,
+            help="channels whose subsets are tabulated (default every channel the vehicle "
+            "has: acc,gyro,vel,disp,angle for a half-car, acc,vel,disp for a quarter-car)",
         )
     parser.add_argument(
         "--location",
         type=str,
-        default="1.8",
+        default=None,
         metavar="M",
-        help="default phone location, m behind the front axle (default 1.8)",
+        help="default phone location, m behind the front axle (default 1.8; not for a body "
+        "that does not pitch, such as the quarter-car's)",
     )
     parser.add_argument(
-        "--vehicle", default="table3", help="table3, table6 or a vehicle TOML file (default table3)"
+        "--vehicle",
+        default="table3",
+        help="table3, table6, golden-car or a vehicle TOML file (default table3)",
     )
     parser.add_argument(
         "--model",
-        choices=("12", "10"),
-        default="12",
-        help="augmented model: 12 states (default) or 10",
+        default=None,
+        metavar="N",
+        help="augmented model size: with the road-rate states (default; 12 for a half-car, "
+        "6 for a quarter-car) or without them (10, 5)",
     )
     parser.add_argument(
         "-o",
@@ -40,12 +46,6 @@ def _add_model_options(parser, *, sensors_default: str | None):
         default=None,
         help="a file, or a folder to write the report (and its figures) into (default stdout)",
     )
-
-
-def _location(text: str) -> float:
-    from hcobs._validation import check_finite
-
-    return check_finite("--location (m)", text)
 
 
 def _destination(output: str | None, stem: str, extension: str):
@@ -103,9 +103,10 @@ def _design(args) -> int:
     file, folder = _destination(args.output, "design", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
     speeds = parse_float_list("--speeds-kmh", args.speeds_kmh)
-    location = _location(args.location)
+    location = location_option(vehicle, args.location)
+    n_states = model_option(vehicle, args.model)
     report = design_report(
-        vehicle, args.sensors, location_m=location, n_states=int(args.model), speeds_kmh=speeds
+        vehicle, args.sensors, location_m=location, n_states=n_states, speeds_kmh=speeds
     )
     accuracy = None
     if (args.accuracy or args.format == "html") and report["observability"]["observable"]:
@@ -149,17 +150,22 @@ def _report_observability(args) -> int:
 
     file, folder = _destination(args.output, "observability", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
-    table = observability_table(
-        vehicle, args.sensors, location_m=_location(args.location), n_states=int(args.model)
+    location = location_option(vehicle, args.location)
+    n_states = model_option(vehicle, args.model)
+    table = observability_table(vehicle, args.sensors, location_m=location, n_states=n_states)
+    # The study along the body applies where the location matters: a body that pitches.
+    wants_study = args.format == "html" or (args.format == "md" and folder is not None)
+    study = (
+        observability_vs_location(vehicle, n_states=n_states)
+        if wants_study and vehicle.has_pitch
+        else None
     )
     figures = {}
     if args.format == "json":
         text = to_json(table)
     elif args.format == "html":
-        study = observability_vs_location(vehicle, n_states=int(args.model))
         text = render_observability_html(table, study)
     elif args.format == "md" and folder is not None:
-        study = observability_vs_location(vehicle, n_states=int(args.model))
         figures = observability_figures(study)
         text = render_blocks_markdown(
             observability_blocks(table, study),
@@ -179,7 +185,7 @@ def register(subparsers) -> None:
         "profile is observable (and what to add if not), and the band of spatial "
         "frequencies the estimate can hold at each speed (Table 7).",
     )
-    _add_model_options(design, sensors_default=None)
+    _add_model_options(design, sensors_required=True)
     design.add_argument(
         "--speeds-kmh",
         default="10,30,50,70,100,130",
@@ -205,6 +211,6 @@ def register(subparsers) -> None:
         help="Table 2 of the paper for every subset of the channels",
         description="Rank of the augmented model for every non-empty subset of the channels.",
     )
-    _add_model_options(obs, sensors_default="acc,gyro,vel,disp,angle")
+    _add_model_options(obs, sensors_required=False)
     obs.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
     obs.set_defaults(func=_report_observability)

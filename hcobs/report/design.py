@@ -1,4 +1,9 @@
-"""Builders of the design report and the observability table (plain, JSON-ready data)."""
+"""Builders of the design report and the observability table (plain, JSON-ready data).
+
+They work for any vehicle model (:class:`hcobs.vehicles.VehicleModel`), through the
+channels it has (:func:`hcobs.models.sensors.available_channels`) and the labels of
+its augmented model.
+"""
 
 from __future__ import annotations
 
@@ -7,28 +12,31 @@ import itertools
 import numpy as np
 
 from hcobs._validation import InputError, check_positive
-from hcobs.lti.observability import observability
-from hcobs.models.sensors import CHANNELS, DEFAULT_LOCATION_M, Channel, SensorSet, parse_sensors
-from hcobs.models.statespace import DEFAULT_DT_S, augmented
-from hcobs.vehicles import HalfCar, modal_analysis
+from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M, HIGHPASS_CUTOFF_HZ
+from hcobs.constants import HIGHPASS_CUTOFF_HZ as DEFAULT_HIGHPASS_HZ
+from hcobs.lti.observability import ObservabilityResult, observability
+from hcobs.models.sensors import Channel, SensorSet, available_channels, parse_sensors
+from hcobs.models.statespace import augmented, augmented_state_names, direction_words
+from hcobs.vehicles.base import VehicleModel
+from hcobs.vehicles.halfcar import HalfCar
+from hcobs.vehicles.modal import ModalAnalysis, modal_analysis
 
 __all__ = [
-    "DEFAULT_HIGHPASS_HZ",
     "DEFAULT_SPEEDS_KMH",
+    "LOCATION_STUDY_SETS",
     "design_report",
+    "estimation_accuracy",
     "observability_table",
+    "observability_vs_location",
     "spatial_band",
 ]
 
 #: Speeds of the paper's Table 7, km/h.
 DEFAULT_SPEEDS_KMH = (10.0, 30.0, 50.0, 70.0, 100.0, 130.0)
 
-#: Cut-off of the high-pass applied before integrating acc and gyro (paper, section 4), Hz.
-DEFAULT_HIGHPASS_HZ = 0.15
-
 
 def spatial_band(
-    speed_kmh, *, dt_s: float = DEFAULT_DT_S, highpass_hz: float = DEFAULT_HIGHPASS_HZ
+    speed_kmh, *, dt_s: float = DEFAULT_DT_S, highpass_hz: float = HIGHPASS_CUTOFF_HZ
 ) -> list[dict]:
     """Table 7 rows for the design report: :func:`hcobs.roads.profile.estimable_band` at each speed.
 
@@ -70,44 +78,116 @@ def _contains(basis: np.ndarray, vector: np.ndarray, tol: float = 1e-6) -> bool:
     return np.linalg.norm(basis @ coef - vector) <= tol * np.linalg.norm(vector)
 
 
-def _candidates(sensor_set: SensorSet, location_m: float) -> list[Channel]:
+def _default_location(vehicle: VehicleModel, location_m: float) -> float | None:
+    """Where channels given without a location sit on this vehicle (None: anywhere on the body)."""
+    return parse_sensors("disp", location_m=location_m, vehicle=vehicle).channels[0].location_m
+
+
+def _candidates(vehicle: VehicleModel, sensor_set: SensorSet, location_m: float) -> list[Channel]:
+    """The channels the vehicle has (at ``location_m`` where it applies) not in the set yet."""
     have = {(c.kind, c.location_m) for c in sensor_set}
-    out = []
-    for kind in CHANNELS:
-        channel = Channel(kind, location_m)
-        if (channel.kind, channel.location_m) not in have:
-            out.append(channel)
-    return out
+    every = parse_sensors(available_channels(vehicle), location_m=location_m, vehicle=vehicle)
+    return [c for c in every if (c.kind, c.location_m) not in have]
 
 
-def _analyse(vehicle, channels, n_states, rtol):
-    return observability(
-        augmented(vehicle, SensorSet(tuple(channels)), n_states=n_states), rtol=rtol
-    )
+def _analyse(vehicle: VehicleModel, channels, n_states, rtol) -> ObservabilityResult:
+    sys = augmented(vehicle, SensorSet(tuple(channels)), n_states=n_states)
+    return observability(sys, rtol=rtol, words=direction_words(vehicle))
+
+
+def _directions(vehicle, sensor_set, candidates, result, n_states, rtol) -> list[dict]:
+    """Each unobservable direction in words, with the single added channels that remove it."""
+    if result.observable:
+        return []
+    extended = {c: _analyse(vehicle, (*sensor_set, c), n_states, rtol) for c in candidates}
+    return [
+        {
+            "description": direction.description,
+            "components": direction.components,
+            "removed_by": [
+                c.label
+                for c, res in extended.items()
+                if not _contains(res.unobservable_basis, direction.vector)
+            ],
+        }
+        for direction in result.directions
+    ]
+
+
+def _smallest_additions(vehicle, sensor_set, candidates, result, n_states, rtol) -> list[list]:
+    """The smallest sets of added channels that make the whole state observable."""
+    smallest: list[list[str]] = []
+    if result.observable:
+        return smallest
+    for size in range(1, len(candidates) + 1):
+        for combo in itertools.combinations(candidates, size):
+            if _analyse(vehicle, sensor_set.channels + combo, n_states, rtol).observable:
+                smallest.append([c.label for c in combo])
+        if smallest:
+            break
+    return smallest
+
+
+def _modes_data(modal: ModalAnalysis) -> list[dict]:
+    return [
+        {
+            "label": m.label,
+            "frequency_hz": m.frequency_hz,
+            "damped_frequency_hz": m.damped_frequency_hz,
+            "damping_ratio": m.damping_ratio,
+        }
+        for m in modal.modes
+    ]
+
+
+def _observability_data(result: ObservabilityResult, directions, smallest) -> dict:
+    return {
+        "rank": result.rank,
+        "n_states": result.n_states,
+        "observable": result.observable,
+        "unobservable_directions": directions,
+        "smallest_additions": smallest,
+        "modes": [
+            {
+                "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+                "multiplicity": m.multiplicity,
+                "unobservable_dimension": m.unobservable_dimension,
+                "degree": m.degree,
+                "dominant_states": list(m.dominant_states),
+            }
+            for m in result.modes
+            if m.eigenvalue.imag >= 0  # one of each conjugate pair
+        ],
+        "rtol": result.rtol,
+        "method": result.method,
+    }
 
 
 def design_report(
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     sensors,
     *,
     location_m: float = DEFAULT_LOCATION_M,
-    n_states: int = 12,
+    n_states: int | None = None,
     speeds_kmh=DEFAULT_SPEEDS_KMH,
     dt_s: float = DEFAULT_DT_S,
-    highpass_hz: float = DEFAULT_HIGHPASS_HZ,
+    highpass_hz: float = HIGHPASS_CUTOFF_HZ,
     rtol: float = 1e-8,
 ) -> dict:
     """The design report of a sensor set: vehicle, modes, observability, spatial band.
 
-    For each unobservable direction it lists the single added channels (at
-    ``location_m``) that would make it observable, and the smallest sets of added
-    channels that make the whole state observable.
+    For each unobservable direction it lists the single added channels (among
+    those the vehicle has, at ``location_m`` where a location applies) that would
+    make it observable, and the smallest sets of added channels that make the
+    whole state observable. ``n_states`` is the augmented model's size (None: with
+    the road-rate states, see :func:`hcobs.models.statespace.augmented`).
 
     Returns
     -------
     dict
-        JSON-ready: ``vehicle``, ``sensors``, ``model``, ``natural_frequencies_hz``
-        (4, ascending), ``modes`` (``label``, ``frequency_hz``, ``damped_frequency_hz``,
+        JSON-ready: ``vehicle`` (:meth:`hcobs.vehicles.VehicleModel.to_dict`),
+        ``sensors``, ``model``, ``natural_frequencies_hz`` (one per coordinate,
+        ascending), ``modes`` (``label``, ``frequency_hz``, ``damped_frequency_hz``,
         ``damping_ratio``), ``observability`` (``rank``, ``n_states``, ``observable``,
         ``unobservable_directions`` with ``description``, ``components`` and
         ``removed_by``, ``smallest_additions``, ``modes``, ``rtol``, ``method``),
@@ -120,73 +200,24 @@ def design_report(
     >>> report = design_report(preset("table3"), "acc,gyro")
     >>> report["observability"]["rank"], report["observability"]["smallest_additions"]
     (9, [['disp@1.80', 'angle']])
+    >>> report = design_report(preset("golden-car"), "acc")
+    >>> report["observability"]["rank"], report["observability"]["smallest_additions"]
+    (4, [['disp']])
     """
-    sensor_set = parse_sensors(sensors, location_m=location_m)
+    sensor_set = parse_sensors(sensors, location_m=location_m, vehicle=vehicle)
     modal = modal_analysis(vehicle)
     result = _analyse(vehicle, sensor_set.channels, n_states, rtol)
-    candidates = _candidates(sensor_set, location_m)
-
-    directions = []
-    if not result.observable:
-        extended = {
-            c: _analyse(vehicle, (*sensor_set.channels, c), n_states, rtol) for c in candidates
-        }
-        for direction in result.directions:
-            removed_by = [
-                c.label
-                for c, res in extended.items()
-                if not _contains(res.unobservable_basis, direction.vector)
-            ]
-            directions.append(
-                {
-                    "description": direction.description,
-                    "components": direction.components,
-                    "removed_by": removed_by,
-                }
-            )
-    smallest: list[list[str]] = []
-    if not result.observable:
-        for size in range(1, len(candidates) + 1):
-            for combo in itertools.combinations(candidates, size):
-                if _analyse(vehicle, sensor_set.channels + combo, n_states, rtol).observable:
-                    smallest.append([c.label for c in combo])
-            if smallest:
-                break
-
+    candidates = _candidates(vehicle, sensor_set, location_m)
+    found = (vehicle, sensor_set, candidates, result, n_states, rtol)
     return {
         "vehicle": vehicle.to_dict(),
         "sensors": list(sensor_set.labels),
-        "model": {"n_states": n_states, "states": list(result.state_names), "dt_s": dt_s},
+        "model": {"n_states": result.n_states, "states": list(result.state_names), "dt_s": dt_s},
         "natural_frequencies_hz": [float(f) for f in modal.natural_frequencies_hz],
-        "modes": [
-            {
-                "label": m.label,
-                "frequency_hz": m.frequency_hz,
-                "damped_frequency_hz": m.damped_frequency_hz,
-                "damping_ratio": m.damping_ratio,
-            }
-            for m in modal.modes
-        ],
-        "observability": {
-            "rank": result.rank,
-            "n_states": result.n_states,
-            "observable": result.observable,
-            "unobservable_directions": directions,
-            "smallest_additions": smallest,
-            "modes": [
-                {
-                    "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
-                    "multiplicity": m.multiplicity,
-                    "unobservable_dimension": m.unobservable_dimension,
-                    "degree": m.degree,
-                    "dominant_states": list(m.dominant_states),
-                }
-                for m in result.modes
-                if m.eigenvalue.imag >= 0  # one of each conjugate pair
-            ],
-            "rtol": result.rtol,
-            "method": result.method,
-        },
+        "modes": _modes_data(modal),
+        "observability": _observability_data(
+            result, _directions(*found), _smallest_additions(*found)
+        ),
         "spatial_band": spatial_band(speeds_kmh, dt_s=dt_s, highpass_hz=highpass_hz),
         "band_convention": {
             "lower": "high-pass cut-off / speed",
@@ -198,20 +229,26 @@ def design_report(
 
 
 def observability_table(
-    vehicle: HalfCar,
-    channels="acc,gyro,vel,disp,angle",
+    vehicle: VehicleModel,
+    channels=None,
     *,
     location_m: float = DEFAULT_LOCATION_M,
-    n_states: int = 12,
+    n_states: int | None = None,
     rtol: float = 1e-8,
 ) -> dict:
     """Table 2 of the paper, extended to every non-empty subset of ``channels``.
 
+    ``channels`` defaults to every channel the vehicle has
+    (:func:`hcobs.models.sensors.available_channels`: ``acc,gyro,vel,disp,angle``
+    for the half-car, ``acc,vel,disp`` for the quarter-car).
+
     Returns
     -------
     dict
-        ``{"rows": [{"sensors", "location_m", "rank", "n_states", "observable"}], ...}``,
-        rows ordered by subset size, then by the order of ``channels``.
+        ``{"vehicle", "n_states", "location_m", "rtol", "rows": [{"sensors",
+        "location_m", "rank", "n_states", "observable"}]}``, rows ordered by subset
+        size, then by the order of ``channels``; ``location_m`` is None where the
+        vehicle's channels carry no location.
 
     Examples
     --------
@@ -220,9 +257,12 @@ def observability_table(
     >>> [(r["sensors"], r["rank"]) for r in rows]
     [(['disp'], 10), (['angle'], 10), (['disp', 'angle'], 12)]
     """
-    sensor_set = parse_sensors(channels, location_m=location_m)
+    if channels is None:
+        channels = available_channels(vehicle)
+    sensor_set = parse_sensors(channels, location_m=location_m, vehicle=vehicle)
     if len(sensor_set) > 12:
         raise InputError(f"channels must hold at most 12 channels, got {len(sensor_set)}")
+    phone = _default_location(vehicle, location_m)
     rows = []
     for size in range(1, len(sensor_set) + 1):
         for combo in itertools.combinations(sensor_set.channels, size):
@@ -231,10 +271,10 @@ def observability_table(
             rows.append(
                 {
                     "sensors": [
-                        c.kind if c.location_m in (None, location_m) else c.label for c in combo
+                        c.kind if c.location_m in (None, phone) else c.label for c in combo
                     ],
-                    "location_m": location_m
-                    if not locations or locations == {location_m}
+                    "location_m": phone
+                    if not locations or locations == {phone}
                     else sorted(locations),
                     "rank": result.rank,
                     "n_states": result.n_states,
@@ -243,8 +283,8 @@ def observability_table(
             )
     return {
         "vehicle": vehicle.name,
-        "n_states": n_states,
-        "location_m": location_m,
+        "n_states": rows[0]["n_states"],
+        "location_m": phone,
         "rtol": rtol,
         "rows": rows,
     }
@@ -376,14 +416,17 @@ LOCATION_STUDY_SETS = (
 
 
 def observability_vs_location(
-    vehicle: HalfCar,
+    vehicle: VehicleModel,
     sensor_sets=LOCATION_STUDY_SETS,
     *,
     locations_m=None,
-    n_states: int = 12,
+    n_states: int | None = None,
     rtol: float = 1e-8,
 ) -> dict:
     """Rank and weakest degree of observability of several sensor sets along the body.
+
+    For a body that pitches (the channels' location matters); by default from 0.5 m
+    ahead of the front tyre to 0.5 m behind the last.
 
     Returns
     -------
@@ -393,7 +436,7 @@ def observability_vs_location(
         (:class:`hcobs.lti.observability.ModeObservability`) over the observable modes.
     """
     locations = (
-        np.linspace(-0.5, vehicle.L + 0.5, 25)
+        np.linspace(-0.5, vehicle.wheelbase_m + 0.5, 25)
         if locations_m is None
         else np.asarray(locations_m, dtype=float)
     )
@@ -401,11 +444,11 @@ def observability_vs_location(
     for spec in sensor_sets:
         ranks, degrees = [], []
         for d in locations:
-            result = observability(
-                augmented(vehicle, spec, n_states=n_states, location_m=float(d)), rtol=rtol
-            )
+            sensor_set = parse_sensors(spec, location_m=float(d), vehicle=vehicle)
+            result = _analyse(vehicle, sensor_set.channels, n_states, rtol)
             ranks.append(result.rank)
             observed = [m.degree for m in result.modes if m.degree > 0]
             degrees.append(min(observed) if observed else 0.0)
-        out.append({"sensors": spec, "rank": ranks, "n_states": n_states, "min_degree": degrees})
+        n = len(augmented_state_names(vehicle, n_states))
+        out.append({"sensors": spec, "rank": ranks, "n_states": n, "min_degree": degrees})
     return {"vehicle": vehicle.name, "locations_m": locations.tolist(), "sets": out}
