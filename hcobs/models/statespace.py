@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hcobs._validation import InputError, check_choice, check_positive
+from hcobs._validation import InputError, check_positive
 from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M
 from hcobs.lti.observability import DirectionWords
 from hcobs.models.sensors import default_sensors, parse_sensors
@@ -89,7 +89,11 @@ def _with_rates(vehicle: VehicleModel, n_states: int | None) -> bool:
     sizes = augmented_sizes(vehicle)
     if n_states is None:
         return True
-    check_choice("n_states", n_states, sizes)
+    if isinstance(n_states, bool) or n_states not in sizes:
+        raise InputError(
+            f"n_states must be {sizes[0]} (with the road-rate states) or {sizes[1]} (without) "
+            f"for the vehicle {vehicle.name}; got {n_states!r}"
+        )
     return n_states == sizes[0]
 
 
