@@ -40,7 +40,7 @@ from hcobs.roads.accuracy import compare_profiles
 from hcobs.roads.iso8608 import generate_iso8608
 from hcobs.roads.psd import profile_psd
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 
 def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):

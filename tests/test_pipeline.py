@@ -24,7 +24,7 @@ from hcobs.roads.iso8608 import generate_iso8608
 from hcobs.roads.profile import Profile
 from hcobs.signals.preparation import SignalWarning
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED = 30 / 3.6
 

@@ -85,7 +85,7 @@ def hump_inputs(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> u, n_sub, n = hump_inputs(preset("table3"))
     >>> u.shape == ((n - 1) * n_sub + 1, 2), n_sub, round(float(u.max()), 3)
     (True, 20, 0.05)
@@ -219,7 +219,7 @@ def hump_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> hs = hump_sensitivity(preset("table3"), parameters="ktf,ktr", sensors="acc@2.87")
     >>> peak = hs.peak_relative()
     >>> bool(peak[1, 0] > 3 * peak[0, 0])      # above the rear axle: ktr >> ktf
@@ -330,7 +330,7 @@ def frequency_sensitivity(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> fs = frequency_sensitivity(preset("table3"), parameters="ktr", sensors="acc@2.87",
     ...                            frequencies_hz=[1.0, 8.4])
     >>> fs.magnitude.shape

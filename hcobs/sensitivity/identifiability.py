@@ -159,7 +159,7 @@ def identifiability(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> ident = identifiability(preset("table3"), location_m=2.87)
     >>> bool(ident.crb_relative[ident.parameters.index("ktr")]
     ...      < ident.crb_relative[ident.parameters.index("ktf")])

@@ -142,7 +142,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> d = matrix_derivatives(preset("table3"), "ktr")
     >>> float(d.dK[3, 3]), float(d.dP[3, 1]), float(abs(d.dM).sum())
     (1.0, 1.0, 0.0)
@@ -181,7 +181,7 @@ def matrix_derivatives(vehicle: HalfCar, parameter: str) -> MatrixDerivatives:
 
 
 def _z_names():
-    from hcobs.models.statespace import PLANT_STATES
+    from hcobs.vehicles.halfcar import PLANT_STATES
 
     q = PLANT_STATES[:4]
     return [f"z_{n}" for n in PLANT_STATES] + [f"z_{n}_ddot" for n in q] + ["z_yf", "z_yr"]
@@ -243,14 +243,15 @@ def sensitivity_system(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> sys = sensitivity_system(preset("table3"), "ktr", "acc@2.87,gyro")
     >>> sys.nstates, sys.input_labels, sys.output_labels
     (16, ['yf', 'yr'], ['d(acc@2p87)/d(ktr)', 'd(gyro)/d(ktr)'])
     """
     import control
 
-    from hcobs.models.statespace import PLANT_STATES, first_order
+    from hcobs.models.statespace import first_order
+    from hcobs.vehicles.halfcar import PLANT_STATES
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -330,7 +331,7 @@ def _channel_rows(vehicle: HalfCar, sensor_set, Ac: np.ndarray) -> _ChannelRows:
         elif ch.kind == "disp":
             arm_rows[i, z.index("z_theta")] = 1.0
     return _ChannelRows(
-        over_states=sensor_set.output_matrix(Ac, vehicle.Lf),
+        over_states=sensor_set.output_matrix(vehicle, Ac),
         over_force=over_force,
         arm=arm_rows,
         force_input=np.vstack([np.zeros((4, 4)), np.diag(minv)]),
@@ -366,7 +367,7 @@ def _parameter_blocks(
     """
     import control
 
-    from hcobs.models.statespace import PLANT_STATES
+    from hcobs.vehicles.halfcar import PLANT_STATES
 
     der = matrix_derivatives(vehicle, parameter)
     scale = getattr(vehicle, parameter) if relative else 1.0
