@@ -64,9 +64,9 @@ def run_case(name, road, *, speed_kmh, noise_percent, model, variant, out):
         label = "KF+RTS" if smoother else "KF"
         estimates[label] = est
         for side, profile in (
-            ("front", est.front_profile()),
-            ("rear", est.rear_profile()),
-            ("track", est.track_profile()),
+            ("front", est.profile("front")),
+            ("rear", est.profile("rear")),
+            ("track", est.profile("track")),
         ):
             table7 = (0.15 / speed, 50.0 / speed)
             c7 = compare_profiles(profile, road, speed_mps=speed, band=table7)
@@ -107,7 +107,7 @@ def _figures(name, road, estimates, speed, out):
         truth = profile_psd(road)
         ax.loglog(truth.wavenumber_cycle_per_m, truth.psd_m3, "k", lw=1.5, label="truth")
         for label, est in estimates.items():
-            p = est.front_profile() if side == "front" else est.rear_profile()
+            p = est.profile("front") if side == "front" else est.profile("rear")
             psd = profile_psd(p)
             ax.loglog(psd.wavenumber_cycle_per_m, psd.psd_m3, lw=1, label=label)
         ax.axvline(0.15 / speed, color="grey", ls=":", lw=1)
@@ -130,8 +130,8 @@ def _figures(name, road, estimates, speed, out):
         "k",
         label="truth",
     )
-    ax.plot(est.distance_m[sel], est.rear_m[sel] * 1e3, label="rear, KF+RTS")
-    ax.plot(est.distance_m[sel], est.front_m[sel] * 1e3, label="front, KF+RTS", alpha=0.8)
+    ax.plot(est.distance_m[sel], est.tyre("rear").profile_m[sel] * 1e3, label="rear, KF+RTS")
+    ax.plot(est.distance_m[sel], est.tyre("front").profile_m[sel] * 1e3, label="front, KF+RTS", alpha=0.8)
     ax.set_xlabel("distance (m)")
     ax.set_ylabel("elevation (mm)")
     ax.set_title(f"{name}: profile (the estimate lacks what the 0.15 Hz high-pass removes)")

@@ -7,12 +7,9 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from hcobs import InputError
-from hcobs.pipeline.estimate import (
-    combine_tyres,
-    estimate_profile,
-    measurement_noise,
-    prepare_channels,
-)
+from hcobs.estimation.noise import measurement_noise
+from hcobs.pipeline.estimate import estimate_profile
+from hcobs.pipeline.tyres import combine_tyres
 from hcobs.recordings.recording import Recording
 from hcobs.roads.accuracy import (
     compare_profiles,
@@ -21,7 +18,8 @@ from hcobs.roads.accuracy import (
     relative_rms_errors,
 )
 from hcobs.roads.profile import Profile, generate_iso8608
-from hcobs.signals.preparation import SignalWarning
+from hcobs.signals.channels import prepare_channels
+from hcobs.signals.resample import SignalWarning
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles.halfcar import preset
 
@@ -55,7 +53,7 @@ def test_exact_channels_recover_the_profile(clean_drive, road):
         noise_percent=0.1,
     )
     band = (0.15 / SPEED, 50 / SPEED)
-    for profile in (est.front_profile(), est.rear_profile()):
+    for profile in (est.profile("front"), est.profile("rear")):
         _, errors, text = relative_rms_errors(profile, road, band=band)
         assert errors.max() < 0.02, errors
         assert "brick-wall" in text
@@ -70,7 +68,7 @@ def test_noisy_drive_with_model_error(noisy_drive, road):
     # 450 m road has fewer IRI windows, so the bound per tyre here is 10 %.)
     est = estimate_profile(noisy_drive.recording, preset("table6"))
     iri_errors = []
-    for profile in (est.front_profile(), est.rear_profile(), est.track_profile()):
+    for profile in (est.profile("front"), est.profile("rear"), est.profile("track")):
         c = compare_profiles(profile, road, speed_mps=SPEED)
         iri_errors.append(c.iri_error_percent)
         assert c.iri_error_percent < 10.0
@@ -84,18 +82,19 @@ def test_noisy_drive_with_model_error(noisy_drive, road):
 
 def test_track_combines_both_tyres(noisy_drive):
     est = estimate_profile(noisy_drive.recording, preset("table6"))
-    both = np.isfinite(est.front_m) & np.isfinite(est.rear_m)
+    front, rear = est.tyre("front"), est.tyre("rear")
+    both = np.isfinite(front.profile_m) & np.isfinite(rear.profile_m)
     # inverse-variance combination: never less certain than the better tyre, lies between them
-    assert np.all(est.track_std_m[both] <= np.minimum(est.front_std_m, est.rear_std_m)[both])
-    lo = np.minimum(est.front_m, est.rear_m)[both]
-    hi = np.maximum(est.front_m, est.rear_m)[both]
+    assert np.all(est.track_std_m[both] <= np.minimum(front.std_m, rear.std_m)[both])
+    lo = np.minimum(front.profile_m, rear.profile_m)[both]
+    hi = np.maximum(front.profile_m, rear.profile_m)[both]
     assert np.all((est.track_m[both] >= lo - 1e-15) & (est.track_m[both] <= hi + 1e-15))
     # one tyre only (the first and the last wheelbase): that tyre's estimate, exactly
-    rear_only = np.isfinite(est.rear_m) & ~both
-    front_only = np.isfinite(est.front_m) & ~both
+    rear_only = np.isfinite(rear.profile_m) & ~both
+    front_only = np.isfinite(front.profile_m) & ~both
     assert rear_only.sum() > 50 and front_only.sum() > 50
-    np.testing.assert_array_equal(est.track_m[rear_only], est.rear_m[rear_only])
-    np.testing.assert_array_equal(est.track_m[front_only], est.front_m[front_only])
+    np.testing.assert_array_equal(est.track_m[rear_only], rear.profile_m[rear_only])
+    np.testing.assert_array_equal(est.track_m[front_only], front.profile_m[front_only])
     assert np.all(np.isfinite(est.track_m))
 
 
@@ -119,8 +118,8 @@ def test_combine_tyres_arithmetic():
 def test_profiles_sit_at_their_road_distance(clean_drive):
     est = estimate_profile(clean_drive.recording, preset("table3"), smoother=False)
     L = preset("table3").L
-    front = est.distance_m[np.isfinite(est.front_m)]
-    rear = est.distance_m[np.isfinite(est.rear_m)]
+    front = est.distance_m[np.isfinite(est.tyre("front").profile_m)]
+    rear = est.distance_m[np.isfinite(est.tyre("rear").profile_m)]
     assert rear[0] == 0.0 and front[0] == pytest.approx(L, abs=est.dx_m)
     assert front[-1] == pytest.approx(rear[-1] + L, abs=est.dx_m)
     np.testing.assert_allclose(np.diff(est.distance_m), 0.05, atol=1e-9)
@@ -130,9 +129,11 @@ def test_smoother_is_never_less_certain_than_filter(noisy_drive):
     # RTS: P(k|N) <= P(k|k), so the smoothed standard deviations cannot exceed the filtered ones.
     f = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False)
     s = estimate_profile(noisy_drive.recording, preset("table3"))
-    assert np.all(s.front_time_std_m <= f.front_time_std_m * (1 + 1e-9))
-    assert np.all(s.rear_time_std_m <= f.rear_time_std_m * (1 + 1e-9))
-    assert np.all(np.isfinite(s.front_time_std_m)) and np.all(s.front_time_std_m > 0)
+    assert np.all(s.tyre("front").time_std_m <= f.tyre("front").time_std_m * (1 + 1e-9))
+    assert np.all(s.tyre("rear").time_std_m <= f.tyre("rear").time_std_m * (1 + 1e-9))
+    assert np.all(np.isfinite(s.tyre("front").time_std_m)) and np.all(
+        s.tyre("front").time_std_m > 0
+    )
 
 
 def test_steady_state_filter_agrees_after_convergence(noisy_drive):
@@ -141,9 +142,10 @@ def test_steady_state_filter_agrees_after_convergence(noisy_drive):
         noisy_drive.recording, preset("table3"), smoother=False, filter="steady-state"
     )
     tail = slice(len(tv.time_s) // 2, None)
-    scale = np.std(tv.front_time_m[tail])
-    assert np.max(np.abs(tv.front_time_m[tail] - ss.front_time_m[tail])) < 1e-6 * scale
-    np.testing.assert_allclose(ss.front_time_std_m[tail], tv.front_time_std_m[tail], rtol=1e-6)
+    a, b = tv.tyre("front"), ss.tyre("front")
+    scale = np.std(a.time_m[tail])
+    assert np.max(np.abs(a.time_m[tail] - b.time_m[tail])) < 1e-6 * scale
+    np.testing.assert_allclose(b.time_std_m[tail], a.time_std_m[tail], rtol=1e-6)
 
 
 def test_unobservable_sensor_set_is_refused(clean_drive):
@@ -172,10 +174,10 @@ def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
     assert "resampled" in messages and "gap" in messages
     ref = estimate_profile(rec, preset("table3"), smoother=False)
     inner = slice(2000, len(ref.time_s) - 2000)
-    error = np.max(np.abs(est.rear_time_m[inner] - ref.rear_time_m[inner]))
+    error = np.max(np.abs(est.tyre("rear").time_m[inner] - ref.tyre("rear").time_m[inner]))
     # Two spline passes (to the jittered instants and back) and the filled 40 ms gap: a few
     # percent of the profile's spread at most (measured 1.8 %).
-    assert error < 0.05 * np.std(ref.rear_time_m[inner])
+    assert error < 0.05 * np.std(ref.tyre("rear").time_m[inner])
 
 
 def test_long_gaps_are_refused(clean_drive):

@@ -56,8 +56,8 @@ def test_accuracy_equals_the_pipelines_stationary_uncertainty():
     report = estimation_accuracy(preset("table3"), "acc,gyro,disp,angle", speeds_kmh=(30,))
     row = report["rows"][0]
     mid = len(est.time_s) // 2
-    assert est.rear_time_std_m[mid] == pytest.approx(row["smoother_rear_std_m"], rel=1e-6)
-    assert est.front_time_std_m[mid] == pytest.approx(row["smoother_front_std_m"], rel=1e-6)
+    assert est.tyre("rear").time_std_m[mid] == pytest.approx(row["smoother_rear_std_m"], rel=1e-6)
+    assert est.tyre("front").time_std_m[mid] == pytest.approx(row["smoother_front_std_m"], rel=1e-6)
 
 
 def test_observability_along_the_body():

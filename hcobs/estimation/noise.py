@@ -2,24 +2,34 @@
 
 The filter (:mod:`hcobs.estimation.kalman`) takes discrete covariances::
 
-    X(k+1) = A X(k) + w(k),  E[w wᵀ] = blkdiag(Q, S)   (Q: 8 vehicle states, S: profile block)
+    X(k+1) = A X(k) + w(k),  E[w wᵀ] = blkdiag(Q, S)   (Q: vehicle states, S: profile block)
     u(k)   = C X(k) + v(k),  E[v vᵀ] = R
 
 The paper sets these discrete covariances by hand (:func:`process_covariance`
-assembles them). This module also derives them from physical quantities so that a
-user need not tune by trial:
+assembles them). This module is the one home of every builder of ``Q``, ``R`` and
+``S``, and derives them from physical quantities so that a user need not tune by
+trial:
 
 * :func:`van_loan` — the exact discrete covariance of continuous white noise;
 * :func:`measurement_covariance` — ``R`` from per-channel sensor noise levels
   (physical units), and :func:`measurement_covariance_from_percent` — ``R`` from
   the paper's Eq. 55 convention (percent of each channel's standard deviation);
+* :func:`measurement_noise` — ``R`` of the prepared phone channels from the sensor
+  noise carried through each channel's preparation chain (:func:`noise_variances`,
+  :func:`preparation_gain`);
 * :func:`iso8608_rate_intensity` and :func:`profile_noise` — the profile noise from
-  an ISO 8608 road class and the drive speed (derivation below).
+  an ISO 8608 road class and the drive speed (derivation below), for any number of
+  tyres;
+* :func:`default_process_noise` — ``Q`` on the vehicle states as an unmodelled
+  force (model error);
+* :func:`augmented_process_covariance` — the augmented model's full process
+  covariance, each block placed by state label.
 
 ISO 8608 in time
 ----------------
 ISO 8608 gives the one-sided displacement PSD in space
-``Gd(n) = Gd(n0) (n / n0)⁻²`` (m³ = m² per cycle/m), ``n0 = 0.1`` cycle/m. Driving
+``Gd(n) = Gd(n0) (n / n0)⁻²`` (m³ = m² per cycle/m), ``n0 = 0.1`` cycle/m
+(:data:`hcobs.constants.ISO8608_N0_CYCLE_PER_M`). Driving
 at a constant speed ``V`` (m/s), ``h(t) = h(x = V t)`` and the temporal frequency
 is ``f = V n`` (Eq. 56), so the one-sided temporal PSD (m²/Hz) is::
 
@@ -36,9 +46,9 @@ Check in space: the structure function of a ``1/n²`` PSD is
 i.e. ``q_w Δt`` with ``Δx = V Δt``. Class C (``Gd(n0) = 256e-6 m³``) at 30 km/h:
 ``q_w = 4.2e-4 m²/s``.
 
-Matching the 12-state model
----------------------------
-The 12-state model (Eq. 40–44) carries ``[y, ẏ]`` per track with
+Matching the augmented model
+----------------------------
+The augmented model (Eq. 40–44; 12 states for the half-car) carries ``[y, ẏ]`` per tyre with
 ``y' = ẏ, ẏ' = η``: a double integrator, PSD ``2 q_η / (2πf)⁴``, while the ISO road
 falls as ``1/f²``. The two can agree only at one frequency. :func:`profile_noise`
 offers:
@@ -59,7 +69,7 @@ offers:
     at the band edges.
 ``model="random-walk"``
     the exact ISO road ``y' = w`` with no noise on ``ẏ`` (for the 10-state model
-    use its ``y`` entry only). In the 12-state model ``ẏ`` is then undriven: the
+    use its ``y`` entry only). In the augmented model ``ẏ`` is then undriven: the
     Riccati equation has no stabilising solution, so no steady-state filter and no
     fast path.
 
@@ -71,29 +81,43 @@ Van Loan, IEEE Trans. Autom. Control 23 (1978) 395–404.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
-from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
+from hcobs._validation import (
+    InputError,
+    as_finite_array,
+    check_choice,
+    check_int,
+    check_positive,
+)
+from hcobs.constants import DEFAULT_NOISE_PERCENT, HIGHPASS_CUTOFF_HZ, ISO8608_N0_CYCLE_PER_M
+from hcobs.signals.channels import CHANNEL_SOURCES
+
+if TYPE_CHECKING:
+    from hcobs.recordings.recording import Recording
+    from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
-    "DEFAULT_HIGHPASS_HZ",
     "DiscreteNoise",
     "ProfileNoise",
+    "augmented_process_covariance",
+    "default_process_noise",
     "iso8608_rate_intensity",
     "measurement_covariance",
     "measurement_covariance_from_percent",
+    "measurement_noise",
+    "noise_variances",
+    "preparation_gain",
     "process_covariance",
     "profile_noise",
     "van_loan",
+    "vehicle_state_labels",
 ]
-
-#: The paper's high-pass cut-off, Hz: the lower end of the estimable band.
-DEFAULT_HIGHPASS_HZ = 0.15
-
-_ISO_N0 = 0.1  # cycle/m
 
 
 @dataclass(frozen=True)
@@ -117,14 +141,17 @@ class DiscreteNoise:
 
 @dataclass(frozen=True)
 class ProfileNoise:
-    """Profile noise for the 12-state model from an ISO 8608 road (:func:`profile_noise`).
+    """Profile noise of the augmented model from an ISO 8608 road (:func:`profile_noise`).
 
     Attributes
     ----------
-    covariance : ndarray of shape (4, 4)
-        Exact discrete covariance ``S`` of ``[yf, yf_dot, yr, yr_dot]`` (Van Loan),
-        m², m²/s and m²/s² entries; front and rear independent and equal.
-    paper_covariance : ndarray of shape (4, 4)
+    covariance : ndarray of shape (2 n_tyres, 2 n_tyres)
+        Exact discrete covariance ``S`` of ``[y1, y1_dot, y2, y2_dot, ...]`` (Van
+        Loan; ``[yf, yf_dot, yr, yr_dot]`` for the half-car), m², m²/s and m²/s²
+        entries; the tyres independent and equal.
+    tyre_covariance : ndarray of shape (2, 2)
+        The block of one tyre, ``[y, y_dot]``.
+    paper_covariance : ndarray of shape (2 n_tyres, 2 n_tyres)
         The paper-style diagonal form: ``q_w dt`` on ``y`` and ``q_η dt`` on ``ẏ``
         (the leading terms of ``covariance``; cross terms and ``q_η dt³/3`` dropped).
     position_intensity : float
@@ -141,9 +168,11 @@ class ProfileNoise:
         ISO 8608 ``Gd(n0)``, m³.
     speed_mps : float
     dt_s : float
+    n_tyres : int
     """
 
     covariance: np.ndarray
+    tyre_covariance: np.ndarray
     paper_covariance: np.ndarray
     position_intensity: float
     rate_intensity: float
@@ -153,6 +182,7 @@ class ProfileNoise:
     gd_n0_m3: float
     speed_mps: float
     dt_s: float
+    n_tyres: int
 
 
 def _square(name: str, value, n: int | None = None) -> np.ndarray:
@@ -242,16 +272,20 @@ def process_covariance(Q, S) -> np.ndarray:
 
     Parameters
     ----------
-    Q : array_like of shape (8, 8)
-        Discrete covariance of the vehicle states' noise (model error), state units².
-    S : array_like of shape (4, 4) or (2, 2)
-        Discrete covariance of the profile block (``[yf, yf_dot, yr, yr_dot]`` for the
-        12-state model, ``[yf, yr]`` for the 10-state one), e.g.
-        ``profile_noise(...).covariance``.
+    Q : array_like of shape (n_vehicle, n_vehicle)
+        Discrete covariance of the vehicle states' noise (model error), state units²
+        (8 x 8 for the half-car).
+    S : array_like of shape (n_profile, n_profile)
+        Discrete covariance of the profile block (for the half-car
+        ``[yf, yf_dot, yr, yr_dot]`` in the 12-state model, ``[yf, yr]`` in the
+        10-state one), e.g. ``profile_noise(...).covariance``.
 
     Returns
     -------
-    ndarray of shape (12, 12) or (10, 10)
+    ndarray of shape (n_vehicle + n_profile, n_vehicle + n_profile)
+
+    For an augmented model whose states are not ordered vehicle first, profile
+    after, :func:`augmented_process_covariance` places the blocks by label.
 
     Raises
     ------
@@ -396,7 +430,7 @@ def iso8608_rate_intensity(speed_mps, *, road_class=None, gd_n0_m3=None) -> floa
     """
     V = check_positive("speed_mps", speed_mps)
     gd = _gd_n0(road_class, gd_n0_m3)
-    return 2.0 * np.pi**2 * _ISO_N0**2 * gd * V
+    return 2.0 * np.pi**2 * ISO8608_N0_CYCLE_PER_M**2 * gd * V
 
 
 def profile_noise(
@@ -406,9 +440,10 @@ def profile_noise(
     road_class=None,
     gd_n0_m3=None,
     model: str = "mixed",
-    band_hz=(DEFAULT_HIGHPASS_HZ, None),
+    band_hz=(HIGHPASS_CUTOFF_HZ, None),
+    n_tyres: int = 2,
 ) -> ProfileNoise:
-    """Profile noise ``S`` of the 12-state model matched to an ISO 8608 road and a speed.
+    """Profile noise ``S`` of the augmented model matched to an ISO 8608 road and a speed.
 
     ``q_w = 2π² n0² Gd(n0) V`` (:func:`iso8608_rate_intensity`); the three matches of
     the double-integrator structure to the ISO random walk are described in the
@@ -416,7 +451,7 @@ def profile_noise(
     ``q_w`` on ``y``). The discrete covariance is exact (Van Loan) for
     ``[y, ẏ]`` with ``Qc = diag(q_w, q_η)``::
 
-        S_track = [[q_w dt + q_η dt³/3, q_η dt²/2], [q_η dt²/2, q_η dt]]
+        S_tyre = [[q_w dt + q_η dt³/3, q_η dt²/2], [q_η dt²/2, q_η dt]]
 
     Parameters
     ----------
@@ -430,6 +465,9 @@ def profile_noise(
     band_hz : (float, float or None), keyword-only
         ``(f_low, f_high)`` in Hz: default the 0.15 Hz high-pass and the Nyquist
         frequency ``1 / (2 dt)``.
+    n_tyres : int, keyword-only
+        Number of tyres, each with its own independent ``[y, ẏ]`` block (default 2,
+        the half-car; ``len(vehicle.road_inputs)`` in general).
 
     Returns
     -------
@@ -449,6 +487,7 @@ def profile_noise(
     (4, 4)
     """
     model = check_choice("model", model, ("mixed", "double-integrator", "random-walk"))
+    tyres = check_int("n_tyres", n_tyres, minimum=1)
     V = check_positive("speed_mps", speed_mps)
     dt = check_positive("dt_s", dt_s)
     gd = _gd_n0(road_class, gd_n0_m3)
@@ -460,7 +499,7 @@ def profile_noise(
     f_high = 0.5 / dt if f_high is None else check_positive("band_hz[1] (Hz)", f_high)
     if f_high <= f_low:
         raise InputError(f"band_hz must have f_low < f_high, got ({f_low}, {f_high})")
-    q_iso = 2.0 * np.pi**2 * _ISO_N0**2 * gd * V
+    q_iso = 2.0 * np.pi**2 * ISO8608_N0_CYCLE_PER_M**2 * gd * V
     if model == "mixed":
         q_w, q_eta, f_match = q_iso, q_iso * (2 * np.pi * f_low) ** 2, f_low
     elif model == "double-integrator":
@@ -468,13 +507,14 @@ def profile_noise(
         q_w, q_eta = 0.0, q_iso * (2 * np.pi * f_match) ** 2
     else:
         q_w, q_eta, f_match = q_iso, 0.0, None
-    track = np.array(
+    tyre = np.array(
         [[q_w * dt + q_eta * dt**3 / 3, q_eta * dt**2 / 2], [q_eta * dt**2 / 2, q_eta * dt]]
     )
     paper = np.diag([q_w * dt, q_eta * dt])
     return ProfileNoise(
-        covariance=scipy.linalg.block_diag(track, track),
-        paper_covariance=scipy.linalg.block_diag(paper, paper),
+        covariance=scipy.linalg.block_diag(*[tyre] * tyres),
+        tyre_covariance=tyre,
+        paper_covariance=scipy.linalg.block_diag(*[paper] * tyres),
         position_intensity=float(q_w),
         rate_intensity=float(q_eta),
         iso_intensity=float(q_iso),
@@ -483,4 +523,267 @@ def profile_noise(
         gd_n0_m3=gd,
         speed_mps=V,
         dt_s=dt,
+        n_tyres=tyres,
     )
+
+
+# -- R: sensor noise through each channel's preparation -----------------------------------------
+
+
+def preparation_gain(
+    kind: str, frequency_hz, *, sample_rate_hz: float, highpass_hz: float = HIGHPASS_CUTOFF_HZ
+) -> np.ndarray:
+    """Zero-phase gain of a prepared channel relative to the true quantity it stands for.
+
+    ``acc`` and ``gyro`` are high-passed once (``|H_b|²``, zero-phase Butterworth of
+    :func:`hcobs.signals.preparation.highpass`); ``vel``, ``angle`` and ``disp`` go through
+    :func:`hcobs.signals.preparation.integrate` (``|H_b|^(2 (p + 1))``, ``p`` integrations).
+
+    Parameters
+    ----------
+    kind : str
+        A channel of :data:`hcobs.signals.channels.CHANNEL_SOURCES`.
+    frequency_hz : array_like
+    sample_rate_hz, highpass_hz : float, keyword-only
+
+    Returns
+    -------
+    ndarray, same shape as ``frequency_hz``, in [0, 1].
+    """
+    from hcobs.constants import HIGHPASS_ORDER
+    from hcobs.signals.preparation import preparation_response
+
+    f = np.asarray(frequency_hz, dtype=float)
+    _, p = CHANNEL_SOURCES[kind]
+    if p == 0:
+        w = (np.abs(f) / highpass_hz) ** (2 * HIGHPASS_ORDER)
+        return w / (1.0 + w)
+    return preparation_response(
+        np.abs(f), sample_rate_hz=sample_rate_hz, n_integrations=p, cutoff_hz=highpass_hz
+    )
+
+
+def _sensor_sigma(channels: Sequence[str], given: dict[str, float | None]) -> dict[str, float]:
+    """The noise std of every raw sensor behind ``channels`` (only those), checked positive."""
+    names = {"acc": "acc_noise_mps2", "gyro": "gyro_noise_radps"}
+    used = {CHANNEL_SOURCES[kind][0] for kind in channels}
+    return {sensor: check_positive(names[sensor], given[sensor]) for sensor in sorted(used)}
+
+
+def noise_variances(
+    channels: Sequence[str],
+    *,
+    acc_noise_mps2: float | None = None,
+    gyro_noise_radps: float | None = None,
+    sample_rate_hz: float,
+    highpass_hz: float = HIGHPASS_CUTOFF_HZ,
+) -> np.ndarray:
+    """Variance of white sensor noise after each channel's preparation chain.
+
+    ``σ² (2 / fs) ∫₀^{fs/2} |G_p(f) / (2π f)^p|² df`` with ``G_p`` the
+    :func:`preparation_gain` and ``σ`` the acc (m/s²) or gyro (rad/s) noise std;
+    only the sensors behind ``channels`` need a level.
+
+    Returns
+    -------
+    ndarray of shape (n_channels,), channel units squared.
+    """
+    for kind in channels:
+        if kind not in CHANNEL_SOURCES:
+            raise InputError(f"channels must be among {', '.join(CHANNEL_SOURCES)}; got {kind!r}")
+    sigma = _sensor_sigma(channels, {"acc": acc_noise_mps2, "gyro": gyro_noise_radps})
+    fs = check_positive("sample_rate_hz", sample_rate_hz)
+    f = np.geomspace(1e-5, 0.5 * fs, 20001)
+    out = []
+    for kind in channels:
+        sensor, p = CHANNEL_SOURCES[kind]
+        gain = preparation_gain(kind, f, sample_rate_hz=fs, highpass_hz=highpass_hz)
+        gain = gain / (2 * np.pi * f) ** p
+        out.append(sigma[sensor] ** 2 * 2.0 / fs * np.trapezoid(gain**2, f))
+    return np.array(out)
+
+
+def measurement_noise(
+    recording: Recording,
+    channels: Sequence[str],
+    *,
+    noise_percent: float = DEFAULT_NOISE_PERCENT,
+    acc_noise_mps2: float | None = None,
+    gyro_noise_radps: float | None = None,
+    highpass_hz: float | None = HIGHPASS_CUTOFF_HZ,
+    prepared: np.ndarray | None = None,
+) -> np.ndarray:
+    """Measurement covariance ``R`` (diagonal) of the prepared channels, from the sensor noise.
+
+    The sensor noise is white with standard deviation ``σ_acc`` (m/s²) and ``σ_gyro``
+    (rad/s): given in physical units, or by the paper's Eq. 55 convention as
+    ``noise_percent`` of the recorded signal's standard deviation. Each prepared
+    channel carries that noise through its own preparation chain, so its variance is
+    the white-noise variance times the chain's noise gain::
+
+        R_ii = σ² · (2 / fs) ∫₀^{fs/2} |G_p(f) / (j 2π f)^p|² df
+
+    with ``G_p`` the zero-phase gain of :func:`hcobs.signals.preparation.preparation_response`
+    (``p`` = 0 for acc and gyro, 1 for vel and angle, 2 for disp). The integrated
+    channels are thus weighted by the noise they really carry (strongly reduced at
+    high frequency, dominated by the band near the high-pass), instead of an
+    arbitrary share of their signal. Without a high-pass (``highpass_hz=None``, the
+    exact reference variant) the integrated channels get ``noise_percent`` of their
+    own standard deviation (``prepared`` must then be given). Only the sensors behind
+    ``channels`` are looked at.
+
+    Returns
+    -------
+    ndarray of shape (n_channels, n_channels)
+    """
+    pct = check_positive("noise_percent", noise_percent) / 100.0
+    recorded = {"acc": recording.acc_mps2, "gyro": recording.gyro_radps}
+    given = {"acc": acc_noise_mps2, "gyro": gyro_noise_radps}
+    names = {"acc": "acc_noise_mps2", "gyro": "gyro_noise_radps"}
+    sigma: dict[str, float | None] = {}
+    for sensor in {CHANNEL_SOURCES[kind][0] for kind in channels}:
+        level = given[sensor]
+        sigma[sensor] = (
+            check_positive(names[sensor], level)
+            if level is not None
+            else pct * float(np.std(recorded[sensor]))
+        )
+    if highpass_hz is None:
+        if prepared is None:
+            raise InputError("highpass_hz=None needs the prepared channels (prepared=...)")
+        variances = [
+            float(sigma[CHANNEL_SOURCES[kind][0]] or 0.0) ** 2
+            if CHANNEL_SOURCES[kind][1] == 0
+            else (pct * float(np.std(prepared[:, i]))) ** 2
+            for i, kind in enumerate(channels)
+        ]
+        return np.diag(variances)
+    return np.diag(
+        noise_variances(
+            channels,
+            acc_noise_mps2=sigma.get("acc"),
+            gyro_noise_radps=sigma.get("gyro"),
+            sample_rate_hz=recording.sample_rate_hz,
+            highpass_hz=highpass_hz,
+        )
+    )
+
+
+# -- Q: model error on the vehicle states; the augmented model's full covariance --------------
+
+
+def vehicle_state_labels(vehicle: VehicleModel) -> tuple[str, ...]:
+    """The vehicle's state labels in the models: its coordinates, then ``<coordinate>_dot``."""
+    return (*vehicle.coordinates, *(f"{c}_dot" for c in vehicle.coordinates))
+
+
+def default_process_noise(
+    vehicle: VehicleModel,
+    *,
+    speed_mps: float,
+    dt_s: float,
+    road_class: str,
+    model_error_percent: float,
+) -> np.ndarray:
+    """Model-error covariance ``Q`` on the vehicle states (:func:`vehicle_state_labels` order).
+
+    The paper sets ``Q`` "by reference to the rate of change of the states". hcobs
+    makes that concrete: a model error of ``p`` percent shows up as an unmodelled
+    force, i.e. an error of about ``p`` percent of each coordinate's acceleration.
+    Over one step it changes that coordinate's velocity by ``(p/100) σ_a dt``, so
+    ``Q`` is diagonal with ``((p/100) σ_a,i dt)²`` on the velocity states and 0
+    on the positions. ``σ_a,i`` is the standard deviation of coordinate ``i``'s
+    acceleration on an ISO 8608 road of ``road_class`` at ``speed_mps`` (the tyres'
+    profiles independent), from the equation of motion
+    ``a(s) = s² (M s² + C s + K)⁻¹ P``: ``σ² = ∫ Σ_tyres |a_i(f)|² G_t(f) df`` with
+    ``G_t(f) = Gd(n0) n0² V / f²`` (one-sided, 0.01 Hz to the Nyquist frequency).
+
+    Returns
+    -------
+    ndarray of shape (2 n_q, 2 n_q), diagonal, SI units squared.
+    """
+    from hcobs.roads.profile import iso8608_gd_n0
+
+    p = check_positive("model_error_percent", model_error_percent, allow_zero=True)
+    n_q = len(vehicle.coordinates)
+    Q = np.zeros((2 * n_q, 2 * n_q))
+    if p == 0:
+        return Q
+    M, C, K, P = vehicle.matrices()
+    f = np.geomspace(0.01, 0.5 / check_positive("dt_s", dt_s), 2000)
+    s = 2j * np.pi * f
+    dynamic = s[:, None, None] ** 2 * M + s[:, None, None] * C + K
+    acc = s[:, None, None] ** 2 * np.linalg.solve(dynamic, np.broadcast_to(P, (f.size, *P.shape)))
+    G = iso8608_gd_n0(road_class) * ISO8608_N0_CYCLE_PER_M**2 * speed_mps / f**2
+    sigma2 = np.trapezoid(np.sum(np.abs(acc) ** 2, axis=2) * G[:, None], f, axis=0)
+    Q[n_q:, n_q:] = np.diag((p / 100.0 * np.sqrt(sigma2) * dt_s) ** 2)
+    return Q
+
+
+def augmented_process_covariance(
+    state_labels: Sequence[str],
+    vehicle: VehicleModel,
+    *,
+    profile: ProfileNoise,
+    vehicle_covariance: np.ndarray | None = None,
+) -> np.ndarray:
+    """The augmented model's full process covariance, each block placed by state label.
+
+    ``vehicle_covariance`` (default zero: the model is trusted) goes on the vehicle
+    states (:func:`vehicle_state_labels`); ``profile.tyre_covariance`` on each tyre's
+    ``[y, y_dot]`` (``y`` each of ``vehicle.road_inputs``), tyres independent. For the
+    half-car's 12-state model this is ``blkdiag(Q, S)`` (Eq. 22,
+    :func:`process_covariance`).
+
+    Parameters
+    ----------
+    state_labels : sequence of str
+        The model's states (``sys.state_labels`` of :func:`hcobs.models.statespace.augmented`).
+    vehicle : VehicleModel
+    profile : ProfileNoise
+        From :func:`profile_noise`.
+    vehicle_covariance : ndarray of shape (2 n_q, 2 n_q), optional
+
+    Returns
+    -------
+    ndarray of shape (n_states, n_states)
+
+    Raises
+    ------
+    InputError
+        A state of the model that is neither a vehicle state nor a tyre's profile
+        state, or a vehicle covariance of the wrong shape or not PSD.
+
+    Examples
+    --------
+    >>> from hcobs.vehicles.halfcar import preset
+    >>> labels = ["x", "theta", "xf", "xr", "x_dot", "theta_dot", "xf_dot", "xr_dot",
+    ...           "yf", "yf_dot", "yr", "yr_dot"]
+    >>> S = profile_noise(10.0, 0.01, road_class="C")
+    >>> Q = augmented_process_covariance(labels, preset("table3"), profile=S)
+    >>> bool(np.array_equal(Q, process_covariance(np.zeros((8, 8)), S.covariance)))
+    True
+    """
+    labels = list(state_labels)
+    vehicle_states = vehicle_state_labels(vehicle)
+    tyre_states = [(y, f"{y}_dot") for y in vehicle.road_inputs]
+    known = set(vehicle_states).union(*tyre_states)
+    missing = [name for name in (*vehicle_states, *sum(tyre_states, ())) if name not in labels]
+    unknown = [name for name in labels if name not in known]
+    if missing or unknown:
+        raise InputError(
+            f"state_labels must be the vehicle states and each tyre's [y, y_dot]; missing "
+            f"{missing or 'none'}, unknown {unknown or 'none'}"
+        )
+    Qv = np.zeros((len(vehicle_states),) * 2)
+    if vehicle_covariance is not None:
+        Qv = _psd(
+            "vehicle_covariance", _square("vehicle_covariance", vehicle_covariance, Qv.shape[0])
+        )
+    out = np.zeros((len(labels), len(labels)))
+    rows = [labels.index(name) for name in vehicle_states]
+    out[np.ix_(rows, rows)] = Qv
+    for block in tyre_states:
+        rows = [labels.index(name) for name in block]
+        out[np.ix_(rows, rows)] = profile.tyre_covariance
+    return out

@@ -3,27 +3,37 @@
 from __future__ import annotations
 
 from .estimate import (
-    PIPELINE_CHANNELS,
     ProfileEstimate,
-    combine_tyres,
-    default_process_noise,
     estimate_profile,
-    measurement_noise,
-    noise_variances,
-    preparation_gain,
-    prepare_channels,
-    uniform_recording,
+    phone_sensors,
+)
+from .options import (
+    FILTERS,
+    PROFILE_MODELS,
+    EstimateOptions,
+)
+from .tyres import (
+    AXLE_NAMES,
+    TyreEstimate,
+    combine_tyres,
+    on_grid,
+    track_estimate,
+    tyre_names,
+    tyres_on_grid,
 )
 
 __all__ = [
-    "PIPELINE_CHANNELS",
+    "AXLE_NAMES",
+    "FILTERS",
+    "PROFILE_MODELS",
+    "EstimateOptions",
     "ProfileEstimate",
+    "TyreEstimate",
     "combine_tyres",
-    "default_process_noise",
     "estimate_profile",
-    "measurement_noise",
-    "noise_variances",
-    "preparation_gain",
-    "prepare_channels",
-    "uniform_recording",
+    "on_grid",
+    "phone_sensors",
+    "track_estimate",
+    "tyre_names",
+    "tyres_on_grid",
 ]

@@ -2,22 +2,34 @@
 
 from __future__ import annotations
 
+from .channels import (
+    CHANNEL_SOURCES,
+    INTEGRATIONS,
+    PIPELINE_CHANNELS,
+    prepare_channels,
+)
 from .preparation import (
-    DEFAULT_CUTOFF_HZ,
-    DEFAULT_ORDER,
-    ResampledSignal,
-    SignalWarning,
+    MIN_CUTOFF_PERIODS,
     acceleration_to_displacement,
     angular_rate_to_angle,
     highpass,
     integrate,
     preparation_response,
+)
+from .resample import (
+    DEFAULT_MAX_GAP_S,
+    ResampledSignal,
+    SignalWarning,
     resample_uniform,
+    uniform_recording,
 )
 
 __all__ = [
-    "DEFAULT_CUTOFF_HZ",
-    "DEFAULT_ORDER",
+    "CHANNEL_SOURCES",
+    "DEFAULT_MAX_GAP_S",
+    "INTEGRATIONS",
+    "MIN_CUTOFF_PERIODS",
+    "PIPELINE_CHANNELS",
     "ResampledSignal",
     "SignalWarning",
     "acceleration_to_displacement",
@@ -25,5 +37,7 @@ __all__ = [
     "highpass",
     "integrate",
     "preparation_response",
+    "prepare_channels",
     "resample_uniform",
+    "uniform_recording",
 ]

@@ -1,11 +1,11 @@
-"""Signal preparation for phone recordings: resampling, high-pass, integration.
+"""Zero-phase high-pass and integration of phone channels (the paper's section 4).
 
-The paper (section 4) resamples the phone's jittered ~100 Hz samples by time stamp,
-high-passes acceleration and pitch rate at 0.15 Hz and integrates them to the
-vertical displacement and the pitch angle; all four channels feed the filter.
+The paper high-passes acceleration and pitch rate at 0.15 Hz
+(:data:`hcobs.constants.HIGHPASS_CUTOFF_HZ`) and integrates them to the vertical
+displacement and the pitch angle. Resampling jittered time stamps onto a uniform
+grid is :mod:`hcobs.signals.resample`; which raw sensor and how many integrations
+lie behind each filter channel is :mod:`hcobs.signals.channels`.
 
-* :func:`resample_uniform` — jittered time stamps to a uniform rate (cubic spline
-  by default, or linear), with clear errors for bad time stamps and long gaps.
 * :func:`highpass` — zero-phase Butterworth high-pass (``scipy.signal.butter`` +
   ``sosfiltfilt``). Forward-backward filtering squares the magnitude: an order-``N``
   design acts as order ``2N`` with zero phase, and the gain at the cut-off is
@@ -17,7 +17,7 @@ vertical displacement and the pitch angle; all four channels feed the filter.
 * :func:`preparation_response` — the resulting gain relative to ideal integration,
   so that a reference (e.g. the true profile) can be band-limited identically.
 
-The integrator matters (SPEC section 7): the trapezoid rule has the response
+The integrator matters (``docs/method.md``): the trapezoid rule has the response
 ``(θ cot θ) / (jω)``, ``θ = π f / fs``, so at 10 Hz and 100 Hz it keeps 96.7 % of
 the amplitude per integration, 93.5 % after two (a 6.5 % loss on displacement at
 the axle-hop frequencies). The spectral integrator divides the discrete Fourier
@@ -28,175 +28,24 @@ zero-padded to twice its length so the circular convolution does not wrap
 
 from __future__ import annotations
 
-import warnings
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.fft
-import scipy.interpolate
 import scipy.signal
 
-from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
+from hcobs._validation import InputError, check_choice, check_positive
+from hcobs.constants import HIGHPASS_CUTOFF_HZ, HIGHPASS_ORDER
 
 __all__ = [
-    "DEFAULT_CUTOFF_HZ",
-    "DEFAULT_ORDER",
-    "ResampledSignal",
-    "SignalWarning",
+    "MIN_CUTOFF_PERIODS",
     "acceleration_to_displacement",
     "angular_rate_to_angle",
     "highpass",
     "integrate",
     "preparation_response",
-    "resample_uniform",
 ]
 
-#: The paper's high-pass cut-off, Hz.
-DEFAULT_CUTOFF_HZ = 0.15
-#: Butterworth design order (zero-phase filtering doubles it to an effective 4).
-DEFAULT_ORDER = 2
 #: A record must last at least this many periods of the cut-off frequency.
 MIN_CUTOFF_PERIODS = 2.0
-
-
-class SignalWarning(UserWarning):
-    """A recording was repaired in a documented way (e.g. a short gap interpolated)."""
-
-
-@dataclass(frozen=True)
-class ResampledSignal:
-    """Output of :func:`resample_uniform`.
-
-    Attributes
-    ----------
-    time_s : ndarray of shape (n_out,)
-        Uniform time stamps ``t0 + k / rate_hz``, s.
-    values : ndarray of shape (n_out, n_channels) or (n_out,)
-        Resampled values (same units as the input; 1-D if the input was 1-D).
-    rate_hz : float
-    method : str
-    n_gaps_filled : int
-        Number of gaps (missing samples, NaN rows or late stamps) longer than 2
-        nominal intervals that were interpolated over.
-    """
-
-    time_s: np.ndarray
-    values: np.ndarray
-    rate_hz: float
-    method: str
-    n_gaps_filled: int
-
-
-def _check_time(time_s) -> np.ndarray:
-    t = as_finite_array("time_s", time_s, ndim=1)
-    dt = np.diff(t)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        i = int(bad[0])
-        kind = "duplicated" if dt[i] == 0 else "decreasing"
-        raise InputError(
-            f"time_s must be strictly increasing, got a {kind} time stamp at "
-            f"index {i + 1} ({t[i]!r} s then {t[i + 1]!r} s)"
-        )
-    return t
-
-
-def resample_uniform(
-    time_s, values, *, rate_hz: float = 100.0, method: str = "cubic", max_gap_s: float = 0.1
-) -> ResampledSignal:
-    """Resample jittered samples onto a uniform time grid by their time stamps.
-
-    The grid is ``t_k = time_s[0] + k / rate_hz`` up to the last stamp. Each channel
-    is interpolated through the valid samples: ``method="cubic"`` (default) is a
-    not-a-knot cubic spline (:class:`scipy.interpolate.CubicSpline`; error
-    ``O(h⁴ f⁴)``, far below the linear interpolation's attenuation of up to
-    ``1 − cos(π f / fs)``: 4.9 % at 10 Hz and 100 Hz half a sample off the stamps);
-    ``method="linear"`` is :func:`numpy.interp`. A row with a NaN is dropped; a gap
-    between valid samples longer than ``max_gap_s`` is an error, a shorter one
-    (longer than 2 nominal intervals) is interpolated over with a
-    :class:`SignalWarning`.
-
-    Parameters
-    ----------
-    time_s : array_like of shape (n_samples,)
-        Time stamps, s, strictly increasing.
-    values : array_like of shape (n_samples,) or (n_samples, n_channels)
-        Samples, time first; NaN marks a missing sample.
-    rate_hz : float, keyword-only
-        Output rate, Hz (default 100).
-    method : {"cubic", "linear"}, keyword-only
-    max_gap_s : float, keyword-only
-        Longest gap interpolated over, s (default 0.1 s = 10 samples at 100 Hz).
-
-    Returns
-    -------
-    ResampledSignal
-
-    Raises
-    ------
-    InputError
-        For non-monotonic or duplicated stamps, a gap (or NaN run) longer than
-        ``max_gap_s``, fewer than 4 valid samples, or mismatched shapes.
-
-    Examples
-    --------
-    >>> t = np.array([0.0, 0.011, 0.019, 0.031, 0.040, 0.052])
-    >>> r = resample_uniform(t, 2 * t, rate_hz=100)
-    >>> r.time_s.round(2).tolist(), r.values.round(6).tolist()
-    ([0.0, 0.01, 0.02, 0.03, 0.04, 0.05], [0.0, 0.02, 0.04, 0.06, 0.08, 0.1])
-    """
-    t = _check_time(time_s)
-    method = check_choice("method", method, ("cubic", "linear"))
-    fs = check_positive("rate_hz", rate_hz)
-    max_gap = check_positive("max_gap_s", max_gap_s)
-    try:
-        x = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("values must be an array of numbers") from None
-    one_d = x.ndim == 1
-    X = x[:, None] if one_d else x
-    if X.ndim != 2 or X.shape[0] != t.size:
-        raise InputError(
-            f"values must have shape ({t.size},) or ({t.size}, n_channels) "
-            f"(one row per time stamp), got {x.shape}"
-        )
-    if np.isinf(X).any():
-        raise InputError("values must be finite or NaN (missing), got infinite value(s)")
-    ok = ~np.isnan(X).any(axis=1)
-    tv, Xv = t[ok], X[ok]
-    if tv.size < 4:
-        raise InputError(f"values must have at least 4 valid samples, got {tv.size}")
-    gaps = np.diff(tv)
-    long = np.flatnonzero(gaps > max_gap)
-    if long.size:
-        i = int(long[0])
-        raise InputError(
-            f"values have a gap of {gaps[i]:.3g} s without valid samples from "
-            f"t = {tv[i]:.6g} s to {tv[i + 1]:.6g} s; at most max_gap_s = "
-            f"{max_gap:g} s is interpolated over"
-        )
-    n_filled = int(np.count_nonzero(gaps > 2.0 / fs))
-    if n_filled:
-        warnings.warn(
-            f"interpolated over {n_filled} gap(s) of up to {gaps.max():.3g} s "
-            f"(missing or NaN samples)",
-            SignalWarning,
-            stacklevel=2,
-        )
-    n_out = int(np.floor((tv[-1] - t[0]) * fs + 1e-9)) + 1
-    grid = t[0] + np.arange(n_out) / fs
-    grid = grid[grid >= tv[0]] if tv[0] > t[0] else grid
-    if method == "cubic":
-        out = scipy.interpolate.CubicSpline(tv, Xv, axis=0)(grid)
-    else:
-        out = np.column_stack([np.interp(grid, tv, Xv[:, j]) for j in range(Xv.shape[1])])
-    return ResampledSignal(
-        time_s=grid,
-        values=out[:, 0] if one_d else out,
-        rate_hz=fs,
-        method=method,
-        n_gaps_filled=n_filled,
-    )
 
 
 def _sos(sample_rate_hz, cutoff_hz, order):
@@ -248,8 +97,8 @@ def highpass(
     values,
     *,
     sample_rate_hz: float,
-    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-    order: int = DEFAULT_ORDER,
+    cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
+    order: int = HIGHPASS_ORDER,
 ) -> np.ndarray:
     """Zero-phase Butterworth high-pass along time (axis 0).
 
@@ -294,8 +143,8 @@ def preparation_response(
     *,
     sample_rate_hz: float,
     n_integrations: int,
-    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-    order: int = DEFAULT_ORDER,
+    cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
+    order: int = HIGHPASS_ORDER,
 ) -> np.ndarray:
     """Gain of :func:`integrate` relative to ideal integration: ``|H_b(f)|^(2 (p + 1))``.
 
@@ -343,8 +192,8 @@ def integrate(
     *,
     sample_rate_hz: float,
     n_integrations: int = 1,
-    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-    order: int = DEFAULT_ORDER,
+    cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
+    order: int = HIGHPASS_ORDER,
     method: str = "spectral",
 ) -> np.ndarray:
     """High-pass, integrate, high-pass again (``n_integrations`` times), along time.
@@ -419,8 +268,8 @@ def acceleration_to_displacement(
     acc,
     *,
     sample_rate_hz: float,
-    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-    order: int = DEFAULT_ORDER,
+    cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
+    order: int = HIGHPASS_ORDER,
     method: str = "spectral",
 ) -> np.ndarray:
     """Vertical acceleration (m/s²) → high-passed vertical displacement (m).
@@ -449,8 +298,8 @@ def angular_rate_to_angle(
     rate,
     *,
     sample_rate_hz: float,
-    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-    order: int = DEFAULT_ORDER,
+    cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
+    order: int = HIGHPASS_ORDER,
     method: str = "spectral",
 ) -> np.ndarray:
     """Pitch rate (rad/s, the gyro) → high-passed pitch angle (rad).
