@@ -31,7 +31,7 @@ import numpy as np
 from hcobs.pipeline.estimate import estimate_profile
 from hcobs.roads.accuracy import compare_profiles
 from hcobs.roads.profile import generate_iso8608
-from hcobs.signals.preparation import SignalWarning
+from hcobs.signals.resample import SignalWarning
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles.halfcar import preset
 

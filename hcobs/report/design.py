@@ -266,17 +266,18 @@ def estimation_accuracy(
 ) -> dict:
     """Steady-state accuracy of the profile estimate and the band it recovers, per speed.
 
-    No simulation: for each speed the 12-state model is discretised, the profile
-    noise ``S`` set from the ISO 8608 class (:func:`hcobs.estimation.noise.profile_noise`), the
-    measurement noise ``R`` carried from the sensor noise through each channel's
-    preparation (:func:`hcobs.pipeline.estimate.noise_variances`), and the stationary
+    No simulation: for each speed the augmented model is discretised, the profile
+    noise ``S`` set from the ISO 8608 class (:func:`hcobs.estimation.noise.profile_noise`),
+    the measurement noise ``R`` carried from the sensor noise through each channel's
+    preparation (:func:`hcobs.estimation.noise.noise_variances`), and the stationary
     Riccati solution gives the standard deviation of the filtered and smoothed
-    profile. The recovery gain is the transfer function from the true profile under
-    a tyre to its estimate: the plant's frequency response to that tyre's profile,
-    times each channel's preparation gain, times the stationary filter's or
-    smoother's response (:func:`hcobs.estimation.kalman.steady_state_response`). The recovered
-    band is the widest run of frequencies where that gain is within
-    ``tolerance_db`` of 1, mapped to space with ``n = f / V`` (Eq. 56).
+    profile under each tyre (the state named by its road input). The recovery gain is
+    the transfer function from the true profile under a tyre to its estimate: the
+    plant's frequency response to that tyre's profile, times each channel's
+    preparation gain, times the stationary filter's or smoother's response
+    (:func:`hcobs.estimation.kalman.steady_state_response`). The recovered band is the
+    widest run of frequencies where that gain is within ``tolerance_db`` of 1, mapped
+    to space with ``n = f / V`` (Eq. 56).
 
     Returns
     -------
@@ -285,15 +286,20 @@ def estimation_accuracy(
         "rows": [{"speed_kmh", "table7_lower_cycles_per_m", "table7_upper_cycles_per_m",
         "<estimator>_<tyre>_std_m", "<estimator>_<tyre>_band_cycles_per_m"}],
         "curves": [...]}`` with estimator ``filter``/``smoother`` and tyre
-        ``front``/``rear``; ``curves`` holds the recovery gains for plotting.
+        ``front``/``rear`` (``track`` for a one-tyre model,
+        :func:`hcobs.pipeline.tyres.tyre_names`); ``curves`` holds the recovery gains
+        for plotting.
     """
-    import scipy.linalg
-
     from hcobs.estimation.kalman import steady_state, steady_state_response
-    from hcobs.estimation.noise import profile_noise
+    from hcobs.estimation.noise import (
+        augmented_process_covariance,
+        noise_variances,
+        preparation_gain,
+        profile_noise,
+    )
     from hcobs.models.sensors import TYPICAL_NOISE_STD
     from hcobs.models.statespace import discretize, plant
-    from hcobs.pipeline.estimate import noise_variances, preparation_gain
+    from hcobs.pipeline.tyres import tyre_names
     from hcobs.roads.accuracy import widest_band
 
     sensor_set = parse_sensors(sensors, location_m=location_m)
@@ -311,22 +317,23 @@ def estimation_accuracy(
     )
     model = discretize(augmented(vehicle, sensor_set), dt_s)
     A, C = np.asarray(model.A), np.asarray(model.C)
+    tyres = list(zip(tyre_names(vehicle), vehicle.road_inputs))
+    profile_rows = [model.find_state(y) for _, y in tyres]
     frequency = np.geomspace(0.01, 0.5 * fs * 0.999, n_frequencies)
-    # plant: true profile [yf, yr] -> true channels; then each channel's preparation gain
+    # plant: true profile under each tyre -> true channels; then each channel's preparation gain
     car = plant(vehicle, sensor_set)
-    response = np.moveaxis(car(2j * np.pi * frequency), -1, 0)  # (n_f, n_channels, 2)
-    prep = np.column_stack(
-        [
-            preparation_gain(k, frequency, sample_rate_hz=fs, highpass_hz=highpass_hz)
-            for k in sensor_set.kinds
-        ]
-    )
-    measured = prep[:, :, None] * response
+    inputs = [car.find_input(y) for _, y in tyres]
+    response = np.moveaxis(car(2j * np.pi * frequency), -1, 0)[:, :, inputs]
+    gains = [
+        preparation_gain(k, frequency, sample_rate_hz=fs, highpass_hz=highpass_hz)
+        for k in sensor_set.kinds
+    ]
+    measured = np.column_stack(gains)[:, :, None] * response  # (n_f, n_channels, n_tyres)
     rows, curves = [], []
     for speed_kmh in speeds_kmh:
         v = check_positive("speed (km/h)", speed_kmh) / 3.6
-        S = profile_noise(v, dt_s, road_class=road_class).covariance
-        Q = scipy.linalg.block_diag(np.zeros((8, 8)), S)
+        S = profile_noise(v, dt_s, road_class=road_class, n_tyres=len(tyres))
+        Q = augmented_process_covariance(model.state_labels, vehicle, profile=S)
         solution = steady_state(A, C, Q, R)
         row = {
             "speed_kmh": float(speed_kmh),
@@ -338,19 +345,19 @@ def estimation_accuracy(
             ("smoother", True, solution.smoothed_covariance),
         ):
             H = steady_state_response(solution, A, C, frequency, dt_s=dt_s, smoothed=smoothed)
-            recovery = np.einsum("fsm,fmt->fst", H[:, [8, 10], :], measured)
-            for index, tyre in enumerate(("front", "rear")):
-                gain = recovery[:, index, index]
-                n = frequency / v
+            recovery = np.einsum("fsm,fmt->fst", H[:, profile_rows, :], measured)
+            for index, (tyre, _) in enumerate(tyres):
+                gain, n = recovery[:, index, index], frequency / v
                 band = widest_band(n, n, np.abs(20 * np.log10(np.abs(gain))) <= tolerance_db)
-                row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[8 + 2 * index, 8 + 2 * index]))
+                state = profile_rows[index]
+                row[f"{estimator}_{tyre}_std_m"] = float(np.sqrt(cov[state, state]))
                 row[f"{estimator}_{tyre}_band_cycles_per_m"] = None if band is None else list(band)
                 curves.append(
                     {
                         "speed_kmh": float(speed_kmh),
                         "estimator": estimator,
                         "tyre": tyre,
-                        "cycles_per_m": (frequency / v).tolist(),
+                        "cycles_per_m": n.tolist(),
                         "gain": np.abs(gain).tolist(),
                     }
                 )

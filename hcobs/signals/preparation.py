@@ -29,8 +29,6 @@ zero-padded to twice its length so the circular convolution does not wrap
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft
-import scipy.signal
 
 from hcobs._validation import InputError, check_choice, check_positive
 from hcobs.constants import HIGHPASS_CUTOFF_HZ, HIGHPASS_ORDER
@@ -49,6 +47,8 @@ MIN_CUTOFF_PERIODS = 2.0
 
 
 def _sos(sample_rate_hz, cutoff_hz, order):
+    import scipy.signal
+
     fs = check_positive("sample_rate_hz", sample_rate_hz)
     fc = check_positive("cutoff_hz", cutoff_hz)
     if not isinstance(order, int | np.integer) or isinstance(order, bool) or order < 1:
@@ -89,6 +89,8 @@ def _filtfilt(sos, x, fs, fc):
     Still, the first and last ~10 s of a record carry edge transients, which a
     double integration amplifies: discard them or treat them as less reliable.
     """
+    import scipy.signal
+
     padlen = min(x.shape[0] - 1, int(np.ceil(3.0 * fs / fc)))
     return scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="even", padlen=padlen)
 
@@ -133,6 +135,7 @@ def highpass(
     >>> bool(np.abs(y - (x - 1.0))[2000:-2000].max() < 1e-4)
     True
     """
+
     fs, fc, sos = _sos(sample_rate_hz, cutoff_hz, order)
     x = _check_series("values", values, fs, fc)
     return _filtfilt(sos, x, fs, fc)
@@ -173,6 +176,8 @@ def preparation_response(
     >>> float(preparation_response(0.15, sample_rate_hz=100, n_integrations=1))
     0.25
     """
+    import scipy.signal
+
     fs, _, sos = _sos(sample_rate_hz, cutoff_hz, order)
     p = _check_integrations(n_integrations)
     f = np.abs(np.asarray(frequency_hz, dtype=float))
@@ -239,6 +244,9 @@ def integrate(
     >>> bool(np.abs(y - np.sin(2 * np.pi * 2 * t) / (4 * np.pi))[2000:-2000].max() < 1e-5)
     True
     """
+    import scipy.fft
+    import scipy.signal
+
     fs, fc, sos = _sos(sample_rate_hz, cutoff_hz, order)
     p = _check_integrations(n_integrations)
     method = check_choice("method", method, ("spectral", "trapezoid"))

@@ -13,7 +13,6 @@ import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.interpolate
 
 from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
 from hcobs.recordings.recording import Recording
@@ -163,7 +162,9 @@ def resample_uniform(
     grid = t[0] + np.arange(n_out) / fs
     grid = grid[grid >= tv[0]] if tv[0] > t[0] else grid
     if method == "cubic":
-        out = scipy.interpolate.CubicSpline(tv, Xv, axis=0)(grid)
+        from scipy.interpolate import CubicSpline
+
+        out = CubicSpline(tv, Xv, axis=0)(grid)
     else:
         out = np.column_stack([np.interp(grid, tv, Xv[:, j]) for j in range(Xv.shape[1])])
     return ResampledSignal(
