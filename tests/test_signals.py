@@ -1,4 +1,4 @@
-"""Tests of hcobs.signals.preparation against closed forms.
+"""Tests of hcobs.signals (preparation, resample) against closed forms.
 
 References: the exact sine and its integrals; the Butterworth magnitude
 ``|H(f)|² = f⁴ / (f⁴ + fc⁴)`` (order 2, analogue prototype, bilinear-warped but
@@ -13,14 +13,13 @@ import pytest
 
 from hcobs import InputError
 from hcobs.signals.preparation import (
-    SignalWarning,
     acceleration_to_displacement,
     angular_rate_to_angle,
     highpass,
     integrate,
     preparation_response,
-    resample_uniform,
 )
+from hcobs.signals.resample import SignalWarning, resample_uniform
 
 FS = 100.0
 T = np.arange(6000) / FS  # 60 s
