@@ -44,7 +44,7 @@ from hcobs.calibration.core import (
     objective,
     search_space,
 )
-from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles.halfcar import preset
 
 SPEED_MPS = 10 / 3.6

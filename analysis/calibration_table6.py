@@ -40,7 +40,7 @@ from hcobs.calibration.core import (
     model_spectra,
     relative_errors_percent,
 )
-from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles.halfcar import preset
 
 SPEED_MPS = 10 / 3.6

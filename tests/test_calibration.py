@@ -44,7 +44,8 @@ from hcobs.calibration.core import (
     search_space,
 )
 from hcobs.recordings.recording import Recording
-from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
+from hcobs.simulation.drive import simulate_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles.halfcar import preset, read_vehicle_toml, vehicle_to_toml
 
 V10 = 10 / 3.6

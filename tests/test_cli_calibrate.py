@@ -14,7 +14,7 @@ import pytest
 
 from hcobs.calibration.core import GAOptions, calibrate
 from hcobs.recordings.recording import Recording, write_recording
-from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles.halfcar import load_vehicle, preset, vehicle_to_toml
 from tests._cli import run
 

@@ -16,11 +16,10 @@ from hcobs import InputError
 from hcobs.recordings.recording import (
     RECORDING_COLUMNS,
     Recording,
-    SpeedProfile,
     read_recording,
-    read_speed_profile,
     write_recording,
 )
+from hcobs.simulation.speed import SpeedProfile, read_speed_profile
 
 
 def _recording(n=501, **extra):

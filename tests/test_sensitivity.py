@@ -26,7 +26,7 @@ from hcobs.sensitivity.systems import (
     matrix_derivatives,
     sensitivity_system,
 )
-from hcobs.simulation.drive import simulate_hump_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles.halfcar import preset
 
 from .conftest import scale_model_car, truck
@@ -168,8 +168,8 @@ def test_hump_inputs_match_the_simulated_drive(car):
         car, approach_m=1.0, after_m=3.0 * V10, substeps=n_sub, seed=0
     ).drive
     assert drive.n_steps == n
-    assert np.array_equal(u[::n_sub, 0], drive.front_profile_m)
-    assert np.array_equal(u[::n_sub, 1], drive.rear_profile_m)
+    assert np.array_equal(u[::n_sub, 0], drive.profile_under("yf"))
+    assert np.array_equal(u[::n_sub, 1], drive.profile_under("yr"))
 
 
 @pytest.mark.parametrize(("location_m", "speed_kmh"), [(2.87, 10.0), (1.4, 50.0)])

@@ -20,14 +20,14 @@ import pytest
 
 from hcobs import InputError
 from hcobs.models.statespace import plant
-from hcobs.recordings.recording import SpeedProfile
+from hcobs.simulation.speed import SpeedProfile
 from hcobs.roads.profile import Profile, generate_iso8608
 from hcobs.simulation.drive import (
     auto_substeps,
     simulate_drive,
     simulate_foh,
-    simulate_hump_drive,
 )
+from hcobs.simulation.hump import simulate_hump_drive
 
 LOCATION = 1.8
 
@@ -68,7 +68,7 @@ def test_constant_grade_is_integrated_exactly(table3):
     road = Profile([0.0, 80.0], [0.0, 80.0 * a])
     x0 = np.array([a * car.Lr, -a, a * car.L, 0.0, a * V, 0.0, a * V, a * V])
     d = simulate_drive(car, road, speed_mps=V, initial_state=x0)
-    s = d.rear_distance_m
+    s = d.distance_under("yr")
     np.testing.assert_allclose(s, V * d.time_s, rtol=1e-14)
     np.testing.assert_allclose(d.disp_m, a * (s + car.L - LOCATION), rtol=0, atol=1e-12)
     np.testing.assert_allclose(d.angle_rad, -a, rtol=1e-12)
@@ -200,12 +200,18 @@ def test_tyres_stay_on_the_profile_and_the_drive_ends_at_its_end(table3, road60)
     V = 30 / 3.6
     d = simulate_drive(table3, road60, speed_mps=V)
     xp, yp = road60.distance_m, road60.elevation_m
-    np.testing.assert_allclose(d.rear_distance_m, V * d.time_s, rtol=1e-13)
-    np.testing.assert_allclose(d.front_distance_m - d.rear_distance_m, table3.L, rtol=1e-13)
-    np.testing.assert_allclose(d.rear_profile_m, np.interp(d.rear_distance_m, xp, yp), atol=1e-15)
-    np.testing.assert_allclose(d.front_profile_m, np.interp(d.front_distance_m, xp, yp), atol=1e-15)
-    assert d.rear_distance_m[0] == xp[0]
-    assert d.front_distance_m[-1] <= xp[-1] < d.front_distance_m[-1] + V * d.dt_s
+    np.testing.assert_allclose(d.distance_under("yr"), V * d.time_s, rtol=1e-13)
+    np.testing.assert_allclose(
+        d.distance_under("yf") - d.distance_under("yr"), table3.L, rtol=1e-13
+    )
+    np.testing.assert_allclose(
+        d.profile_under("yr"), np.interp(d.distance_under("yr"), xp, yp), atol=1e-15
+    )
+    np.testing.assert_allclose(
+        d.profile_under("yf"), np.interp(d.distance_under("yf"), xp, yp), atol=1e-15
+    )
+    assert d.distance_under("yr")[0] == xp[0]
+    assert d.distance_under("yf")[-1] <= xp[-1] < d.distance_under("yf")[-1] + V * d.dt_s
     assert d.n_steps == math.floor((60.0 - table3.L) / V / 0.01) + 1
 
 
@@ -215,13 +221,13 @@ def test_speed_profile_is_exact_and_the_rear_sees_the_front_road_l_later(table3,
     d = simulate_drive(table3, road60, speed_profile=sp)
     t = d.time_s
     s = np.where(t <= 10, 5 * t + t**2 / 2, 100 + 15 * (t - 10))
-    np.testing.assert_allclose(d.rear_distance_m, s, rtol=1e-13)
+    np.testing.assert_allclose(d.distance_under("yr"), s, rtol=1e-13)
     np.testing.assert_allclose(d.speed_mps, np.minimum(5 + t, 15.0), rtol=1e-13)
     # Each tyre reads the road at its own distance: the rear at s(t), the front at s(t) + L, so
     # the rear meets every road point exactly L of travel after the front.
     xp, yp = road60.distance_m, road60.elevation_m
-    np.testing.assert_allclose(d.rear_profile_m, np.interp(s, xp, yp), atol=1e-13)
-    np.testing.assert_allclose(d.front_profile_m, np.interp(s + table3.L, xp, yp), atol=1e-13)
+    np.testing.assert_allclose(d.profile_under("yr"), np.interp(s, xp, yp), atol=1e-13)
+    np.testing.assert_allclose(d.profile_under("yf"), np.interp(s + table3.L, xp, yp), atol=1e-13)
     # A constant speed profile is the constant speed.
     a = simulate_drive(table3, road60, speed_mps=8.0)
     b = simulate_drive(table3, road60, speed_profile=SpeedProfile([0.0, 3.0], [8.0, 8.0]))
@@ -294,7 +300,7 @@ def test_gps_fixes_at_1hz_on_their_rows(table3, road60):
     np.testing.assert_allclose(rec.gps_speed_mps, sp.speed_at(rec.gps_time_s), rtol=1e-14)
     # Linear speed between fixes: the recording's distance equals the truth.
     inside = d.time_s <= rec.gps_time_s[-1]
-    np.testing.assert_allclose(rec.distance_m()[inside], d.rear_distance_m[inside], rtol=1e-12)
+    np.testing.assert_allclose(rec.distance_m()[inside], d.distance_under("yr")[inside], rtol=1e-12)
     noisy = simulate_drive(table3, road60, speed_mps=8.0, gps_rate_hz=20, gps_noise_mps=0.3, seed=4)
     err = noisy.gps_speed_mps - 8.0
     assert abs(np.std(err) / 0.3 - 1) < 5 / math.sqrt(2 * err.size)
@@ -351,12 +357,12 @@ def test_hump_drive_geometry_and_hidden_position(table3):
     assert hd.hump_start_m == pytest.approx(table3.L + hd.approach_m)
     # The front tyre is flat until the hump, then the half-sine of 0.05 m; the rear L later.
     before = d.time_s < hd.front_hump_time_s
-    np.testing.assert_array_equal(d.front_profile_m[before], 0.0)
+    np.testing.assert_array_equal(d.profile_under("yf")[before], 0.0)
     np.testing.assert_array_equal(d.acc_mps2[before], 0.0)  # static start on a flat road
-    assert d.front_profile_m.max() == pytest.approx(0.05, abs=2e-4)
+    assert d.profile_under("yf").max() == pytest.approx(0.05, abs=2e-4)
     assert hd.rear_hump_time_s - hd.front_hump_time_s == pytest.approx(table3.L / V)
     # ~15 m of free vibration after the rear tyre leaves the hump
-    run_out = d.rear_distance_m[-1] - (hd.hump_start_m + hd.hump_length_m)
+    run_out = d.distance_under("yr")[-1] - (hd.hump_start_m + hd.hump_length_m)
     assert 15.0 - V * d.dt_s <= run_out <= 15.0 + 0.01
     meta = hd.recording.metadata
     assert float(meta["truth_front_hump_time_s"]) == pytest.approx(hd.front_hump_time_s, 1e-5)
@@ -396,7 +402,7 @@ def test_profile_starting_away_from_zero(table3, road60):
     shifted = Profile(road60.distance_m + 1000.0, road60.elevation_m)
     a = simulate_drive(table3, road60, speed_mps=10.0)
     b = simulate_drive(table3, shifted, speed_mps=10.0)
-    np.testing.assert_allclose(b.rear_distance_m, a.rear_distance_m + 1000.0, rtol=1e-14)
+    np.testing.assert_allclose(b.distance_under("yr"), a.distance_under("yr") + 1000.0, rtol=1e-14)
     np.testing.assert_allclose(b.acc_mps2, a.acc_mps2, rtol=0, atol=1e-9)
 
 

@@ -549,7 +549,7 @@ def measure_record(
 
     Examples
     --------
-    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.simulation.hump import simulate_hump_drive
     >>> from hcobs.vehicles.halfcar import preset
     >>> m = measure_record(simulate_hump_drive(preset("table3"), seed=1).recording)
     >>> m.n_fft, m.frequency_hz.size, round(m.event_start_s, 2)
@@ -716,7 +716,7 @@ def objective(
 
     Examples
     --------
-    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.simulation.hump import simulate_hump_drive
     >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> m = measure_record(simulate_hump_drive(car, seed=1).recording)
@@ -1153,7 +1153,7 @@ class HumpProblem:
 
     Examples
     --------
-    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.simulation.hump import simulate_hump_drive
     >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> space = search_space(car, total_mass_kg=1098, location_m=1.8)
@@ -1616,7 +1616,7 @@ def calibrate(
 
     Examples
     --------
-    >>> from hcobs.simulation.drive import simulate_hump_drive
+    >>> from hcobs.simulation.hump import simulate_hump_drive
     >>> from hcobs.vehicles.halfcar import preset
     >>> car = preset("table3")
     >>> rec = simulate_hump_drive(car, seed=1).recording

@@ -122,7 +122,7 @@ def _finish(args, drive, summary: str) -> int:
 
 def _simulate(args) -> int:
     from hcobs._validation import InputError
-    from hcobs.recordings.recording import read_speed_profile
+    from hcobs.simulation.speed import read_speed_profile
     from hcobs.roads.files import read_profile
     from hcobs.simulation.drive import simulate_drive
     from hcobs.vehicles.halfcar import load_vehicle
@@ -158,7 +158,7 @@ def _simulate(args) -> int:
 
 def _simulate_hump(args) -> int:
     from hcobs._validation import check_positive
-    from hcobs.simulation.drive import simulate_hump_drive
+    from hcobs.simulation.hump import simulate_hump_drive
     from hcobs.vehicles.halfcar import load_vehicle
 
     _check_outputs(args)
