@@ -122,10 +122,10 @@ def _finish(args, drive, summary: str) -> int:
 
 def _simulate(args) -> int:
     from hcobs._validation import InputError
-    from hcobs.simulation.speed import read_speed_profile
     from hcobs.roads.files import read_profile
     from hcobs.simulation.drive import simulate_drive
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.simulation.speed import read_speed_profile
+    from hcobs.vehicles import load_vehicle
 
     _check_outputs(args)
     if args.speed_kmh is not None and args.speed_profile is not None:
@@ -159,7 +159,7 @@ def _simulate(args) -> int:
 def _simulate_hump(args) -> int:
     from hcobs._validation import check_positive
     from hcobs.simulation.hump import simulate_hump_drive
-    from hcobs.vehicles.halfcar import load_vehicle
+    from hcobs.vehicles import load_vehicle
 
     _check_outputs(args)
     vehicle = load_vehicle(args.vehicle)

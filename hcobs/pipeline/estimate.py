@@ -85,6 +85,9 @@ class ProfileEstimate:
     measurements : ndarray of shape (n_steps, n_channels)
         The prepared channels fed to the filter.
     channels : tuple of str
+    location_m : float or None
+        The phone location used, m behind the front axle (None on a body that does
+        not pitch: every point of it moves alike).
     options : EstimateOptions
         The options used.
     dt_s : float
@@ -104,6 +107,7 @@ class ProfileEstimate:
     travel_m: np.ndarray
     measurements: np.ndarray = field(repr=False)
     channels: tuple[str, ...]
+    location_m: float | None
     options: EstimateOptions
     dt_s: float
     log_likelihood: float
@@ -327,6 +331,7 @@ def estimate_profile(
         travel_m=travel,
         measurements=Y,
         channels=tuple(sensor_set.labels),
+        location_m=options.location_m if vehicle.has_pitch else None,
         options=options,
         dt_s=dt,
         log_likelihood=log_likelihood,

@@ -96,7 +96,7 @@ def estimate_report(
         "recording": recording_name,
         "vehicle": estimate.vehicle_name,
         "sensors": list(estimate.channels),
-        "location_m": options.location_m,
+        "location_m": estimate.location_m,
         "filter": options.filter,
         "smoother": options.smoother,
         "highpass_hz": estimate.highpass_hz,
