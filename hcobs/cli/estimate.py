@@ -83,34 +83,11 @@ def _estimate(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    from hcobs.pipeline.options import FILTERS, EstimateOptions
+def _add_estimate_options(p, defaults) -> None:
+    """The options of :class:`hcobs.pipeline.options.EstimateOptions`, defaults from it."""
+    from hcobs.pipeline.options import FILTERS
     from hcobs.signals.channels import INTEGRATIONS
 
-    defaults = EstimateOptions()
-    p = subparsers.add_parser(
-        "estimate",
-        help="estimate the road profile and IRI from a phone recording",
-        description="Kalman filter (time-varying by default, with its converged fast path) and "
-        "RTS smoother on the augmented model of the vehicle: the profile under each tyre "
-        f"and of the wheel path every {defaults.dx_m:g} m, with standard deviations, and its IRI.",
-    )
-    p.add_argument("recording", help="recording CSV: t_s,acc_mps2,gyro_radps,speed_mps")
-    p.add_argument(
-        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
-    )
-    p.add_argument(
-        "--location",
-        type=float,
-        default=defaults.location_m,
-        help=f"phone location, m behind the front axle ({defaults.location_m:g}; where the "
-        "body pitches)",
-    )
-    p.add_argument(
-        "--sensors",
-        default=defaults.sensors,
-        help=f"channels fed to the filter (default {defaults.sensors})",
-    )
     p.add_argument("--filter", choices=FILTERS, default=defaults.filter)
     p.add_argument("--no-smoother", action="store_true", help="filter only, no RTS smoothing")
     p.add_argument(
@@ -157,6 +134,36 @@ def register(subparsers) -> None:
         help=f"Q on the vehicle states, percent of each acceleration "
         f"({defaults.model_error_percent:g})",
     )
+
+
+def register(subparsers) -> None:
+    from hcobs.pipeline.options import EstimateOptions
+
+    defaults = EstimateOptions()
+    p = subparsers.add_parser(
+        "estimate",
+        help="estimate the road profile and IRI from a phone recording",
+        description="Kalman filter (time-varying by default, with its converged fast path) and "
+        "RTS smoother on the augmented model of the vehicle: the profile under each tyre "
+        f"and of the wheel path every {defaults.dx_m:g} m, with standard deviations, and its IRI.",
+    )
+    p.add_argument("recording", help="recording CSV: t_s,acc_mps2,gyro_radps,speed_mps")
+    p.add_argument(
+        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
+    )
+    p.add_argument(
+        "--location",
+        type=float,
+        default=defaults.location_m,
+        help=f"phone location, m behind the front axle ({defaults.location_m:g}; where the "
+        "body pitches)",
+    )
+    p.add_argument(
+        "--sensors",
+        default=defaults.sensors,
+        help=f"channels fed to the filter (default {defaults.sensors})",
+    )
+    _add_estimate_options(p, defaults)
     p.add_argument("--segment-m", type=float, default=200.0, help="IRI window (200)")
     p.add_argument("--step-m", type=float, default=10.0, help="IRI window step (10)")
     p.add_argument(

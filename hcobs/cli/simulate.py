@@ -8,6 +8,7 @@ between) to ``-o`` (atomically) or to stdout, and one summary line on stderr.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 _TRUTH_HELP = (
     "also write the truth (rear/front road distance, speed, profile under each tyre, noise-free "
@@ -134,7 +135,7 @@ def _simulate(args) -> int:
     profile = read_profile(
         args.road, distance_unit=args.distance_unit, elevation_unit=args.elevation_unit
     )
-    speed = {}
+    speed: dict[str, Any] = {}
     if args.speed_profile is not None:
         speed["speed_profile"] = read_speed_profile(args.speed_profile)
     else:

@@ -475,15 +475,22 @@ _PITCH_CHANNELS = ("acc", "gyro", "disp", "angle")
 _HEAVE_CHANNELS = ("acc", "disp")
 
 
-def _noise_level(name, value):
-    return check_positive(name, value, allow_zero=True)
+def _noise_levels(percent, acc_mps2, gyro_radps, gps_rate_hz, gps_mps) -> dict[str, float]:
+    """The noise options, checked (non-negative; a positive GPS rate)."""
+    return {
+        "percent": check_positive("noise_percent", percent, allow_zero=True),
+        "acc": check_positive("acc_noise_mps2", acc_mps2, allow_zero=True),
+        "gyro": check_positive("gyro_noise_radps", gyro_radps, allow_zero=True),
+        "gps_rate_hz": check_positive("gps_rate_hz", gps_rate_hz),
+        "gps": check_positive("gps_noise_mps", gps_mps, allow_zero=True),
+    }
 
 
 def _speed_profile(speed_mps, speed_profile) -> SpeedProfile:
     if (speed_mps is None) == (speed_profile is None):
         raise InputError("give exactly one of speed_mps and speed_profile")
     if speed_profile is None:
-        return SpeedProfile([0.0], [check_positive("speed_mps", speed_mps)])
+        return SpeedProfile(np.zeros(1), np.array([check_positive("speed_mps", speed_mps)]))
     if not isinstance(speed_profile, SpeedProfile):
         raise InputError(
             f"speed_profile must be a SpeedProfile, got {type(speed_profile).__name__}"
@@ -512,6 +519,27 @@ def _drive_steps(vehicle, profile, speed_profile, duration_s, dt) -> tuple[float
     if n_steps < 2:
         raise InputError(f"the drive is shorter than one sample ({t_end:.3g} s < dt = {dt:g} s)")
     return travel, n_steps
+
+
+def _ahead_m(vehicle: VehicleModel) -> dict[str, float]:
+    """How far each tyre (by road input) runs ahead of the last tyre, m."""
+    last = vehicle.wheelbase_m
+    return {y: last - p for y, p in zip(vehicle.road_inputs, vehicle.tyre_positions_m)}
+
+
+def _road_inputs(profile, speed_profile, travel_m, offsets_m, h_s):
+    """``input_fn(j0, j1)``: the road under each tyre at the internal steps ``j0 .. j1 - 1``.
+
+    The last tyre is at ``x0 + s(j h)`` (never beyond ``travel_m``: a rounding guard),
+    each tyre ``offsets_m`` ahead of it; the road is linear between its samples.
+    """
+    x_start, xp, yp = float(profile.distance_m[0]), profile.distance_m, profile.elevation_m
+
+    def input_fn(j0, j1):
+        s = np.minimum(speed_profile.distance_at(np.arange(j0, j1) * h_s), travel_m) + x_start
+        return np.interp(s[:, None] + offsets_m, xp, yp)
+
+    return input_fn
 
 
 def _initial_state(initial_state, vehicle, sys, y0) -> np.ndarray:
@@ -675,36 +703,19 @@ def simulate_drive(
     speed_profile = _speed_profile(speed_mps, speed_profile)
     location = check_finite("location_m", location_m) if vehicle.has_pitch else None
     dt = check_positive("dt_s", dt_s)
-    noise = {
-        "percent": _noise_level("noise_percent", noise_percent),
-        "acc": _noise_level("acc_noise_mps2", acc_noise_mps2),
-        "gyro": _noise_level("gyro_noise_radps", gyro_noise_radps),
-        "gps_rate_hz": check_positive("gps_rate_hz", gps_rate_hz),
-        "gps": _noise_level("gps_noise_mps", gps_noise_mps),
-    }
+    noise = _noise_levels(
+        noise_percent, acc_noise_mps2, gyro_noise_radps, gps_rate_hz, gps_noise_mps
+    )
     seq, recorded = seed_sequence(seed)
     travel, n_steps = _drive_steps(vehicle, profile, speed_profile, duration_s, dt)
     v_max = float(np.max(speed_profile.speed_mps))
     N = auto_substeps(profile, v_max, dt) if substeps is None else _check_substeps(substeps)
     kinds = _PITCH_CHANNELS if vehicle.has_pitch else _HEAVE_CHANNELS
     sys = plant(vehicle, ",".join(kinds), location_m=location_m)
-    # each tyre reads the road ahead_m ahead of the last tyre, in the plant's input order
-    ahead = dict(
-        zip(vehicle.road_inputs, (vehicle.wheelbase_m - p for p in vehicle.tyre_positions_m))
-    )
-    offsets = np.array([ahead[label] for label in sys.input_labels])
+    ahead = _ahead_m(vehicle)
+    offsets = np.array([ahead[label] for label in sys.input_labels])  # plant's input order
     tyres = [sys.find_input(label) for label in vehicle.road_inputs]
-    x_start, xp, yp, h = (
-        float(profile.distance_m[0]),
-        profile.distance_m,
-        profile.elevation_m,
-        dt / N,
-    )
-
-    def input_fn(j0, j1):
-        s = np.minimum(speed_profile.distance_at(np.arange(j0, j1) * h), travel) + x_start
-        return np.interp(s[:, None] + offsets, xp, yp)
-
+    input_fn = _road_inputs(profile, speed_profile, travel, offsets, dt / N)
     A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
     x0 = _initial_state(initial_state, vehicle, sys, input_fn(0, 1)[0, tyres])
     states, outputs, u_outer, used = _integrate(
@@ -727,7 +738,7 @@ def simulate_drive(
         speed_mps=speed_column,
         metadata=meta,
     )
-    last = np.minimum(speed_profile.distance_at(time), travel) + x_start
+    last = np.minimum(speed_profile.distance_at(time), travel) + float(profile.distance_m[0])
     tyre_distance = last[:, None] + np.array([ahead[label] for label in vehicle.road_inputs])
     tyre_profile, gps_time = u_outer[:, tyres], time[rows]
     _read_only(states, speed, tyre_distance, tyre_profile, gps_time, gps, *channels.values())

@@ -228,7 +228,7 @@ def simulate_hump_drive(
     sp = (
         speed_profile
         if speed_profile is not None
-        else SpeedProfile([0.0], [check_positive("speed_mps", speed_mps)])
+        else SpeedProfile(np.zeros(1), np.array([check_positive("speed_mps", speed_mps)]))
     )
     t_front, t_rear = sp.time_at_distance(approach), sp.time_at_distance(approach + L)
     meta = {
