@@ -21,7 +21,7 @@ for the exact variant, which has none, both cut to the Table 7 band — and, for
 transparency, both cut to the Table 7 band, which also counts the preparation's
 attenuation near 0.15 Hz as error), and the IRI error (Eq. 60, windows of 200 m
 every 10 m). Besides each tyre, the *track*: both tyres' estimates of the one
-wheel path combined by inverse variance (``hcobs.pipeline.estimate.combine_tyres``, not
+wheel path combined by inverse variance (``hcobs.pipeline.tyres.combine_tyres``, not
 in the paper). Figures: PSD of the truth and the estimates
 (Fig. 5, Fig. 6) and a stretch of the profile in distance (Fig. 7).
 """

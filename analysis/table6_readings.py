@@ -69,9 +69,9 @@ def _one_seed(args):
         errors = {
             side: float(compare_profiles(p, road, speed_mps=speed).iri_error_percent)
             for side, p in (
-                ("front", est.front_profile()),
-                ("rear", est.rear_profile()),
-                ("track", est.track_profile()),
+                ("front", est.profile("front")),
+                ("rear", est.profile("rear")),
+                ("track", est.profile("track")),
             )
         }
         rows.append({"seed": seed, "reading": label, **values, **errors})

@@ -17,12 +17,16 @@ import scipy.linalg
 
 from hcobs import InputError
 from hcobs.estimation.noise import (
+    augmented_process_covariance,
+    default_process_noise,
     iso8608_rate_intensity,
     measurement_covariance,
     measurement_covariance_from_percent,
+    noise_variances,
     process_covariance,
     profile_noise,
     van_loan,
+    vehicle_state_labels,
 )
 
 
@@ -167,3 +171,81 @@ def test_mixed_profile_noise_gives_a_stabilising_riccati_solution_random_walk_do
         else:
             with pytest.raises(InputError, match="no stabilising"):
                 steady_state(A, C, S, [[1e-6]])
+
+
+# -- the generic builders: any number of tyres and coordinates, blocks placed by label ---------
+
+
+def test_profile_noise_has_one_independent_block_per_tyre():
+    # Exact arithmetic of the block structure: the n_tyres covariance is blkdiag of the one
+    # tyre block, the half-car's default of 2 included.
+    one = profile_noise(8.0, 0.01, road_class="C", n_tyres=1)
+    three = profile_noise(8.0, 0.01, road_class="C", n_tyres=3)
+    default = profile_noise(8.0, 0.01, road_class="C")
+    np.testing.assert_array_equal(one.covariance, one.tyre_covariance)
+    np.testing.assert_array_equal(
+        three.covariance, scipy.linalg.block_diag(*[one.tyre_covariance] * 3)
+    )
+    assert default.n_tyres == 2 and default.covariance.shape == (4, 4)
+    with pytest.raises(InputError, match="n_tyres must be an integer >= 1"):
+        profile_noise(8.0, 0.01, road_class="C", n_tyres=0)
+
+
+def test_full_process_covariance_is_placed_by_state_label(table3):
+    # Reference: Eq. 22's blkdiag(Q, S) for the half-car's 12 states in their order; a
+    # permutation of the labels permutes the matrix the same way.
+    labels = [*vehicle_state_labels(table3), "yf", "yf_dot", "yr", "yr_dot"]
+    S = profile_noise(8.0, 0.01, road_class="C")
+    Qv = np.diag(np.arange(1.0, 9.0))
+    Q = augmented_process_covariance(labels, table3, profile=S, vehicle_covariance=Qv)
+    np.testing.assert_array_equal(Q, process_covariance(Qv, S.covariance))
+    order = np.random.default_rng(1).permutation(12)
+    shuffled = augmented_process_covariance(
+        [labels[i] for i in order], table3, profile=S, vehicle_covariance=Qv
+    )
+    np.testing.assert_array_equal(shuffled, Q[np.ix_(order, order)])
+    with pytest.raises(InputError, match="unknown \\['eta'\\]"):
+        augmented_process_covariance([*labels, "eta"], table3, profile=S)
+    with pytest.raises(InputError, match="missing \\['yr_dot'\\]"):
+        augmented_process_covariance(labels[:-1], table3, profile=S)
+
+
+def test_default_process_noise_matches_the_first_order_form(table3):
+    # Independent route: the accelerations as rows n_q.. of Ac x + Bc y of the first-order
+    # form (Eq. 10-14), the frequency response from (sI - Ac)^-1 Bc, against the builder's
+    # s^2 (M s^2 + C s + K)^-1 P from the equation of motion.
+    from hcobs.models.statespace import first_order
+    from hcobs.roads.profile import iso8608_gd_n0
+
+    V, dt, p = 30 / 3.6, 0.01, 5.0
+    Q = default_process_noise(table3, speed_mps=V, dt_s=dt, road_class="C", model_error_percent=p)
+    Ac, Bc = first_order(table3)
+    f = np.geomspace(0.01, 0.5 / dt, 2000)
+    s = 2j * np.pi * f
+    H = np.linalg.solve(s[:, None, None] * np.eye(8) - Ac, np.broadcast_to(Bc, (f.size, 8, 2)))
+    acc = np.einsum("ij,fjk->fik", Ac[4:], H) + Bc[4:]
+    G = iso8608_gd_n0("C") * 0.1**2 * V / f**2
+    sigma2 = np.trapezoid(np.sum(np.abs(acc) ** 2, axis=2) * G[:, None], f, axis=0)
+    np.testing.assert_allclose(np.diag(Q)[4:], (p / 100 * np.sqrt(sigma2) * dt) ** 2, rtol=1e-9)
+    np.testing.assert_array_equal(Q[:4], 0.0)
+    zero = default_process_noise(
+        table3, speed_mps=V, dt_s=dt, road_class="C", model_error_percent=0
+    )
+    np.testing.assert_array_equal(zero, 0.0)
+
+
+def test_golden_car_process_noise_has_its_four_states():
+    from hcobs.vehicles.quartercar import golden_car
+
+    car = golden_car()
+    Q = default_process_noise(car, speed_mps=8.0, dt_s=0.01, road_class="C", model_error_percent=5)
+    assert vehicle_state_labels(car) == ("zs", "zu", "zs_dot", "zu_dot")
+    assert Q.shape == (4, 4) and np.all(np.diag(Q)[2:] > 0) and np.all(np.diag(Q)[:2] == 0)
+
+
+def test_noise_variances_need_only_the_sensors_behind_the_channels():
+    # acc-derived channels need no gyro level; a gyro channel without one is named.
+    v = noise_variances(("acc", "disp"), acc_noise_mps2=0.01, sample_rate_hz=100.0)
+    assert v.shape == (2,) and np.all(v > 0)
+    with pytest.raises(InputError, match="gyro_noise_radps"):
+        noise_variances(("acc", "angle"), acc_noise_mps2=0.01, sample_rate_hz=100.0)

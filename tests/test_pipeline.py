@@ -9,7 +9,8 @@ from scipy.interpolate import CubicSpline
 from hcobs import InputError
 from hcobs.estimation.noise import measurement_noise
 from hcobs.pipeline.estimate import estimate_profile
-from hcobs.pipeline.tyres import combine_tyres
+from hcobs.pipeline.options import EstimateOptions
+from hcobs.pipeline.tyres import combine_tyres, tyre_names
 from hcobs.recordings.recording import Recording
 from hcobs.roads.accuracy import (
     compare_profiles,
@@ -225,6 +226,67 @@ def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
     # about 2 x 0.15 Hz x 1940 s = 600 degrees of freedom (std ~6 %): allow 3 sigma.
     np.testing.assert_allclose(sample[:2], np.diag(R)[:2], rtol=0.02)
     np.testing.assert_allclose(sample[2:], np.diag(R)[2:], rtol=0.18)
+
+
+def test_tyres_are_named_by_position():
+    from hcobs.vehicles.quartercar import golden_car
+
+    assert tyre_names(preset("table3")) == ("front", "rear")
+    assert tyre_names(golden_car()) == ("track",)  # one tyre: its estimate is the wheel path's
+
+
+def test_each_tyre_is_the_state_named_by_its_road_input(clean_drive):
+    # The profile of each tyre is the smoother's estimate of the state with its road-input
+    # label (yf, yr): checked against the state of the same name, found by python-control.
+    est = estimate_profile(clean_drive.recording, preset("table3"), smoother=False)
+    assert [(t.name, t.road_input, t.ahead_m) for t in est.tyres] == [
+        ("front", "yf", preset("table3").L),
+        ("rear", "yr", 0.0),
+    ]
+    assert est.profile_names == ("front", "rear", "track")
+    assert list(est.columns()) == [
+        "distance_m",
+        "front_m",
+        "rear_m",
+        "front_std_m",
+        "rear_std_m",
+        "track_m",
+        "track_std_m",
+    ]
+    np.testing.assert_array_equal(est.travel_m, clean_drive.recording.distance_m())
+
+
+def test_estimate_options_are_validated_and_changed_by_name():
+    defaults = EstimateOptions()
+    assert defaults.replace(smoother=False).smoother is False and defaults.smoother is True
+    with pytest.raises(InputError, match="estimate options have no sensor"):
+        defaults.replace(sensor="acc")
+    with pytest.raises(InputError, match="filter must be one of"):
+        EstimateOptions(filter="extended")
+    with pytest.raises(InputError, match="smoother must be True or False"):
+        EstimateOptions(smoother="yes")
+
+
+def test_the_command_line_takes_its_defaults_from_the_options():
+    from hcobs.cli import build_parser
+
+    args = build_parser().parse_args(["estimate", "rec.csv"])
+    defaults = EstimateOptions()
+    pairs = {
+        "location": "location_m",
+        "sensors": "sensors",
+        "filter": "filter",
+        "highpass_hz": "highpass_hz",
+        "integration": "integration",
+        "noise_percent": "noise_percent",
+        "acc_noise_mps2": "acc_noise_mps2",
+        "gyro_noise_radps": "gyro_noise_radps",
+        "road_class": "road_class",
+        "model_error_percent": "model_error_percent",
+    }
+    for arg, option in pairs.items():
+        assert getattr(args, arg) == getattr(defaults, option), arg
+    assert args.no_smoother is not defaults.smoother
 
 
 # -- the metrics on closed forms ----------------------------------------------------------------
