@@ -17,11 +17,22 @@ _TRUTH_HELP = (
 
 
 def _add_common(parser) -> None:
-    parser.add_argument("--vehicle", default="table3", help="preset (table3, table6) or TOML file")
+    from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M
+
+    rate_hz = 1.0 / DEFAULT_DT_S
     parser.add_argument(
-        "--location", type=float, default=1.8, help="phone location, m behind the front axle (1.8)"
+        "--vehicle", default="table3", help="preset (table3, table6, golden-car) or TOML file"
     )
-    parser.add_argument("--rate-hz", type=float, default=100.0, help="phone sampling rate (100)")
+    parser.add_argument(
+        "--location",
+        type=float,
+        default=DEFAULT_LOCATION_M,
+        help=f"phone location, m behind the front axle ({DEFAULT_LOCATION_M:g}; where the body "
+        "pitches)",
+    )
+    parser.add_argument(
+        "--rate-hz", type=float, default=rate_hz, help=f"phone sampling rate ({rate_hz:g})"
+    )
     parser.add_argument(
         "--substeps",
         type=int,
@@ -188,8 +199,8 @@ def register(subparsers) -> None:
         "simulate",
         help="simulate a phone recording of a drive over a road profile",
         description=(
-            "Drive a half-car over a road profile at a constant speed or along a speed profile "
-            "and write what a phone on the body records (acc, gyro, 1 Hz GPS speed). The rear "
+            "Drive a vehicle over a road profile at a constant speed or along a speed profile "
+            "and write what a phone on the body records (acc, gyro, 1 Hz GPS speed). The last "
             "tyre starts on the first profile sample, the front tyre a wheelbase further; the "
             "drive ends when the front tyre reaches the end. Exact first-order-hold integration "
             "on an internal grid of --substeps steps per sample."

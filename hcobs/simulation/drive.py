@@ -1,15 +1,17 @@
-"""Drive simulation: a half-car over a road profile, recorded by a phone on the body.
+"""Drive simulation: a vehicle over a road profile, recorded by a phone on the body.
 
 Geometry
 --------
-The rear tyre is at road distance ``s(t)`` and the front tyre at ``s(t) + L``
-(L the wheelbase): the rear tyre meets every point of the road exactly ``L`` of
-travel after the front one, whatever the speed, so a varying speed is exact. At
-``t = 0`` the rear axle stands on the first sample of the profile (distance
-``x0``) and the front one ``L`` further; the drive ends at the last phone
-sample before the front tyre passes the end of the profile. Both tyres are thus
-always on the given profile, which is read as piecewise linear between its
-samples (``numpy.interp``), whatever its spacing compared with ``V dt``.
+Any :class:`hcobs.vehicles.base.VehicleModel`: the last tyre is at road distance
+``s(t)`` and a tyre ``p`` metres behind the front one (``vehicle.tyre_positions_m``)
+at ``s(t) + L − p`` (L the wheelbase; for the half-car the rear tyre at ``s`` and
+the front at ``s + L``): every tyre meets every point of the road a fixed travel
+after the front one, whatever the speed, so a varying speed is exact. At ``t = 0``
+the last tyre stands on the first sample of the profile (distance ``x0``); the
+drive ends at the last phone sample before the front tyre passes the end of the
+profile. Every tyre is thus always on the given profile, which is read as
+piecewise linear between its samples (``numpy.interp``), whatever its spacing
+compared with ``V dt``.
 
 Integration
 -----------
@@ -37,10 +39,12 @@ samples, 3.1 million internal steps) takes under a second.
 
 Channels
 --------
-Sample k is at ``t = k dt``. ``acc`` is the vertical acceleration at the phone,
-``x'' + (d − Lf) θ''`` (m/s²), ``gyro`` the pitch rate ``θ'`` (rad/s); the exact
-``disp`` ``x + (d − Lf) θ`` (m) and ``angle`` ``θ`` (rad) are kept too (the
-paper's Case 1 "exact integration" reference). Noise (Eq. 55):
+Sample k is at ``t = k dt``. ``acc`` is the vertical acceleration at the phone (for
+the half-car ``x'' + (d − Lf) θ''``, m/s²), ``gyro`` the pitch rate (``θ'``,
+rad/s); the exact ``disp`` (``x + (d − Lf) θ``, m) and ``angle`` (``θ``, rad) are
+kept too (the paper's Case 1 "exact integration" reference). A body that does not
+pitch (the quarter-car) has ``acc`` and ``disp`` only, the same at every point of
+it; its phone records a zero pitch rate (plus the gyro noise). Noise (Eq. 55):
 ``x_m = x + (Ep/100) N σ(x)`` with σ the standard deviation of the noise-free
 channel over the drive, and/or white noise of a given standard deviation in
 physical units (both: the variances add). GPS speed is sampled every
@@ -48,10 +52,11 @@ physical units (both: the variances add). GPS speed is sampled every
 noise, and carried in the recording on the rows of the fixes only (NaN
 between, see :mod:`hcobs.recordings.recording`).
 
-Randomness: one ``seed`` gives independent streams (``numpy.random.SeedSequence``
-children) for the acc noise, the gyro noise and the GPS noise, in that order; the
-standard normals are drawn whatever the noise levels, so changing one level
-does not change the others' realisations. The same seed gives the same numbers.
+Randomness: one ``seed`` (the policy of :func:`hcobs._validation.seed_sequence`)
+gives independent streams (``numpy.random.SeedSequence`` children) for the acc
+noise, the gyro noise and the GPS noise, in that order; the standard normals are
+drawn whatever the noise levels, so changing one level does not change the
+others' realisations. The same seed gives the same numbers.
 """
 
 from __future__ import annotations
