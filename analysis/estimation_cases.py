@@ -131,7 +131,12 @@ def _figures(name, road, estimates, speed, out):
         label="truth",
     )
     ax.plot(est.distance_m[sel], est.tyre("rear").profile_m[sel] * 1e3, label="rear, KF+RTS")
-    ax.plot(est.distance_m[sel], est.tyre("front").profile_m[sel] * 1e3, label="front, KF+RTS", alpha=0.8)
+    ax.plot(
+        est.distance_m[sel],
+        est.tyre("front").profile_m[sel] * 1e3,
+        label="front, KF+RTS",
+        alpha=0.8,
+    )
     ax.set_xlabel("distance (m)")
     ax.set_ylabel("elevation (mm)")
     ax.set_title(f"{name}: profile (the estimate lacks what the 0.15 Hz high-pass removes)")

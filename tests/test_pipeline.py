@@ -43,7 +43,7 @@ def noisy_drive(road):
 
 
 def test_exact_channels_recover_the_profile(clean_drive, road):
-    # Case 1 reference variant (SPEC section 7): noise-free, the true model, the exact simulated
+    # Case 1 reference variant (docs/method.md): noise-free, the true model, the exact simulated
     # displacement and angle and no high-pass. The estimate must then equal the truth within the
     # whole Table 7 band (brick-wall 0.15 Hz/V .. 50 Hz/V applied to both).
     est = estimate_profile(
@@ -155,7 +155,7 @@ def test_unobservable_sensor_set_is_refused(clean_drive):
 
 
 def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
-    # SPEC section 9: phones sample with jitter; the pipeline resamples by time stamp (cubic
+    # docs/method.md: phones sample with jitter; the pipeline resamples by time stamp (cubic
     # spline) and fills short gaps, saying so. The estimate must then agree with the one from
     # the clean uniform recording far below the profile's own size.
     rec = clean_drive.recording

@@ -99,7 +99,7 @@ def test_spectral_double_integration_of_a_sine_is_exact_up_to_the_highpass(f):
 
 
 def test_trapezoid_loses_the_documented_amplitude_at_10_hz():
-    """Reference: gain (θ cot θ)² with θ = π 10/100: 0.9349 (the 6.5 % of SPEC section 7)."""
+    """Reference: gain (θ cot θ)² with θ = π 10/100: 0.9349 (the 6.5 % loss of docs/method.md)."""
     f = 10.0
     w = 2 * np.pi * f
     d = acceleration_to_displacement(-(w**2) * np.sin(w * T), sample_rate_hz=FS, method="trapezoid")

@@ -20,7 +20,6 @@ import pytest
 
 from hcobs import InputError
 from hcobs.models.statespace import plant
-from hcobs.simulation.speed import SpeedProfile
 from hcobs.roads.profile import Profile, generate_iso8608
 from hcobs.simulation.drive import (
     auto_substeps,
@@ -28,6 +27,7 @@ from hcobs.simulation.drive import (
     simulate_foh,
 )
 from hcobs.simulation.hump import simulate_hump_drive
+from hcobs.simulation.speed import SpeedProfile
 
 LOCATION = 1.8
 
