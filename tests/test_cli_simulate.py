@@ -19,7 +19,7 @@ from hcobs.roads.files import write_profile
 from hcobs.roads.profile import generate_iso8608
 from hcobs.simulation.drive import simulate_drive
 from hcobs.simulation.hump import simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 from tests._cli import run
 
 

@@ -235,7 +235,7 @@ def test_default_process_noise_matches_the_first_order_form(table3):
 
 
 def test_golden_car_process_noise_has_its_four_states():
-    from hcobs.vehicles.quartercar import golden_car
+    from hcobs.vehicles import golden_car
 
     car = golden_car()
     Q = default_process_noise(car, speed_mps=8.0, dt_s=0.01, road_class="C", model_error_percent=5)

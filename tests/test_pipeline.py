@@ -22,7 +22,7 @@ from hcobs.roads.profile import Profile, generate_iso8608
 from hcobs.signals.channels import prepare_channels
 from hcobs.signals.resample import SignalWarning
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED = 30 / 3.6
 
@@ -229,7 +229,7 @@ def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
 
 
 def test_tyres_are_named_by_position():
-    from hcobs.vehicles.quartercar import golden_car
+    from hcobs.vehicles import golden_car
 
     assert tyre_names(preset("table3")) == ("front", "rear")
     assert tyre_names(golden_car()) == ("track",)  # one tyre: its estimate is the wheel path's

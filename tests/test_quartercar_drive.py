@@ -18,7 +18,7 @@ from hcobs.roads.accuracy import iri_relative_error
 from hcobs.roads.files import write_profile
 from hcobs.roads.profile import generate_iso8608
 from hcobs.simulation.drive import simulate_drive
-from hcobs.vehicles.quartercar import golden_car
+from hcobs.vehicles import golden_car
 
 SPEED = 30 / 3.6
 NEEDS_SEAM = pytest.mark.xfail(strict=False, reason="needs the generic models of the seam branch")

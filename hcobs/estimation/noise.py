@@ -756,7 +756,7 @@ def augmented_process_covariance(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> labels = ["x", "theta", "xf", "xr", "x_dot", "theta_dot", "xf_dot", "xr_dot",
     ...           "yf", "yf_dot", "yr", "yr_dot"]
     >>> S = profile_noise(10.0, 0.01, road_class="C")

@@ -691,7 +691,7 @@ def simulate_drive(
     Examples
     --------
     >>> from hcobs.roads.profile import generate_iso8608
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> road = generate_iso8608(length_m=100.0, road_class="C", seed=1).profile
     >>> drive = simulate_drive(preset("table3"), road, speed_mps=10.0, noise_percent=10, seed=1)
     >>> drive.n_steps, drive.recording.gps_time_s.size

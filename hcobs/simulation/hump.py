@@ -195,7 +195,7 @@ def simulate_hump_drive(
 
     Examples
     --------
-    >>> from hcobs.vehicles.halfcar import preset
+    >>> from hcobs.vehicles import preset
     >>> hd = simulate_hump_drive(preset("table3"), seed=1)
     >>> round(hd.approach_m, 3), round(hd.front_hump_time_s, 3)
     (11.99, 4.317)
