@@ -640,7 +640,7 @@ def measurement_noise(
     recorded = {"acc": recording.acc_mps2, "gyro": recording.gyro_radps}
     given = {"acc": acc_noise_mps2, "gyro": gyro_noise_radps}
     names = {"acc": "acc_noise_mps2", "gyro": "gyro_noise_radps"}
-    sigma: dict[str, float | None] = {}
+    sigma: dict[str, float] = {}
     for sensor in {CHANNEL_SOURCES[kind][0] for kind in channels}:
         level = given[sensor]
         sigma[sensor] = (
@@ -652,7 +652,7 @@ def measurement_noise(
         if prepared is None:
             raise InputError("highpass_hz=None needs the prepared channels (prepared=...)")
         variances = [
-            float(sigma[CHANNEL_SOURCES[kind][0]] or 0.0) ** 2
+            sigma[CHANNEL_SOURCES[kind][0]] ** 2
             if CHANNEL_SOURCES[kind][1] == 0
             else (pct * float(np.std(prepared[:, i]))) ** 2
             for i, kind in enumerate(channels)
