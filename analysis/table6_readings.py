@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from hcobs.pipeline.estimate import estimate_profile
+from hcobs.roads import generate_iso8608
 from hcobs.roads.accuracy import compare_profiles
-from hcobs.roads.iso8608 import generate_iso8608
-from hcobs.signals.preparation import SignalWarning
+from hcobs.signals.resample import SignalWarning
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles import preset
 
@@ -69,9 +69,9 @@ def _one_seed(args):
         errors = {
             side: float(compare_profiles(p, road, speed_mps=speed).iri_error_percent)
             for side, p in (
-                ("front", est.front_profile()),
-                ("rear", est.rear_profile()),
-                ("track", est.track_profile()),
+                ("front", est.profile("front")),
+                ("rear", est.profile("rear")),
+                ("track", est.profile("track")),
             )
         }
         rows.append({"seed": seed, "reading": label, **values, **errors})

@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 from hcobs.recordings.recording import read_recording
+from hcobs.roads import generate_iso8608
 from hcobs.roads.files import write_profile
-from hcobs.roads.iso8608 import generate_iso8608
-from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
+from hcobs.simulation.drive import simulate_drive
+from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles import preset
 from tests._cli import run
 

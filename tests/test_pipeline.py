@@ -7,22 +7,20 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from hcobs import InputError
-from hcobs.pipeline.estimate import (
-    combine_tyres,
-    estimate_profile,
-    measurement_noise,
-    prepare_channels,
-)
+from hcobs.estimation.noise import measurement_noise
+from hcobs.pipeline.estimate import estimate_profile
+from hcobs.pipeline.options import EstimateOptions
+from hcobs.pipeline.tyres import combine_tyres, tyre_names
 from hcobs.recordings.recording import Recording
+from hcobs.roads import Profile, generate_iso8608
 from hcobs.roads.accuracy import (
     compare_profiles,
     iri_relative_error,
     psd_agreement_band,
     relative_rms_errors,
 )
-from hcobs.roads.iso8608 import generate_iso8608
-from hcobs.roads.profile import Profile
-from hcobs.signals.preparation import SignalWarning
+from hcobs.signals.channels import prepare_channels
+from hcobs.signals.resample import SignalWarning
 from hcobs.simulation.drive import simulate_drive
 from hcobs.vehicles import preset
 
@@ -45,7 +43,7 @@ def noisy_drive(road):
 
 
 def test_exact_channels_recover_the_profile(clean_drive, road):
-    # Case 1 reference variant (SPEC section 7): noise-free, the true model, the exact simulated
+    # Case 1 reference variant (docs/method.md): noise-free, the true model, the exact simulated
     # displacement and angle and no high-pass. The estimate must then equal the truth within the
     # whole Table 7 band (brick-wall 0.15 Hz/V .. 50 Hz/V applied to both).
     est = estimate_profile(
@@ -56,7 +54,7 @@ def test_exact_channels_recover_the_profile(clean_drive, road):
         noise_percent=0.1,
     )
     band = (0.15 / SPEED, 50 / SPEED)
-    for profile in (est.front_profile(), est.rear_profile()):
+    for profile in (est.profile("front"), est.profile("rear")):
         _, errors, text = relative_rms_errors(profile, road, band=band)
         assert errors.max() < 0.02, errors
         assert "brick-wall" in text
@@ -71,7 +69,7 @@ def test_noisy_drive_with_model_error(noisy_drive, road):
     # 450 m road has fewer IRI windows, so the bound per tyre here is 10 %.)
     est = estimate_profile(noisy_drive.recording, preset("table6"))
     iri_errors = []
-    for profile in (est.front_profile(), est.rear_profile(), est.track_profile()):
+    for profile in (est.profile("front"), est.profile("rear"), est.profile("track")):
         c = compare_profiles(profile, road, speed_mps=SPEED)
         iri_errors.append(c.iri_error_percent)
         assert c.iri_error_percent < 10.0
@@ -85,18 +83,19 @@ def test_noisy_drive_with_model_error(noisy_drive, road):
 
 def test_track_combines_both_tyres(noisy_drive):
     est = estimate_profile(noisy_drive.recording, preset("table6"))
-    both = np.isfinite(est.front_m) & np.isfinite(est.rear_m)
+    front, rear = est.tyre("front"), est.tyre("rear")
+    both = np.isfinite(front.profile_m) & np.isfinite(rear.profile_m)
     # inverse-variance combination: never less certain than the better tyre, lies between them
-    assert np.all(est.track_std_m[both] <= np.minimum(est.front_std_m, est.rear_std_m)[both])
-    lo = np.minimum(est.front_m, est.rear_m)[both]
-    hi = np.maximum(est.front_m, est.rear_m)[both]
+    assert np.all(est.track_std_m[both] <= np.minimum(front.std_m, rear.std_m)[both])
+    lo = np.minimum(front.profile_m, rear.profile_m)[both]
+    hi = np.maximum(front.profile_m, rear.profile_m)[both]
     assert np.all((est.track_m[both] >= lo - 1e-15) & (est.track_m[both] <= hi + 1e-15))
     # one tyre only (the first and the last wheelbase): that tyre's estimate, exactly
-    rear_only = np.isfinite(est.rear_m) & ~both
-    front_only = np.isfinite(est.front_m) & ~both
+    rear_only = np.isfinite(rear.profile_m) & ~both
+    front_only = np.isfinite(front.profile_m) & ~both
     assert rear_only.sum() > 50 and front_only.sum() > 50
-    np.testing.assert_array_equal(est.track_m[rear_only], est.rear_m[rear_only])
-    np.testing.assert_array_equal(est.track_m[front_only], est.front_m[front_only])
+    np.testing.assert_array_equal(est.track_m[rear_only], rear.profile_m[rear_only])
+    np.testing.assert_array_equal(est.track_m[front_only], front.profile_m[front_only])
     assert np.all(np.isfinite(est.track_m))
 
 
@@ -120,8 +119,8 @@ def test_combine_tyres_arithmetic():
 def test_profiles_sit_at_their_road_distance(clean_drive):
     est = estimate_profile(clean_drive.recording, preset("table3"), smoother=False)
     L = preset("table3").L
-    front = est.distance_m[np.isfinite(est.front_m)]
-    rear = est.distance_m[np.isfinite(est.rear_m)]
+    front = est.distance_m[np.isfinite(est.tyre("front").profile_m)]
+    rear = est.distance_m[np.isfinite(est.tyre("rear").profile_m)]
     assert rear[0] == 0.0 and front[0] == pytest.approx(L, abs=est.dx_m)
     assert front[-1] == pytest.approx(rear[-1] + L, abs=est.dx_m)
     np.testing.assert_allclose(np.diff(est.distance_m), 0.05, atol=1e-9)
@@ -131,9 +130,11 @@ def test_smoother_is_never_less_certain_than_filter(noisy_drive):
     # RTS: P(k|N) <= P(k|k), so the smoothed standard deviations cannot exceed the filtered ones.
     f = estimate_profile(noisy_drive.recording, preset("table3"), smoother=False)
     s = estimate_profile(noisy_drive.recording, preset("table3"))
-    assert np.all(s.front_time_std_m <= f.front_time_std_m * (1 + 1e-9))
-    assert np.all(s.rear_time_std_m <= f.rear_time_std_m * (1 + 1e-9))
-    assert np.all(np.isfinite(s.front_time_std_m)) and np.all(s.front_time_std_m > 0)
+    assert np.all(s.tyre("front").time_std_m <= f.tyre("front").time_std_m * (1 + 1e-9))
+    assert np.all(s.tyre("rear").time_std_m <= f.tyre("rear").time_std_m * (1 + 1e-9))
+    assert np.all(np.isfinite(s.tyre("front").time_std_m)) and np.all(
+        s.tyre("front").time_std_m > 0
+    )
 
 
 def test_steady_state_filter_agrees_after_convergence(noisy_drive):
@@ -142,9 +143,10 @@ def test_steady_state_filter_agrees_after_convergence(noisy_drive):
         noisy_drive.recording, preset("table3"), smoother=False, filter="steady-state"
     )
     tail = slice(len(tv.time_s) // 2, None)
-    scale = np.std(tv.front_time_m[tail])
-    assert np.max(np.abs(tv.front_time_m[tail] - ss.front_time_m[tail])) < 1e-6 * scale
-    np.testing.assert_allclose(ss.front_time_std_m[tail], tv.front_time_std_m[tail], rtol=1e-6)
+    a, b = tv.tyre("front"), ss.tyre("front")
+    scale = np.std(a.time_m[tail])
+    assert np.max(np.abs(a.time_m[tail] - b.time_m[tail])) < 1e-6 * scale
+    np.testing.assert_allclose(b.time_std_m[tail], a.time_std_m[tail], rtol=1e-6)
 
 
 def test_unobservable_sensor_set_is_refused(clean_drive):
@@ -153,7 +155,7 @@ def test_unobservable_sensor_set_is_refused(clean_drive):
 
 
 def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
-    # SPEC section 9: phones sample with jitter; the pipeline resamples by time stamp (cubic
+    # docs/method.md: phones sample with jitter; the pipeline resamples by time stamp (cubic
     # spline) and fills short gaps, saying so. The estimate must then agree with the one from
     # the clean uniform recording far below the profile's own size.
     rec = clean_drive.recording
@@ -173,10 +175,10 @@ def test_jitter_and_short_gaps_are_resampled_with_a_warning(clean_drive):
     assert "resampled" in messages and "gap" in messages
     ref = estimate_profile(rec, preset("table3"), smoother=False)
     inner = slice(2000, len(ref.time_s) - 2000)
-    error = np.max(np.abs(est.rear_time_m[inner] - ref.rear_time_m[inner]))
+    error = np.max(np.abs(est.tyre("rear").time_m[inner] - ref.tyre("rear").time_m[inner]))
     # Two spline passes (to the jittered instants and back) and the filled 40 ms gap: a few
     # percent of the profile's spread at most (measured 1.8 %).
-    assert error < 0.05 * np.std(ref.rear_time_m[inner])
+    assert error < 0.05 * np.std(ref.tyre("rear").time_m[inner])
 
 
 def test_long_gaps_are_refused(clean_drive):
@@ -224,6 +226,67 @@ def test_measurement_noise_follows_the_preparation_chain(noisy_drive):
     # about 2 x 0.15 Hz x 1940 s = 600 degrees of freedom (std ~6 %): allow 3 sigma.
     np.testing.assert_allclose(sample[:2], np.diag(R)[:2], rtol=0.02)
     np.testing.assert_allclose(sample[2:], np.diag(R)[2:], rtol=0.18)
+
+
+def test_tyres_are_named_by_position():
+    from hcobs.vehicles import golden_car
+
+    assert tyre_names(preset("table3")) == ("front", "rear")
+    assert tyre_names(golden_car()) == ("track",)  # one tyre: its estimate is the wheel path's
+
+
+def test_each_tyre_is_the_state_named_by_its_road_input(clean_drive):
+    # The profile of each tyre is the smoother's estimate of the state with its road-input
+    # label (yf, yr): checked against the state of the same name, found by python-control.
+    est = estimate_profile(clean_drive.recording, preset("table3"), smoother=False)
+    assert [(t.name, t.road_input, t.ahead_m) for t in est.tyres] == [
+        ("front", "yf", preset("table3").L),
+        ("rear", "yr", 0.0),
+    ]
+    assert est.profile_names == ("front", "rear", "track")
+    assert list(est.columns()) == [
+        "distance_m",
+        "front_m",
+        "rear_m",
+        "front_std_m",
+        "rear_std_m",
+        "track_m",
+        "track_std_m",
+    ]
+    np.testing.assert_array_equal(est.travel_m, clean_drive.recording.distance_m())
+
+
+def test_estimate_options_are_validated_and_changed_by_name():
+    defaults = EstimateOptions()
+    assert defaults.replace(smoother=False).smoother is False and defaults.smoother is True
+    with pytest.raises(InputError, match="estimate options have no sensor"):
+        defaults.replace(sensor="acc")
+    with pytest.raises(InputError, match="filter must be one of"):
+        EstimateOptions(filter="extended")
+    with pytest.raises(InputError, match="smoother must be True or False"):
+        EstimateOptions(smoother="yes")
+
+
+def test_the_command_line_takes_its_defaults_from_the_options():
+    from hcobs.cli import build_parser
+
+    args = build_parser().parse_args(["estimate", "rec.csv"])
+    defaults = EstimateOptions()
+    pairs = {
+        "location": "location_m",
+        "sensors": "sensors",
+        "filter": "filter",
+        "highpass_hz": "highpass_hz",
+        "integration": "integration",
+        "noise_percent": "noise_percent",
+        "acc_noise_mps2": "acc_noise_mps2",
+        "gyro_noise_radps": "gyro_noise_radps",
+        "road_class": "road_class",
+        "model_error_percent": "model_error_percent",
+    }
+    for arg, option in pairs.items():
+        assert getattr(args, arg) == getattr(defaults, option), arg
+    assert args.no_smoother is not defaults.smoother
 
 
 # -- the metrics on closed forms ----------------------------------------------------------------

@@ -8,6 +8,7 @@ between) to ``-o`` (atomically) or to stdout, and one summary line on stderr.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 _TRUTH_HELP = (
     "also write the truth (rear/front road distance, speed, profile under each tyre, noise-free "
@@ -16,11 +17,22 @@ _TRUTH_HELP = (
 
 
 def _add_common(parser) -> None:
-    parser.add_argument("--vehicle", default="table3", help="preset (table3, table6) or TOML file")
+    from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M
+
+    rate_hz = 1.0 / DEFAULT_DT_S
     parser.add_argument(
-        "--location", type=float, default=1.8, help="phone location, m behind the front axle (1.8)"
+        "--vehicle", default="table3", help="preset (table3, table6, golden-car) or TOML file"
     )
-    parser.add_argument("--rate-hz", type=float, default=100.0, help="phone sampling rate (100)")
+    parser.add_argument(
+        "--location",
+        type=float,
+        default=DEFAULT_LOCATION_M,
+        help=f"phone location, m behind the front axle ({DEFAULT_LOCATION_M:g}; where the body "
+        "pitches)",
+    )
+    parser.add_argument(
+        "--rate-hz", type=float, default=rate_hz, help=f"phone sampling rate ({rate_hz:g})"
+    )
     parser.add_argument(
         "--substeps",
         type=int,
@@ -122,9 +134,9 @@ def _finish(args, drive, summary: str) -> int:
 
 def _simulate(args) -> int:
     from hcobs._validation import InputError
-    from hcobs.recordings.recording import read_speed_profile
     from hcobs.roads.files import read_profile
     from hcobs.simulation.drive import simulate_drive
+    from hcobs.simulation.speed import read_speed_profile
     from hcobs.vehicles import load_vehicle
 
     _check_outputs(args)
@@ -134,7 +146,7 @@ def _simulate(args) -> int:
     profile = read_profile(
         args.road, distance_unit=args.distance_unit, elevation_unit=args.elevation_unit
     )
-    speed = {}
+    speed: dict[str, Any] = {}
     if args.speed_profile is not None:
         speed["speed_profile"] = read_speed_profile(args.speed_profile)
     else:
@@ -158,7 +170,7 @@ def _simulate(args) -> int:
 
 def _simulate_hump(args) -> int:
     from hcobs._validation import check_positive
-    from hcobs.simulation.drive import simulate_hump_drive
+    from hcobs.simulation.hump import simulate_hump_drive
     from hcobs.vehicles import load_vehicle
 
     _check_outputs(args)
@@ -187,8 +199,8 @@ def register(subparsers) -> None:
         "simulate",
         help="simulate a phone recording of a drive over a road profile",
         description=(
-            "Drive a half-car over a road profile at a constant speed or along a speed profile "
-            "and write what a phone on the body records (acc, gyro, 1 Hz GPS speed). The rear "
+            "Drive a vehicle over a road profile at a constant speed or along a speed profile "
+            "and write what a phone on the body records (acc, gyro, 1 Hz GPS speed). The last "
             "tyre starts on the first profile sample, the front tyre a wheelbase further; the "
             "drive ends when the front tyre reaches the end. Exact first-order-hold integration "
             "on an internal grid of --substeps steps per sample."
