@@ -22,6 +22,8 @@ sys.path.insert(0, str(HERE / "_ext"))
 # A source checkout builds the documentation of that checkout, installed or not.
 sys.path.insert(0, str(HERE.parent))
 
+from hcobs_api import escape_bars  # noqa: E402
+
 import hcobs  # noqa: E402
 
 project = "hcobs"
@@ -37,6 +39,7 @@ extensions = [
     "sphinx.ext.viewcode",
     "numpydoc",
     "hcobs_cli",
+    "hcobs_api",
 ]
 
 exclude_patterns = [
@@ -71,31 +74,33 @@ numpydoc_attributes_as_param_list = True
 numpydoc_xref_param_type = False
 
 # -- HTML ------------------------------------------------------------------------------------
-html_theme = "alabaster"
+# pydata-sphinx-theme, as numpy and scipy: the top-level pages (Method, Tutorials, Layout,
+# API, command line, JSON) in the navbar, and the whole site tree in the left sidebar on
+# every page (the theme's own sidebar shows only the current section's children, which
+# leaves pages without children, such as Method, with no navigation at all).
+html_theme = "pydata_sphinx_theme"
 html_title = f"hcobs {release}"
 html_theme_options = {
-    "description": "Road profiles and IRI from a smartphone in an ordinary car",
-    "fixed_sidebar": True,
-    "page_width": "1240px",
-    "body_max_width": "940px",
-    "sidebar_width": "240px",
+    "header_links_before_dropdown": 6,
+    "navbar_align": "left",
+    "navbar_persistent": ["search-button"],
+    "navbar_end": ["theme-switcher"],
+    "show_nav_level": 1,
+    "navigation_depth": 3,
+    "show_toc_level": 2,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
 }
-html_static_path = []
+html_sidebars = {"**": ["site-nav"]}
+templates_path = ["_templates"]
+html_static_path = ["_static"]
+html_css_files = ["hcobs.css"]
 highlight_language = "none"  # docstring literal blocks are formulas and formats, not code
 
 
 # -- docstring adjustments -------------------------------------------------------------------
-_LITERAL = re.compile(r"(``.+?``|`[^`]+`)")
-_BARS = re.compile(r"(?<![\\|\w])\|([^|`\s][^|`]*?)\|(?![\w|])")
 _UNDERLINE = re.compile(r"^\s*([-=~^])\1{2,}\s*$")
-
-
-def _escape_bars(line: str) -> str:
-    """``peak |acc|`` in prose is an absolute value, not a reST substitution: escape it."""
-    parts = _LITERAL.split(line)
-    for i in range(0, len(parts), 2):  # even parts lie outside backtick literals
-        parts[i] = _BARS.sub(r"\\|\1\\|", parts[i])
-    return "".join(parts)
 
 
 def _module_sections_to_rubrics(lines: list[str]) -> list[str]:
@@ -127,7 +132,7 @@ def _module_sections_to_rubrics(lines: list[str]) -> list[str]:
 def _process_docstring(app, what, name, obj, options, lines):
     if what == "module":
         lines[:] = _module_sections_to_rubrics(lines)
-    lines[:] = [_escape_bars(line) for line in lines]
+    lines[:] = [escape_bars(line) for line in lines]
 
 
 def setup(app):

@@ -129,10 +129,11 @@ def test_there_are_six_tutorials_each_ending_in_exercises():
 
 def test_every_tutorial_and_reference_page_is_in_the_site():
     index = (DOCS / "index.md").read_text(encoding="utf-8")
+    for page in ("method", "architecture", "tutorials/index", "api/index", "cli", "json"):
+        assert f"\n{page}\n" in index, f"{page} missing from the site's toctree"
+    tutorials = (DOCS / "tutorials" / "index.md").read_text(encoding="utf-8")
     for path in TUTORIALS:
-        assert f"tutorials/{path.stem}\n" in index, f"{path.stem} missing from the toctree"
-    for page in ("api/index", "cli", "json"):
-        assert f"\n{page}\n" in index
+        assert f"\n{path.stem}\n" in tutorials, f"{path.stem} missing from the tutorials toctree"
 
 
 def _public_modules():
@@ -147,14 +148,35 @@ def _public_modules():
     return names
 
 
+def _api_extension():
+    pytest.importorskip("sphinx", reason="the docs extra is not installed (sphinx)")
+    spec = importlib.util.spec_from_file_location("hcobs_api_ext", DOCS / "_ext" / "hcobs_api.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks itself up there
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_every_public_module_has_an_api_page():
+    """One page per package; it documents every public submodule and its whole ``__all__``."""
     api = DOCS / "api"
     index = (api / "index.md").read_text(encoding="utf-8")
-    for name in _public_modules():
+    extension = _api_extension()
+    modules = _public_modules()
+    packages = [name for name in modules if hasattr(importlib.import_module(name), "__path__")]
+    for name in packages:
         page = api / f"{name}.md"
-        assert page.exists(), f"no API page for {name}: add docs/api/{name}.md"
-        assert f".. automodule:: {name}\n" in page.read_text(encoding="utf-8")
+        assert page.exists(), f"no API page for package {name}: add docs/api/{name}.md"
+        assert f".. hcobs-package:: {name}\n" in page.read_text(encoding="utf-8")
         assert f"\n{name}\n" in index, f"{name} missing from the API toctree"
+    documented = {
+        section.module: set(section.names)
+        for package in packages
+        for section in extension.package_contents(package)
+    }
+    for name in set(modules) - set(packages):
+        assert name in documented, f"{name} is on no API page (does it define __all__?)"
+        assert documented[name] == set(importlib.import_module(name).__all__)
 
 
 def test_cli_reference_walks_every_command():
