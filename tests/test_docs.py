@@ -149,7 +149,6 @@ def _public_modules():
 
 
 def _api_extension():
-    pytest.importorskip("sphinx", reason="the docs extra is not installed (sphinx)")
     spec = importlib.util.spec_from_file_location("hcobs_api_ext", DOCS / "_ext" / "hcobs_api.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # its dataclass looks itself up there

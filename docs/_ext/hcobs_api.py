@@ -31,12 +31,6 @@ import pkgutil
 import re
 from dataclasses import dataclass
 
-from docutils import nodes
-from docutils.parsers.rst import Directive
-from docutils.statemachine import StringList
-from sphinx.pycode import ModuleAnalyzer
-from sphinx.util.nodes import nested_parse_with_titles
-
 __all__ = ["ModuleSection", "escape_bars", "package_contents", "setup"]
 
 _VALUE_WIDTH = 70  # longer constant values (dicts of presets, ...) are not printed
@@ -62,10 +56,12 @@ class ModuleSection:
 
 def _source_order(module_name: str, names) -> list[str]:
     try:
+        from sphinx.pycode import ModuleAnalyzer
+
         analyzer = ModuleAnalyzer.for_module(module_name)
         analyzer.analyze()
         order = analyzer.tagorder
-    except Exception:  # a module without Python source: keep the __all__ order
+    except Exception:  # no Sphinx, or a module without Python source: keep the __all__ order
         order = {}
     return sorted(names, key=lambda name: order.get(name, len(order)))
 
@@ -100,6 +96,8 @@ def _kind(obj) -> str:
 
 def _attribute_doc(module_names, name: str) -> list[str]:
     """The ``#:`` comment (or docstring after the assignment) of a module-level name."""
+    from sphinx.pycode import ModuleAnalyzer
+
     for module_name in module_names:
         try:
             analyzer = ModuleAnalyzer.for_module(module_name)
@@ -196,21 +194,28 @@ class _Page:
         return head + self._table() + own_body + self.body
 
 
-class PackageDirective(Directive):
-    """``.. hcobs-package:: hcobs.roads``: the whole API page of a package."""
-
-    required_arguments = 1
-    has_content = False
-
-    def run(self):
-        page = _Page(self.arguments[0])
-        content = StringList(page.rest(), source=f"<hcobs-package {self.arguments[0]}>")
-        node = nodes.section()
-        node.document = self.state.document
-        nested_parse_with_titles(self.state, content, node)
-        return node.children
-
-
 def setup(app):
+    # Sphinx and docutils are imported here, so that package_contents (used by
+    # tests/test_docs.py) needs nothing but hcobs.
+    from docutils import nodes
+    from docutils.parsers.rst import Directive
+    from docutils.statemachine import StringList
+    from sphinx.util.nodes import nested_parse_with_titles
+
+    class PackageDirective(Directive):
+        """``.. hcobs-package:: hcobs.roads``: the whole API page of a package."""
+
+        required_arguments = 1
+        has_content = False
+
+        def run(self):
+            page = _Page(self.arguments[0])
+            source = f"<hcobs-package {self.arguments[0]}>"
+            content = StringList(page.rest(), source=source)
+            node = nodes.section()
+            node.document = self.state.document
+            nested_parse_with_titles(self.state, content, node)
+            return node.children
+
     app.add_directive("hcobs-package", PackageDirective)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
