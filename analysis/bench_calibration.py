@@ -45,7 +45,7 @@ from hcobs.calibration.core import (
     search_space,
 )
 from hcobs.simulation.drive import simulate_hump_drive
-from hcobs.vehicles.halfcar import preset
+from hcobs.vehicles import preset
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8
@@ -61,7 +61,7 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     import control
 
     from hcobs.models.statespace import plant
-    from hcobs.roads.profile import hump_elevation
+    from hcobs.roads.humps import hump_elevation
 
     vehicle = space.vehicle(params)
     speed = float(params[-1])

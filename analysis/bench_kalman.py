@@ -39,7 +39,7 @@ DT_S = 0.01
 def build_model():
     """The discrete 12-state model (A, C) and its noise covariances (Q, R)."""
     from hcobs.models.statespace import augmented, discretize
-    from hcobs.vehicles.halfcar import preset
+    from hcobs.vehicles import preset
 
     sysd = discretize(augmented(preset("table3"), "acc,gyro,disp,angle", location_m=1.8), DT_S)
     A, C = kalman.model_matrices(sysd)
@@ -57,7 +57,7 @@ def simulate(A, C, n_steps, seed):
     columns of the augmented transition matrix (a simple discretisation: benchmark
     data, not the accurate drive simulation of ``hcobs.simulation.drive``).
     """
-    from hcobs.roads.profile import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
 
     L = 2.87
     dx = SPEED_MPS * DT_S

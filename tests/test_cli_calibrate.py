@@ -15,7 +15,7 @@ import pytest
 from hcobs.calibration.core import GAOptions, calibrate
 from hcobs.recordings.recording import Recording, write_recording
 from hcobs.simulation.drive import simulate_hump_drive
-from hcobs.vehicles.halfcar import load_vehicle, preset, vehicle_to_toml
+from hcobs.vehicles import load_vehicle, preset, vehicle_to_toml
 from tests._cli import run
 
 SMALL = ("--generations", 4, "--population", 30, "--runs", 1)
@@ -210,7 +210,7 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
 
 
 def _bad_records(tmp_path, hump_record):
-    from hcobs.roads.profile import generate_iso8608
+    from hcobs.roads.iso8608 import generate_iso8608
     from hcobs.simulation.drive import simulate_drive
 
     fields = {

@@ -1,8 +1,9 @@
-"""Tests of hcobs.roads.profile: Profile, space <-> time, ISO 8608 generator, humps, PSD.
+"""Tests of hcobs.roads: Profile, space <-> time, ISO 8608 generator, humps, PSD.
 
 Reference values: closed forms (exact interpolation of polynomials, Parseval's
 identity for a sum of harmonics, hump areas), the ISO 8608 class definition
-(SPEC section 6), SPEC Table 7 formulas, and Welch's variance formula.
+(ISO 8608:2016, Gd(n0) = 16e-6 * 4^k m^3), the paper's Table 7 formulas, and
+Welch's variance formula.
 """
 
 from pathlib import Path
@@ -11,8 +12,8 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
-from hcobs.roads.profile import (
-    ISO8608_CLASSES,
+from hcobs.constants import ISO8608_CLASSES
+from hcobs.roads import (
     Profile,
     add_hump,
     classify,
@@ -221,6 +222,19 @@ def test_generator_is_reproducible_and_records_fresh_seeds():
     fresh = generate_iso8608(length_m=50.0)
     again = generate_iso8608(length_m=50.0, seed=fresh.seed)
     assert np.array_equal(fresh.profile.elevation_m, again.profile.elevation_m)
+
+
+def test_generator_follows_the_one_seed_policy():
+    # Reference: numpy seeds default_rng(n) with SeedSequence(n), so a SeedSequence of
+    # the same entropy draws the same phases; a Generator is accepted, neither recorded.
+    by_int = generate_iso8608(length_m=50.0, seed=11)
+    by_sequence = generate_iso8608(length_m=50.0, seed=np.random.SeedSequence(11))
+    assert np.array_equal(by_int.profile.elevation_m, by_sequence.profile.elevation_m)
+    assert by_int.seed == 11 and by_sequence.seed is None
+    by_generator = generate_iso8608(length_m=50.0, seed=np.random.default_rng(11))
+    assert by_generator.seed is None and "seed" not in by_generator.describe()
+    with pytest.raises(InputError, match="seed"):
+        generate_iso8608(length_m=50.0, seed=1.5)
 
 
 def test_band_limited_road_shares_phases_with_full_band_road():
