@@ -53,7 +53,7 @@ PAPER_TABLE7 = {
 
 
 def _leading_number(value):
-    """The number a table cell starts with ("6.1 (SPEC's measurement)" -> 6.1), else None."""
+    """The number a table cell starts with ("6.1 (finite differences)" -> 6.1), else None."""
     import re
 
     if isinstance(value, (int, float)):
@@ -206,13 +206,13 @@ def reproduce(out: Path, *, quick: bool) -> list[list[str]]:
     report = sensitivity_report(
         car, locations_m=[2.87, 1.8, 1.4], speeds_kmh=[10.0], include_series=False
     )
-    spec_ratio = {2.87: 6.1, 1.8: 3.3, 1.4: 1.3}
+    reference_ratio = {2.87: 6.1, 1.8: 3.3, 1.4: 1.3}  # finite differences, docs/method.md §8
     for ratio in report["ratios"]:
         if ratio["channel"] == "acc" and ratio["rear"] == "ktr":
             rows.append(
                 _row(
                     f"Figs. 8-10, acc ktr/ktf peak ratio at {ratio['location_m']:g} m",
-                    f"{spec_ratio[ratio['location_m']]} (SPEC's measurement)",
+                    f"{reference_ratio[ratio['location_m']]} (finite differences)",
                     round(ratio["ratio"], 2),
                     "paper: 'much larger' above the rear axle, 'similar' near mid-body",
                 )

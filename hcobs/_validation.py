@@ -128,7 +128,9 @@ def seed_sequence(seed) -> tuple[np.random.SeedSequence, int | None]:
         return np.random.SeedSequence(seed.integers(0, 2**63, size=4).tolist()), None
     if seed is None:
         fresh = np.random.SeedSequence()
-        return fresh, int(fresh.entropy)
+        entropy = fresh.entropy  # an int when drawn by SeedSequence() itself
+        assert isinstance(entropy, int)
+        return fresh, entropy
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(
             f"seed must be a non-negative integer, a SeedSequence or a Generator, got {seed!r}"

@@ -2,7 +2,7 @@
 
 Every default below is the one the library, the command line and the reports use;
 change it here and nowhere else. Where a value comes from the method or a
-standard, the comment says which (see ``docs/method.md``).
+standard, the comment says which (see ``docs/method.md`` §11).
 """
 
 from __future__ import annotations

@@ -36,13 +36,13 @@ def test_design_json_contract(capsys):
     assert obs["unobservable_directions"] == []
     band = {row["speed_kmh"]: row for row in report["spatial_band"]}
     assert sorted(band) == [10, 30, 50, 70, 100, 130]
-    # docs/method.md: lower = 0.15 Hz / V and upper = 50 Hz / V, V in m/s.
+    # docs/method.md §6: lower = 0.15 Hz / V and upper = 50 Hz / V, V in m/s.
     assert band[30]["lower_cycles_per_m"] == pytest.approx(0.15 / (30 / 3.6))
     assert band[30]["upper_cycles_per_m"] == pytest.approx(50 / (30 / 3.6))
 
 
 def test_design_table7_to_printed_precision(capsys):
-    # Paper, Table 7. docs/method.md: the printed values are truncated or rounded (30 km/h gives
+    # Paper, Table 7. docs/method.md §6: the printed values are truncated or rounded (30 km/h gives
     # 0.018 by the formula, printed 0.017; 70 km/h 0.0077, printed 0.007), so compare them to
     # their printed precision: within 10 % of our value.
     printed = {

@@ -51,7 +51,7 @@ def test_first_order_matches_eq_10_to_14(table3):
 
 def test_channel_rows_are_rigid_body_kinematics(table3):
     # Drive the plant with a random state and compare each channel with the kinematics of
-    # docs/method.md computed from the state and its derivative.
+    # docs/method.md §2 computed from the state and its derivative.
     rng = np.random.default_rng(0)
     Ac, Bc = first_order(table3)
     state, road = rng.normal(size=8), rng.normal(size=2)
@@ -72,7 +72,7 @@ def test_channel_rows_are_rigid_body_kinematics(table3):
 
 
 def test_acc_theta_dot_coefficient_sign(table3):
-    # docs/method.md: the theta' coefficient of acc at the CG is -(Lf^2 cf + Lr^2 cr)/Iz times
+    # docs/method.md §2: the theta' coefficient of acc at the CG is -(Lf^2 cf + Lr^2 cr)/Iz times
     # the arm, not the extracted Eq. 46's (Lf^2 cf - Lr^2 cr).
     c = table3
     row = Channel("acc", c.Lf + 1.0).row(c, first_order(c)[0])

@@ -136,7 +136,7 @@ def test_several_phones_equal_exact_rank(table3, sensors):
 
 
 def test_naive_rank_is_wrong_here(table3):
-    # docs/method.md: matrix_rank(obsv(A, C)) of the continuous 12-state pair gives 7 for the
+    # docs/method.md §12: matrix_rank(obsv(A, C)) of the continuous 12-state pair gives 7 for the
     # observable acc,gyro,disp,angle set; the exact rank is 12.
     sys = augmented(table3)
     assert exact_rank(table3, "acc,gyro,disp,angle", 1.8) == 12
@@ -198,7 +198,7 @@ def test_tolerance_margin_is_wide(table3):
 
 
 def test_acc_gyro_unobservable_directions(table3):
-    # docs/method.md: for acc & gyro, a constant offset of each profile and a common ramp.
+    # docs/method.md §4: for acc & gyro, a constant offset of each profile and a common ramp.
     result = observability(augmented(table3, "acc,gyro"), words=direction_words(table3))
     assert result.rank == 9
     texts = [d.description for d in result.directions]

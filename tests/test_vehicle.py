@@ -56,7 +56,7 @@ def test_modes_of_other_scales_are_labelled_uniquely(car):
 
 
 def test_stiffness_matrix_pattern(table3):
-    # Eq. 1–7 entry by entry (docs/method.md).
+    # Eq. 1–7 entry by entry (docs/method.md §1).
     K = table3.stiffness_matrix()
     kf, kr, Lf, Lr = table3.kf, table3.kr, table3.Lf, table3.Lr
     assert K[0, 0] == kf + kr

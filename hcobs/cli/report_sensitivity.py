@@ -52,6 +52,7 @@ def _run(args) -> int:
     import sys
 
     from hcobs._files import atomic_write, write_text_atomic
+    from hcobs._validation import InputError
     from hcobs.report.render_sensitivity import (
         render_sensitivity_html,
         render_sensitivity_json,
@@ -59,10 +60,15 @@ def _run(args) -> int:
         sensitivity_figures,
     )
     from hcobs.report.sensitivity import sensitivity_report
-    from hcobs.vehicles import load_vehicle
+    from hcobs.vehicles import HalfCar, load_vehicle
 
     folder = _output_folder(args.output)  # fail before any work
     vehicle = load_vehicle(args.vehicle)
+    if not isinstance(vehicle, HalfCar):
+        raise InputError(
+            "--vehicle must be a half-car for the sensitivity report (Eq. 58 is written for "
+            f"its parameters), got a {vehicle.model_kind}"
+        )
     locations = parse_float_list("--location", args.location)
     speeds = parse_float_list("--speed-kmh", args.speed_kmh)
     noise = None if args.noise_std is None else _noise(args.noise_std)

@@ -6,7 +6,7 @@ The observability matrix of the 12-state half-car spans ~21–40 orders of
 magnitude (the axle-hop eigenvalues, ~63 rad/s, raised to the 11th power), so
 its numerical rank is meaningless: ``acc,gyro,disp,angle`` comes out 7 instead
 of 12, and the discrete pair's rank changes with the units and the sampling
-interval (``docs/method.md``).
+interval (``docs/method.md`` §4 and §12).
 
 Method used here
 ----------------

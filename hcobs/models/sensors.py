@@ -19,7 +19,7 @@ channel    quantity (unit)                  in terms of ``q``
 integrating ``acc`` and ``gyro``; ``vel`` is the single integral of ``acc``. The
 pitch channels do not depend on the location (a rigid body has one pitch rate),
 so ``gyro`` and ``angle`` carry none. The acceleration row is taken from the rows
-of the first-order system matrix (``docs/method.md``): the body has no direct
+of the first-order system matrix (``docs/method.md`` §2): the body has no direct
 feedthrough from the profile, since tyre forces act on the axles. A body that
 does not pitch (the quarter-car) has no gyro or angle channel, and its channels
 carry no location: every point of it moves alike.

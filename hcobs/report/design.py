@@ -373,7 +373,7 @@ def estimation_accuracy(
         S = profile_noise(v, dt_s, road_class=road_class, n_tyres=len(tyres))
         Q = augmented_process_covariance(model.state_labels, vehicle, profile=S)
         solution = steady_state(A, C, Q, R)
-        row = {
+        row: dict[str, float | list[float] | None] = {
             "speed_kmh": float(speed_kmh),
             "table7_lower_cycles_per_m": highpass_hz / v,
             "table7_upper_cycles_per_m": 0.5 * fs / v,

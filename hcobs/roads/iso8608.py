@@ -166,7 +166,7 @@ def generate_iso8608(
 
     with ``n_i = i Δn``, ``Δn = 1 / length_m`` and ``D = floor(n_Nyquist / Δn)``,
     ``n_Nyquist = 1 / (2 dx_m)`` (the paper's printed D = 10 000 would exceed the
-    Nyquist frequency of dx = 0.05 m; here D = 5 000 for 500 m, see ``docs/method.md``).
+    Nyquist frequency of dx = 0.05 m; here D = 5 000 for 500 m, see ``docs/method.md`` §6).
     Phases φ_i are uniform on [0, 2π), drawn for all D harmonics whatever the band,
     so a band-limited road shares its phases with the full-band road of the same
     seed. Harmonics outside the band are left out.

@@ -11,7 +11,7 @@ simulation, the pipeline, reports, the command line) works only through this
 interface and through signal and state *labels*, never through indices or the
 parameters of one model. The half-car (:class:`hcobs.vehicles.HalfCar`) and the
 quarter-car (:class:`hcobs.vehicles.QuarterCar`) implement it. See
-``docs/method.md`` for the equations of each.
+``docs/method.md`` §1 and §10 for the equations of each.
 
 Conventions: SI units; heave positive up; a pitch coordinate is positive when the
 rear rises; ``tyre_positions_m`` are distances **behind the front tyre** along the

@@ -11,6 +11,7 @@ model). Any other key, or a missing one, is an error naming it.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Literal, overload
@@ -88,10 +89,10 @@ def load_vehicle(spec) -> VehicleModel:
 
 
 def _toml_loads(text: str) -> dict:
-    try:
+    if sys.version_info >= (3, 11):
         import tomllib
-    except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
     return tomllib.loads(text)
 
 
