@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 
 from hcobs.report.html import blocks_to_html, figure_png
+from hcobs.report.tables import format_table
 
 __all__ = [
     "render_sensitivity_html",
@@ -477,16 +478,6 @@ def sensitivity_figures(report: dict) -> dict[str, bytes]:
 # ------------------------------------------------------------------------ writers
 
 
-def _text_table(headers, rows, markdown):
-    cells = [list(map(str, headers))] + [list(map(str, r)) for r in rows]
-    if markdown:
-        out = ["| " + " | ".join(cells[0]) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-        return out + ["| " + " | ".join(r) + " |" for r in cells[1:]]
-    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
-    fmt = "  ".join(f"{{:>{w}}}" if i else f"{{:<{w}}}" for i, w in enumerate(widths))
-    return ["  " + fmt.format(*r) for r in cells]
-
-
 def render_sensitivity_text(
     report: dict, *, markdown: bool = False, figure_files: dict | None = None
 ) -> str:
@@ -525,7 +516,7 @@ def render_sensitivity_text(
         elif kind == "p":
             lines += [block[1] if markdown else "  " + block[1], ""]
         elif kind == "table":
-            lines += [*_text_table(block[1], block[2], markdown), ""]
+            lines += [*format_table(block[1], block[2], markdown=markdown), ""]
         elif kind == "fig" and markdown and figure_files and block[1] in figure_files:
             lines += [f"![{block[2]}]({figure_files[block[1]]})", "", f"*{block[2]}*", ""]
     return "\n".join(lines).rstrip() + "\n"
