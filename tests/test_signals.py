@@ -141,3 +141,24 @@ def test_integration_removes_an_accelerometer_offset():
 def test_signal_errors(values, kwargs, message):
     with pytest.raises(InputError, match=message):
         highpass(values, sample_rate_hz=FS, **kwargs)
+
+
+@pytest.mark.parametrize("phase_rad", [0.0, 0.7, 1.5])
+@pytest.mark.parametrize("frequency_hz", [1.0, 3.0, 10.0])
+def test_mirror_extension_beats_scipys_default_at_the_edges(frequency_hz, phase_rad):
+    """The claim in ``_filtfilt``'s docstring: at least 2x smaller edge error than odd padding.
+
+    Reference: the exact sine itself (a 0.15 Hz high-pass passes 1-10 Hz with gain 1 to
+    within 1e-6); the error 5 s into the record with scipy's default odd extension and
+    with hcobs's mirror extension, measured on the same samples.
+    """
+    import scipy.signal
+
+    fs, fc = 100.0, 0.15
+    t = np.arange(0.0, 60.0, 1.0 / fs)
+    x = np.sin(2 * np.pi * frequency_hz * t + phase_rad)
+    sos = scipy.signal.butter(2, fc, "highpass", fs=fs, output="sos")
+    edge = slice(int(4.5 * fs), int(5.5 * fs))
+    default_error = np.abs(scipy.signal.sosfiltfilt(sos, x)[edge] - x[edge]).max()
+    mirror_error = np.abs(highpass(x, sample_rate_hz=fs, cutoff_hz=fc)[edge] - x[edge]).max()
+    assert mirror_error * 2 < default_error

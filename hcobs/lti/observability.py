@@ -348,11 +348,10 @@ def observability(
         Continuous or discrete model; only ``A`` and ``C`` (and the state names) are used.
     rtol : float, keyword-only, default 1e-8
         A restricted singular value below ``rtol`` (relative to the scaled
-        ``||C||``) counts as zero. Unobservable directions of the half-car give
-        at most ~4e-17 and the weakest observable ones at least ~1e-5 (every
-        subset of the five channels, locations 0–2.87 m, continuous and discrete
-        at dt = 1 ms–50 ms), so the verdict is the same for any ``rtol`` between
-        about 1e-14 and 1e-6.
+        ``||C||``) counts as zero. For the half-car, unobservable directions sit
+        near rounding and observable ones far above the default, so the verdict of
+        every subset of the five channels is the same for ``rtol`` from 1e-10 to
+        1e-6 (``tests/test_observability.py`` checks it).
     cluster_rtol : float, keyword-only, default 1e-6
         Eigenvalues closer than ``cluster_rtol`` times the spectral radius of
         ``A`` form one cluster.

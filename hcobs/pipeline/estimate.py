@@ -18,8 +18,8 @@ Steps of :func:`estimate_profile` (options: :class:`hcobs.pipeline.options.Estim
    carried through each channel's preparation chain; ``S`` from the ISO 8608 class
    and the mean speed, one block per tyre; ``Q`` on the vehicle velocities as an
    unmodelled force of ``model_error_percent`` of each coordinate's acceleration
-   (0 by default: in simulation a non-zero ``Q`` did not reduce the IRI error of
-   the Table 6 model error and increased it without model error).
+   (0 by default: the model is trusted; a calibrated car's error is a bias of its
+   parameters, not white force noise).
 4. **Filter and smoother** (:mod:`hcobs.estimation.kalman`): time-varying (default,
    with its converged fast path) or steady-state; RTS smoothing unless turned off.
 5. **Distance and track** (:mod:`hcobs.pipeline.tyres`): each tyre's estimate (the
@@ -30,13 +30,8 @@ Steps of :func:`estimate_profile` (options: :class:`hcobs.pipeline.options.Estim
 Known limitation, record ends: the 0.15 Hz high-pass and the integrations of step 1
 settle over about ``1 / highpass_hz`` (≈ 7 s) at each end of the record, and the
 posterior standard deviations do not include that error (``R`` assumes stationary
-channels). Measured with the true half-car model and no noise (class C road,
-1000 m): at 30 km/h the ends are as good as the middle (within 1.2 mm RMS, the
-front's first 25 m 3.8 mm); at 50 and 70 km/h the last 25 m are off by 10–12 mm RMS
-against 1.2–1.5 mm mid-road, while the tyres' standard deviations stay below 0.8 mm.
-The error lies near the cut-off (above 0.5 Hz the last 25 m are within 3.5 mm, above
-1 Hz within 1.7 mm), so the IRI is not affected: at 50 km/h the 200 m windows at
-the ends have the IRI ratio of mid-road windows within 0.2 points. Drive a few
+channels). The error lies mostly near the cut-off, below most of the IRI's band,
+so it shows in the profile more than in the IRI of the end windows. Drive a few
 seconds beyond both ends of a stretch whose profile (not only IRI) is assessed.
 
 Conventions: SI units; arrays time first; sample ``k`` at ``t_s[k]``.

@@ -84,8 +84,9 @@ def _filtfilt(sos, x, fs, fc):
 
     scipy's default (odd extension, 9 samples for order 2) leaves the start-up
     transient of a 0.15 Hz filter (time constant ~1 s) in the record: the odd
-    extension shifts the local mean by twice the end value. Mirroring keeps the mean;
-    measured on sines (1–10 Hz, 60 s), the edge error 5 s in is 4–30x smaller.
+    extension shifts the local mean by twice the end value. Mirroring keeps the mean:
+    on sines of 1–10 Hz the edge error 5 s in is at least 2x smaller, mostly far more
+    (``tests/test_signals.py`` checks it).
     Still, the first and last ~10 s of a record carry edge transients, which a
     double integration amplifies: discard them or treat them as less reliable.
     """

@@ -34,8 +34,7 @@ O(h²). Measured on a class C road (dx 0.05 m) with the default 20 substeps
 halving h changes acc by 9e-5 and gyro by 4e-5 at 30 km/h (8e-4 and 7e-4 at
 100 km/h), and ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12, restarted at
 every kink) differs by 1.1e-4 (acc) and 6.5e-5 (gyro). Inputs linear in time
-(a constant grade) are integrated exactly. A 13 km drive at 30 km/h (156 000
-samples, 3.1 million internal steps) takes under a second.
+(a constant grade) are integrated exactly.
 
 Channels
 --------
