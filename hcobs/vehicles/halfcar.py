@@ -286,7 +286,8 @@ def table6() -> HalfCar:
     cf 368, cr 391 and kr 21660, cannot be estimates of Table 3's 2500, 2500 and
     26000 (errors of 85 %, 84 % and 17 %; used as printed, they ruin Case 2's IRI:
     ``python -m analysis.table6_readings`` prints it beside the other readings).
-    They match the printed relative errors, to the printed digits, against round values of another vehicle: 400 (1 − 0.081) = 367.6,
+    They match the printed relative errors, to the printed digits, against round
+    values of another vehicle: 400 (1 − 0.081) = 367.6,
     400 (1 − 0.022) = 391.2, 20000 (1 + 0.083) = 21660. So the paper's errors were
     measured against cf = cr = 400 N s/m and kr = 20000 N/m, and they say which way
     each estimate was off. hcobs applies the printed relative errors, with those signs, to
