@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from hcobs import kalman, noise
+from hcobs.estimation import kalman, noise
 
 SPEED_MPS = 30 / 3.6
 DT_S = 0.01
