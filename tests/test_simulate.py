@@ -19,15 +19,11 @@ import numpy as np
 import pytest
 
 from hcobs import InputError
+from hcobs.lti.foh import auto_substeps
 from hcobs.models.statespace import plant
 from hcobs.recordings.recording import SpeedProfile
 from hcobs.roads.profile import Profile, generate_iso8608
-from hcobs.simulation.drive import (
-    auto_substeps,
-    simulate_drive,
-    simulate_foh,
-    simulate_hump_drive,
-)
+from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
 
 LOCATION = 1.8
 
@@ -157,40 +153,6 @@ def test_agrees_with_solve_ivp_on_a_short_drive(table3, road60):
     # angle 8.3e-6 (40 substeps: 4.2e-5, 2.4e-5, 5e-7, 3.1e-6).
     for i, name in enumerate(("acc_mps2", "gyro_radps", "disp_m", "angle_rad")):
         assert _rel(getattr(d, name), outputs[:, i]) < 3e-4, name
-
-
-def test_modal_recursion_equals_the_loop(table3, road60):
-    # Same lifted recursion, evaluated two ways: modal lfilter and a plain loop.
-    sys = plant(table3, "acc,gyro", location_m=LOCATION)
-    d = simulate_drive(table3, road60, speed_mps=20.0, substeps=4, duration_s=2.0)
-    s = np.minimum(20.0 * np.arange((d.n_steps - 1) * 4 + 1) * 0.0025, 1e9)
-    xp, yp = road60.distance_m, road60.elevation_m
-    u = np.column_stack((np.interp(s + table3.L, xp, yp), np.interp(s, xp, yp)))
-    x0 = d.states[0]
-    modal = simulate_foh(sys, u, dt_s=0.01, substeps=4, initial_state=x0, recursion="modal")
-    loop = simulate_foh(sys, u, dt_s=0.01, substeps=4, initial_state=x0, recursion="loop")
-    assert (modal.recursion, loop.recursion) == ("modal", "loop")
-    np.testing.assert_allclose(
-        modal.states, loop.states, rtol=0, atol=1e-12 * np.abs(loop.states).max()
-    )
-    # and simulate_drive used the same machinery on the same input
-    np.testing.assert_allclose(
-        modal.outputs[:, 0], d.acc_mps2, rtol=0, atol=1e-9 * np.abs(d.acc_mps2).max()
-    )
-
-
-def test_simulate_foh_matches_the_closed_form_of_a_damped_oscillator():
-    # Closed form: x'' + 2 z w x' + w^2 x = w^2 u with u = 1 (step) from rest:
-    # x = 1 - e^{-z w t} (cos(wd t) + z w / wd sin(wd t)).
-    import control
-
-    w, z = 2 * np.pi * 3.0, 0.1
-    sys = control.ss([[0, 1], [-(w**2), -2 * z * w]], [[0], [w**2]], [[1, 0]], [[0]])
-    res = simulate_foh(sys, np.ones(1001), dt_s=0.01, substeps=10)
-    t = np.arange(101) * 0.01
-    wd = w * math.sqrt(1 - z**2)
-    exact = 1 - np.exp(-z * w * t) * (np.cos(wd * t) + z * w / wd * np.sin(wd * t))
-    np.testing.assert_allclose(res.outputs[:, 0], exact, rtol=0, atol=1e-12)
 
 
 # --------------------------------------------------------------------- geometry

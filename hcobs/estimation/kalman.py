@@ -61,12 +61,11 @@ each prediction the filter measures::
 deviations). When ``d(k) <= convergence_tolerance`` the covariance is set to
 ``P̄⁻`` and, as long as the measurement rows are complete, the gain stays the
 stationary gain and the mean obeys the constant linear recursion
-``x(k) = (I − K C) A x(k−1) + K u(k)``. That recursion is evaluated in the
-eigenvector basis of ``(I − K C) A`` as one first-order IIR filter per mode (real
-arithmetic for a real eigenvalue, one complex filter per conjugate pair;
-:func:`scipy.signal.lfilter`), or in its complex Schur basis as a cascade of such
-filters when the eigenvectors are ill conditioned, so it costs no Python-level matrix
-loop per sample.
+``x(k) = (I − K C) A x(k−1) + K u(k)``. That recursion runs in the one modal-IIR
+engine :class:`hcobs.lti.iir.LinearRecursion`: one first-order IIR filter per mode of
+``(I − K C) A`` in its eigenvector basis, or a cascade of such filters in its Schur
+basis when the eigenvectors are ill conditioned (the engine's conditioning rule), so
+it costs no Python-level matrix loop per sample.
 At a missing sample the filter returns to the exact loop and switches back once
 the covariance has re-converged. The smoother does the same backwards with the
 stationary smoother gain and the stationary smoothed covariance.
@@ -87,12 +86,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from scipy.linalg.blas import idamax as _idamax
 from scipy.linalg.lapack import dgesv as _dgesv
 from scipy.linalg.lapack import dpotrf as _dpotrf
 
 from hcobs._validation import InputError, as_finite_array, check_positive
+from hcobs.lti.iir import LinearRecursion
 
 __all__ = [
     "DEFAULT_CONVERGENCE_TOLERANCE",
@@ -450,89 +449,10 @@ def _next_false(mask: np.ndarray) -> np.ndarray:
     return np.minimum.accumulate(idx[::-1])[::-1] if n else idx
 
 
-class _Recursion:
-    """``z(j) = Φ z(j-1) + b(j)`` for real ``b``, evaluated by first-order IIR filters.
-
-    Modal form when the eigenvectors of ``Φ`` are well conditioned
-    (``cond(V) <= 1e6``): ``w = V⁻¹ z`` decouples into one first-order filter per
-    eigenvalue (:func:`scipy.signal.lfilter`), real for a real eigenvalue, complex
-    for one of each complex-conjugate pair (real input: the other is its conjugate).
-    Otherwise the complex Schur form ``Φ = U T Uᴴ`` (unitary, always well
-    conditioned) is used: a triangular cascade of first-order filters.
-    """
-
-    MAX_CONDITION = 1e6
-
-    def __init__(self, Phi: np.ndarray):
-        n = Phi.shape[0]
-        lam, V = np.linalg.eig(Phi)
-        self.modal = bool(np.isfinite(lam).all() and np.linalg.cond(V) <= self.MAX_CONDITION)
-        if self.modal:
-            # Real arithmetic throughout: with ``w = V⁻¹ z`` the input of mode i is
-            # ``b @ Re(V⁻¹)_iᵀ (+ 1j b @ Im(V⁻¹)_iᵀ)`` and ``z = Re(Σ_i V_i w_i)``. The
-            # mode inputs and outputs are columns of real (L, n_col) arrays, a complex
-            # mode as an adjacent (re, im) pair (viewed as complex for its filter), and
-            # a real eigenvalue filters real data (its eigenvector is real, so the
-            # imaginary part of its input never reaches z). Complex modes come first.
-            Vinv = np.linalg.inv(V)
-            cplx = np.flatnonzero(lam.imag > 0)  # one of each conjugate pair (weight 2)
-            real = np.flatnonzero(lam.imag == 0)
-            nc, nr = cplx.size, real.size
-            self.lam_c, self.lam_r = lam[cplx], lam[real].real
-            M_in = np.empty((n, 2 * nc + nr))
-            M_in[:, 0 : 2 * nc : 2] = Vinv[cplx].real.T
-            M_in[:, 1 : 2 * nc : 2] = Vinv[cplx].imag.T
-            M_in[:, 2 * nc :] = Vinv[real].real.T
-            M_out = np.empty((2 * nc + nr, n))
-            M_out[0 : 2 * nc : 2] = 2.0 * V[:, cplx].real.T  # Re(2 V w) = 2 (Vr wr − Vi wi)
-            M_out[1 : 2 * nc : 2] = -2.0 * V[:, cplx].imag.T
-            M_out[2 * nc :] = V[:, real].real.T
-            self.M_in, self.M_out = M_in, M_out
-        else:
-            T, U = scipy.linalg.schur(Phi.astype(complex), output="complex")
-            self.T, self.U = T, U
-            self.UH = U.conj().T
-
-    def run(self, b: np.ndarray, z_init: np.ndarray | None) -> np.ndarray:
-        """Return ``z(0..L-1)`` (shape ``(L, n)``) from inputs ``b`` (``(L, n)``)."""
-        if self.modal:
-            return self._run_modal(b, z_init)
-        return self._run_schur(b, z_init)
-
-    def _run_modal(self, b, z_init):
-        nc = self.lam_c.size
-        drive = b @ self.M_in  # (L, 2 nc + nr): mode inputs, time first
-        w_init = np.zeros(drive.shape[1]) if z_init is None else z_init @ self.M_in
-        W = np.empty_like(drive)
-        drive_c, W_c = drive[:, : 2 * nc].view(complex), W[:, : 2 * nc].view(complex)
-        winit_c = w_init[: 2 * nc].view(complex)
-        for i, lam in enumerate(self.lam_c):
-            W_c[:, i], _ = scipy.signal.lfilter(
-                [1.0], [1.0, -lam], drive_c[:, i], zi=[lam * winit_c[i]]
-            )
-        for i, lam in enumerate(self.lam_r, start=2 * nc):
-            W[:, i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, i], zi=[lam * w_init[i]])
-        return W @ self.M_out
-
-    def _run_schur(self, b, z_init):
-        L, n = b.shape
-        T = self.T
-        drive = self.UH @ b.T  # (n, L): inputs in the Schur basis w = Uᴴ z
-        w_init = np.zeros(n, dtype=complex) if z_init is None else self.UH @ z_init
-        W = np.empty((n, L), dtype=complex)
-        shifted = np.empty(L, dtype=complex)
-        # T is upper triangular: component i depends only on components j > i, so the
-        # last component is a first-order IIR filter of its input; each solved
-        # component then feeds T[:i, i] times its one-step-delayed sequence into the
-        # components above it.
-        for i in range(n - 1, -1, -1):
-            lam = T[i, i]
-            W[i], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[i], zi=[lam * w_init[i]])
-            if i:
-                shifted[0] = w_init[i]
-                shifted[1:] = W[i, :-1]
-                drive[:i] += T[:i, i, None] * shifted[None, :]
-        return (self.U @ W).real.T
+def _runs_start(mask: np.ndarray) -> np.ndarray:
+    """``out[k]``: first index of the run of True in ``mask`` that contains ``k``."""
+    idx = np.where(mask, -1, np.arange(mask.size))
+    return np.maximum.accumulate(idx) + 1
 
 
 # --------------------------------------------------------------------------- stationary
@@ -567,7 +487,7 @@ def _steady_state(A, C, Q, R) -> SteadyStateSolution:
     closed = np.abs(np.linalg.eigvals(A - A @ K @ C))
     if closed.max(initial=0.0) >= 1.0:
         raise np.linalg.LinAlgError("Riccati solution is not stabilising")
-    F = np.linalg.solve(Pp, A @ P).T  # F = P Aᵀ (P⁻)⁻¹, LU solve (DESIGN.md)
+    F = np.linalg.solve(Pp, A @ P).T  # F = P Aᵀ (P⁻)⁻¹, LU solve
     Ps = _sym(scipy.linalg.solve_discrete_lyapunov(F, _sym(P - F @ Pp @ F.T)))
     return SteadyStateSolution(
         gain=K,
@@ -642,160 +562,197 @@ def _try_steady_state(A, C, Q, R) -> SteadyStateSolution | None:
 # --------------------------------------------------------------------------- filter core
 
 
+class _FilterPass:
+    """One pass of the filter over a record: the arrays it fills and the work of each step.
+
+    The loop steps (:meth:`update`) run until the gains converge (~1250 steps on the
+    12-state model) and at every gap, so their cost matters: LAPACK is called directly
+    (dpotrf, dgesv: no NumPy wrapper), ndarray.dot instead of the matmul ufunc, and the
+    log-likelihood terms are summed at the end (:meth:`result`).
+    """
+
+    def __init__(self, A, C, Q, R, Y, ss: SteadyStateSolution | None, tol: float, method: str):
+        N, m = Y.shape
+        n = A.shape[0]
+        self.A, self.C, self.Q, self.R, self.Y = A, C, Q, R, Y
+        self.At, self.Ct = A.T, C.T
+        self.eye = np.eye(n)
+        self.ss, self.tol, self.method = ss, tol, method
+        self.fixed_gain = method == "steady-state"
+        self.observed = ~np.isnan(Y)
+        self.full = self.observed.all(axis=1)
+        self.any_obs = self.observed.any(axis=1)
+        self.next_gap = _next_false(self.full)
+        self.mean = np.empty((N, n))
+        self.pmean = np.empty((N, n))
+        self.innov = np.full((N, m), np.nan)
+        self.cov = _SequenceBuilder(N, None if ss is None else ss.covariance)
+        self.pcov = _SequenceBuilder(N, None if ss is None else ss.predicted_covariance)
+        self.icov = _SequenceBuilder(N, None if ss is None else ss.innovation_covariance)
+        self.stationary = np.zeros(N, dtype=bool)
+        self.loglik = 0.0  # the stationary runs' terms; the loop's are summed at the end
+        self.quad: list[float] = []
+        self.logdiag: list[np.ndarray] = []
+        self.n_obs = 0
+        self.rhs = np.empty((m, n + 1))  # [C P(k|k-1), e(k)] for a complete row
+        if ss is not None:
+            self._setup_stationary(ss)
+
+    def _setup_stationary(self, ss: SteadyStateSolution) -> None:
+        self.Pp_ss, self.K_ss, self.S_ss = (
+            ss.predicted_covariance,
+            ss.gain,
+            ss.innovation_covariance,
+        )
+        self.inv_scale = _inverse_scale(self.Pp_ss)
+        self.IKC_ss = self.eye - self.K_ss @ self.C
+        # x(k|k) = (I − K C) A x(k−1|k−1) + K u(k): the stationary runs' recursion
+        self.recursion = LinearRecursion(self.IKC_ss @ self.A)
+        self.L_ss = np.linalg.cholesky(self.S_ss)
+        self.logdet_ss = 2.0 * float(np.sum(np.log(np.diag(self.L_ss))))
+        self.CPp_ss = self.C.dot(self.Pp_ss)
+
+    def predict(self, k: int, x, P, filtered_stationary: bool, x0, P0):
+        """``(x(k|k-1), P(k|k-1), stationary)`` (Eq. 33-34), switching to ``P̄⁻`` once within tol."""
+        if k == 0:
+            xp, Pp, p_stationary = x0, P0, False
+        else:
+            xp = self.A.dot(x)
+            if filtered_stationary:
+                Pp, p_stationary = self.Pp_ss, True
+            else:
+                Pp = self.A.dot(P).dot(self.At)
+                Pp += self.Q
+                Pp = _sym(Pp)
+                p_stationary = False
+        if self.ss is not None and not p_stationary:
+            if _within(Pp, self.Pp_ss, self.inv_scale, self.tol):
+                Pp, p_stationary = self.Pp_ss, True
+        return xp, Pp, p_stationary
+
+    def stationary_run(self, k: int, xp: np.ndarray) -> int:
+        """Steps ``k ..`` up to the next gap with the stationary gain, in compiled code.
+
+        Returns the first step after the run.
+        """
+        end = int(self.next_gap[k])
+        Yr = self.Y[k:end]
+        b = Yr @ self.K_ss.T
+        b[0] += self.IKC_ss @ xp
+        xs = self.recursion.run(b)
+        self.mean[k:end] = xs
+        self.pmean[k] = xp
+        self.pmean[k + 1 : end] = xs[:-1] @ self.A.T
+        e = Yr - self.pmean[k:end] @ self.C.T
+        self.innov[k:end] = e
+        for sequence in (self.cov, self.pcov, self.icov):
+            sequence.set_stationary(k, end)
+        self.stationary[k:end] = True
+        w = scipy.linalg.solve_triangular(self.L_ss, e.T, lower=True)
+        m = self.Y.shape[1]
+        self.loglik -= 0.5 * (float(np.sum(w * w)) + (end - k) * (m * _LOG_2PI + self.logdet_ss))
+        return end
+
+    def update(self, k: int, xp: np.ndarray, Pp: np.ndarray, p_stationary: bool):
+        """One loop step (Eq. 35-39, Joseph form); returns ``(x(k|k), P(k|k))``."""
+        self.pmean[k] = xp
+        if p_stationary:
+            self.pcov.set_stationary(k, k + 1)
+            CPp, S_full = self.CPp_ss, self.S_ss
+            self.icov.set_stationary(k, k + 1)
+        else:
+            self.pcov.set(k, Pp)
+            CPp = self.C.dot(Pp)
+            S_full = CPp.dot(self.Ct)
+            S_full += self.R
+            S_full = _sym(S_full)
+            self.icov.set(k, S_full)
+        if self.any_obs[k]:
+            x, P = self._correct(k, xp, Pp, CPp, S_full)
+        else:
+            x, P = xp, Pp
+        self.mean[k] = x
+        self.cov.set(k, P)
+        return x, P
+
+    def _correct(self, k: int, xp, Pp, CPp, S_full):
+        """The measurement update of step k over its observed channels."""
+        n = self.A.shape[0]
+        K_fixed = self.K_ss if self.fixed_gain else None
+        if self.full[k]:
+            Co, So, Ro, Kf, rhs = self.C, S_full, self.R, K_fixed, self.rhs
+            e = self.Y[k] - self.C.dot(xp)
+            self.innov[k] = e
+        else:
+            obs = self.observed[k]
+            sub = np.ix_(obs, obs)
+            Co, So, Ro, CPp = self.C[obs], S_full[sub], self.R[sub], CPp[obs]
+            Kf = None if K_fixed is None else K_fixed[:, obs]
+            rhs = np.empty((CPp.shape[0], n + 1))
+            e = self.Y[k, obs] - Co.dot(xp)
+            self.innov[k, obs] = e
+        Lo, info = _dpotrf(So, lower=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(
+                f"innovation covariance at step {k} is not positive definite"
+            )
+        rhs[:, :n] = CPp
+        rhs[:, n] = e
+        _, _, sol, _ = _dgesv(So, rhs)  # S⁻¹ [C P(k|k-1), e], LU as np.linalg.solve
+        K = sol[:, :n].T if Kf is None else Kf
+        x = xp + K.dot(e)
+        IKC = self.eye - K.dot(Co)
+        P = IKC.dot(Pp).dot(IKC.T)
+        P += K.dot(Ro).dot(K.T)
+        P = _sym(P)
+        self.quad.append(e.dot(sol[:, n]))
+        self.logdiag.append(Lo.diagonal())
+        self.n_obs += e.shape[0]
+        return x, P
+
+    def result(self) -> FilterResult:
+        loglik = self.loglik
+        if self.quad:
+            loglik -= 0.5 * (
+                float(np.sum(self.quad))
+                + self.n_obs * _LOG_2PI
+                + 2.0 * float(np.sum(np.log(np.concatenate(self.logdiag))))
+            )
+        conv = np.flatnonzero(self.stationary)
+        return FilterResult(
+            mean=self.mean,
+            covariance=self.cov.build(),
+            predicted_mean=self.pmean,
+            predicted_covariance=self.pcov.build(),
+            innovation=self.innov,
+            innovation_covariance=self.icov.build(),
+            log_likelihood=float(loglik),
+            stationary=self.stationary,
+            converged_step=int(conv[0]) if conv.size else None,
+            steady_state=self.ss,
+            transition_matrix=self.A,
+            method=self.method,
+            convergence_tolerance=self.tol,
+        )
+
+
 def _run_filter(
     A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: float, method: str
 ) -> FilterResult:
-    N, m = Y.shape
-    n = A.shape[0]
-    eye = np.eye(n)
-    observed = ~np.isnan(Y)
-    full = observed.all(axis=1)
-    next_gap = _next_false(full)
-
-    mean = np.empty((N, n))
-    pmean = np.empty((N, n))
-    innov = np.full((N, m), np.nan)
-    cov = _SequenceBuilder(N, None if ss is None else ss.covariance)
-    pcov = _SequenceBuilder(N, None if ss is None else ss.predicted_covariance)
-    icov = _SequenceBuilder(N, None if ss is None else ss.innovation_covariance)
-    stationary = np.zeros(N, dtype=bool)
-    loglik = 0.0
-
-    fixed_gain = method == "steady-state"
-    if ss is not None:
-        Pp_ss, K_ss, S_ss = ss.predicted_covariance, ss.gain, ss.innovation_covariance
-        inv_scale = _inverse_scale(Pp_ss)
-        recursion = _Recursion((eye - K_ss @ C) @ A)
-        L_ss = np.linalg.cholesky(S_ss)
-        logdet_ss = 2.0 * float(np.sum(np.log(np.diag(L_ss))))
-        IKC_ss = eye - K_ss @ C
-
-    # The loop below runs until the gains converge (~1250 steps on the 12-state model)
-    # and at every gap, so its per-step cost matters: LAPACK is called directly
-    # (dpotrf, dgesv: no NumPy wrapper), ndarray.dot instead of the matmul ufunc,
-    # and the log-likelihood terms summed at the end.
-    any_obs = observed.any(axis=1)
-    At, Ct = A.T, C.T
-    rhs = np.empty((m, n + 1))  # [C P(k|k-1), e(k)] for a complete row
-    if ss is not None:
-        CPp_ss = C.dot(Pp_ss)
-    quad, logdiag, n_obs = [], [], 0  # loop-step log-likelihood terms
-
+    run = _FilterPass(A, C, Q, R, Y, ss, tol, method)
     x = P = None
     filtered_stationary = False
     k = 0
-    while k < N:
-        # ---- prediction (Eq. 33-34)
-        if k == 0:
-            xp, Pp = x0, P0
-            p_stationary = False
-        else:
-            xp = A.dot(x)
-            if filtered_stationary:
-                Pp, p_stationary = Pp_ss, True
-            else:
-                Pp = A.dot(P).dot(At)
-                Pp += Q
-                Pp = _sym(Pp)
-                p_stationary = False
-        if ss is not None and not p_stationary and _within(Pp, Pp_ss, inv_scale, tol):
-            Pp, p_stationary = Pp_ss, True
-
-        # ---- fast path: a run of complete rows with the stationary gain
-        if p_stationary and full[k]:
-            end = int(next_gap[k])
-            Yr = Y[k:end]
-            b = Yr @ K_ss.T
-            b[0] += IKC_ss @ xp
-            xs = recursion.run(b, None)
-            mean[k:end] = xs
-            pmean[k] = xp
-            pmean[k + 1 : end] = xs[:-1] @ A.T
-            e = Yr - pmean[k:end] @ C.T
-            innov[k:end] = e
-            cov.set_stationary(k, end)
-            pcov.set_stationary(k, end)
-            icov.set_stationary(k, end)
-            stationary[k:end] = True
-            w = scipy.linalg.solve_triangular(L_ss, e.T, lower=True)
-            loglik -= 0.5 * (float(np.sum(w * w)) + (end - k) * (m * _LOG_2PI + logdet_ss))
-            x = xs[-1]
-            filtered_stationary = True
-            k = end
+    while k < Y.shape[0]:
+        xp, Pp, p_stationary = run.predict(k, x, P, filtered_stationary, x0, P0)
+        if p_stationary and run.full[k]:
+            k = run.stationary_run(k, xp)
+            x, filtered_stationary = run.mean[k - 1], True
             continue
-
-        # ---- one step of the loop (Eq. 35-39, Joseph form)
-        pmean[k] = xp
-        if p_stationary:
-            pcov.set_stationary(k, k + 1)
-            CPp, S_full = CPp_ss, S_ss
-            icov.set_stationary(k, k + 1)
-        else:
-            pcov.set(k, Pp)
-            CPp = C.dot(Pp)
-            S_full = CPp.dot(Ct)
-            S_full += R
-            S_full = _sym(S_full)
-            icov.set(k, S_full)
-        if not any_obs[k]:
-            x, P = xp, Pp
-        else:
-            if full[k]:
-                Co, So, Ro, Kf, rhs_k = C, S_full, R, K_ss if fixed_gain else None, rhs
-                e = Y[k] - C.dot(xp)
-                innov[k] = e
-            else:
-                obs = observed[k]
-                sub = np.ix_(obs, obs)
-                Co, So, Ro, CPp = C[obs], S_full[sub], R[sub], CPp[obs]
-                Kf = K_ss[:, obs] if fixed_gain else None
-                rhs_k = np.empty((CPp.shape[0], n + 1))
-                e = Y[k, obs] - Co.dot(xp)
-                innov[k, obs] = e
-            Lo, info = _dpotrf(So, lower=1)
-            if info != 0:
-                raise np.linalg.LinAlgError(
-                    f"innovation covariance at step {k} is not positive definite"
-                )
-            rhs_k[:, :n] = CPp
-            rhs_k[:, n] = e
-            _, _, sol, _ = _dgesv(So, rhs_k)  # S⁻¹ [C P(k|k-1), e], LU as np.linalg.solve
-            K = sol[:, :n].T if Kf is None else Kf
-            x = xp + K.dot(e)
-            IKC = eye - K.dot(Co)
-            P = IKC.dot(Pp).dot(IKC.T)
-            P += K.dot(Ro).dot(K.T)
-            P = _sym(P)
-            quad.append(e.dot(sol[:, n]))
-            logdiag.append(Lo.diagonal())
-            n_obs += e.shape[0]
-        mean[k] = x
-        cov.set(k, P)
+        x, P = run.update(k, xp, Pp, p_stationary)
         filtered_stationary = False
         k += 1
-    if quad:
-        loglik -= 0.5 * (
-            float(np.sum(quad))
-            + n_obs * _LOG_2PI
-            + 2.0 * float(np.sum(np.log(np.concatenate(logdiag))))
-        )
-
-    conv = np.flatnonzero(stationary)
-    return FilterResult(
-        mean=mean,
-        covariance=cov.build(),
-        predicted_mean=pmean,
-        predicted_covariance=pcov.build(),
-        innovation=innov,
-        innovation_covariance=icov.build(),
-        log_likelihood=float(loglik),
-        stationary=stationary,
-        converged_step=int(conv[0]) if conv.size else None,
-        steady_state=ss,
-        transition_matrix=A,
-        method=method,
-        convergence_tolerance=tol,
-    )
+    return run.result()
 
 
 def kalman_filter(
@@ -940,6 +897,81 @@ def steady_state_filter(
 # --------------------------------------------------------------------------- smoother
 
 
+class _SmootherPass:
+    """One backward pass of the RTS smoother over a :class:`FilterResult`.
+
+    ``constant[k]``: ``F(k)`` is the stationary gain (k = 0 .. N-2); ``cov_stat[k]``:
+    moreover the filter covariances are stationary, so ``P̂`` may switch to its
+    stationary value. The per-step work calls LAPACK directly (dgesv, the LU solve)
+    and ndarray.dot, as the filter's loop does.
+    """
+
+    def __init__(self, filtered: FilterResult, tol: float):
+        xf, Pf, Pp = filtered.mean, filtered.covariance, filtered.predicted_covariance
+        N, n = xf.shape
+        ss = filtered.steady_state
+        self.constant = np.zeros(N, dtype=bool)
+        if ss is not None and N > 1:
+            fixed_gain = filtered.method == "steady-state"
+            self.constant[:-1] = True if fixed_gain else filtered.stationary[:-1]
+        self.cov_stat = self.constant & filtered.stationary
+        self.const_start = _runs_start(self.constant)
+        self.cov_start = _runs_start(self.cov_stat)
+        self.A, self.xf, self.xp, self.tol = (
+            filtered.transition_matrix,
+            xf,
+            filtered.predicted_mean,
+            tol,
+        )
+        self.Pf_vals, self.Pf_idx = Pf.values, Pf.index
+        self.Pp_vals, self.Pp_idx = Pp.values, Pp.index
+        self.xs = np.empty_like(xf)
+        self.xs[-1] = xf[-1]
+        self.Ps = _SequenceBuilder(N, None if ss is None else ss.smoothed_covariance)
+        self.Ps_next = Pf[N - 1]
+        self.Ps.set(N - 1, self.Ps_next)
+        if ss is not None and self.constant.any():
+            self.F_ss, self.Ps_ss = ss.smoother_gain, ss.smoothed_covariance
+            self.F_ssT = self.F_ss.T
+            self.inv_scale = _inverse_scale(self.Ps_ss)
+            # x̂(k) = F x̂(k+1) + (I − F A) x(k|k), run backwards
+            self.recursion = LinearRecursion(self.F_ss, np.eye(n) - self.F_ss @ self.A)
+
+    def step(self, k: int) -> int:
+        """Step k with its own gain ``F(k)`` (Eq. 48-51); returns the next step, ``k - 1``."""
+        Pf_k, Pp_next = self.Pf_vals[self.Pf_idx[k]], self.Pp_vals[self.Pp_idx[k + 1]]
+        _, _, Ft, info = _dgesv(Pp_next, self.A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
+        if info > 0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        F = Ft.T
+        self.Ps_next = _sym(Pf_k - F.dot(Pp_next - self.Ps_next).dot(Ft))
+        self.Ps.set(k, self.Ps_next)
+        self.xs[k] = self.xf[k] + F.dot(self.xs[k + 1] - self.xp[k + 1])
+        return k - 1
+
+    def constant_run(self, k: int) -> int:
+        """The run ``a..k`` of constant gain, means in compiled code; returns ``a - 1``."""
+        a = int(self.const_start[k])
+        states = self.recursion.run(self.xf[a : k + 1][::-1], self.xs[k + 1])
+        self.xs[a : k + 1] = states[::-1]
+        j = k
+        while j >= a:
+            if self.cov_stat[j] and _within(self.Ps_next, self.Ps_ss, self.inv_scale, self.tol):
+                start = max(int(self.cov_start[j]), a)
+                self.Ps.set_stationary(start, j + 1)
+                self.Ps_next = self.Ps_ss
+                j = start - 1
+                continue
+            Pp_next = self.Pp_vals[self.Pp_idx[j + 1]]
+            Ps = self.Pf_vals[self.Pf_idx[j]] - self.F_ss.dot(Pp_next - self.Ps_next).dot(
+                self.F_ssT
+            )
+            self.Ps_next = _sym(Ps)
+            self.Ps.set(j, self.Ps_next)
+            j -= 1
+        return a - 1
+
+
 def rts_smoother(
     filtered: FilterResult, *, convergence_tolerance: float | None = None
 ) -> SmootherResult:
@@ -986,81 +1018,14 @@ def rts_smoother(
         if convergence_tolerance is None
         else _check_tolerance(convergence_tolerance)
     )
-    A = filtered.transition_matrix
-    xf, Pf = filtered.mean, filtered.covariance
-    xp, Pp = filtered.predicted_mean, filtered.predicted_covariance
-    N, n = xf.shape
-    ss = filtered.steady_state
-    fixed_gain = filtered.method == "steady-state"
-
-    # constant[k]: F(k) is the stationary gain (k = 0 .. N-2)
-    constant = np.zeros(N, dtype=bool)
-    if ss is not None and N > 1:
-        constant[:-1] = True if fixed_gain else filtered.stationary[:-1]
-    # covariance-stationary step: F(k) constant with stationary filter covariances
-    cov_stat = constant & filtered.stationary
-
-    xs = np.empty_like(xf)
-    xs[-1] = xf[-1]
-    Ps = _SequenceBuilder(N, None if ss is None else ss.smoothed_covariance)
-    Ps_next = Pf[N - 1]
-    Ps.set(N - 1, Ps_next)
-
-    if ss is not None:
-        F_ss = ss.smoother_gain
-        Ps_ss = ss.smoothed_covariance
-        inv_scale = _inverse_scale(Ps_ss)
-        eye = np.eye(n)
-
-    def runs_start(mask):
-        """``out[k]``: first index of the run of True in ``mask`` that contains ``k``."""
-        idx = np.where(mask, -1, np.arange(N))
-        return np.maximum.accumulate(idx) + 1
-
-    const_start = runs_start(constant)
-    cov_start = runs_start(cov_stat)
-    if constant.any():
-        recursion = _Recursion(F_ss)
-        IFA = eye - F_ss @ A
-        F_ssT = F_ss.T
-    # per-step loops: direct LAPACK (dgesv: the LU solve of DESIGN.md), ndarray.dot
-    Pf_vals, Pf_idx = Pf.values, Pf.index
-    Pp_vals, Pp_idx = Pp.values, Pp.index
-    k = N - 2
+    run = _SmootherPass(filtered, tol)
+    k = filtered.mean.shape[0] - 2
     while k >= 0:
-        if not constant[k]:
-            Pf_k, Pp_next = Pf_vals[Pf_idx[k]], Pp_vals[Pp_idx[k + 1]]
-            _, _, Ft, info = _dgesv(Pp_next, A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
-            if info > 0:
-                raise np.linalg.LinAlgError("Singular matrix")
-            F = Ft.T
-            Ps_next = Pf_k - F.dot(Pp_next - Ps_next).dot(Ft)
-            Ps_next = _sym(Ps_next)
-            Ps.set(k, Ps_next)
-            xs[k] = xf[k] + F.dot(xs[k + 1] - xp[k + 1])
-            k -= 1
-            continue
-        # a run a..k of constant gain: x̂(k) = F x̂(k+1) + (I - F A) x(k|k), backwards
-        a = int(const_start[k])
-        c = xf[a : k + 1][::-1] @ IFA.T
-        xs[a : k + 1] = recursion.run(c, xs[k + 1])[::-1]
-        j = k
-        while j >= a:
-            if cov_stat[j] and _within(Ps_next, Ps_ss, inv_scale, tol):
-                start = max(int(cov_start[j]), a)
-                Ps.set_stationary(start, j + 1)
-                Ps_next = Ps_ss
-                j = start - 1
-                continue
-            Ps_next = Pf_vals[Pf_idx[j]] - F_ss.dot(Pp_vals[Pp_idx[j + 1]] - Ps_next).dot(F_ssT)
-            Ps_next = _sym(Ps_next)
-            Ps.set(j, Ps_next)
-            j -= 1
-        k = a - 1
+        k = run.constant_run(k) if run.constant[k] else run.step(k)
     return SmootherResult(
-        mean=xs,
-        covariance=Ps.build(),
-        stationary=constant,
+        mean=run.xs,
+        covariance=run.Ps.build(),
+        stationary=run.constant,
         filtered=filtered,
         convergence_tolerance=tol,
     )

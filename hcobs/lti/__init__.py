@@ -1,7 +1,16 @@
-"""Generic linear time-invariant tools: observability that does not depend on units or sampling."""
+"""Generic linear time-invariant tools: the one modal-IIR engine, first-order-hold simulation,
+observability that does not depend on units or sampling."""
 
 from __future__ import annotations
 
+from .foh import (
+    DEFAULT_SUBSTEPS,
+    MAX_SUBSTEPS,
+    FOHSimulation,
+    auto_substeps,
+    simulate_foh,
+)
+from .iir import MAX_MODAL_CONDITION, RECURSION_METHODS, LinearRecursion
 from .observability import (
     ModeObservability,
     ObservabilityResult,
@@ -12,10 +21,18 @@ from .observability import (
 )
 
 __all__ = [
+    "DEFAULT_SUBSTEPS",
+    "MAX_MODAL_CONDITION",
+    "MAX_SUBSTEPS",
+    "RECURSION_METHODS",
+    "FOHSimulation",
+    "LinearRecursion",
     "ModeObservability",
     "ObservabilityResult",
     "UnobservableDirection",
+    "auto_substeps",
     "describe_direction",
     "naive_rank",
     "observability",
+    "simulate_foh",
 ]

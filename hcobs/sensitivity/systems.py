@@ -462,7 +462,7 @@ def hump_inputs(
     dt_s : float
         Phone sampling interval, s (default 0.01).
     substeps : int, optional
-        Internal steps per sample; default :func:`hcobs.simulation.drive.auto_substeps`.
+        Internal steps per sample; default :func:`hcobs.lti.foh.auto_substeps`.
 
     Returns
     -------
@@ -480,7 +480,7 @@ def hump_inputs(
     (True, 20, 0.05)
     """
     from hcobs.roads.profile import hump
-    from hcobs.simulation.drive import auto_substeps
+    from hcobs.lti.foh import auto_substeps
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -594,7 +594,7 @@ def hump_sensitivity(
 
     Simulates :func:`sensitivity_system` (with the nominal channels) over the inputs
     of :func:`hump_inputs` with the exact first-order-hold integrator
-    (:func:`hcobs.simulation.drive.simulate_foh`), from rest.
+    (:func:`hcobs.lti.foh.simulate_foh`), from rest.
 
     Parameters
     ----------
@@ -620,7 +620,7 @@ def hump_sensitivity(
     >>> bool(peak[1, 0] > 3 * peak[0, 0])      # above the rear axle: ktr >> ktf
     True
     """
-    from hcobs.simulation.drive import simulate_foh
+    from hcobs.lti.foh import simulate_foh
 
     params = _check_parameters(parameters)
     sensor_set = parse_sensors(sensors, location_m=location_m)

@@ -1,0 +1,205 @@
+"""The one engine for a linear recursion ``x[k+1] = A x[k] + B u[k]``: first-order IIR filters.
+
+A constant-coefficient recursion over a long record would cost one Python-level
+matrix product per step. :class:`LinearRecursion` runs it instead in compiled code
+(:func:`scipy.signal.lfilter`), after a change of coordinates that decouples (or
+triangularises) ``A``:
+
+``"modal"``
+    ``A = V Λ V⁻¹``: with ``w = V⁻¹ x`` every eigenvalue is one first-order filter
+    ``w_i[k+1] = λ_i w_i[k] + (V⁻¹ B u[k])_i``. Real arithmetic for a real
+    eigenvalue; one complex filter for each complex-conjugate pair (the input is
+    real, so the other member of the pair is its conjugate and ``x = Re(Σ 2 V_i w_i)``).
+``"schur"``
+    The complex Schur form ``A = U T Uᴴ`` (U unitary, so always well conditioned):
+    a triangular cascade, the last component a first-order filter of its input and
+    each solved component feeding the ones above it through ``T``.
+``"loop"``
+    The recursion as written, one matrix product per step in Python: the reference
+    the other two are checked against.
+
+The conditioning rule
+---------------------
+``method="auto"`` takes the modal form when every eigenvalue is finite and the
+eigenvector matrix has a 2-norm condition number ``cond(V) <= MAX_MODAL_CONDITION``
+(1e6), and the Schur form otherwise. Rounding in the modal coordinates is
+amplified by at most ``cond(V)``, so the modal states are within about
+``1e6 · eps ≈ 2e-10`` of the loop's relative to their size; the Schur form has no
+such amplification but costs ``n²`` instead of ``n`` filter updates. (The models of
+hcobs are far from the threshold: ``cond(V)`` is ~70 for the half-car's
+first-order-hold transition and ~200 to 2 000 for the Kalman filter's and
+smoother's constant-gain recursions.)
+
+Used by the constant-gain Kalman filter and RTS smoother
+(:mod:`hcobs.estimation.kalman`) and by the first-order-hold simulation
+(:mod:`hcobs.lti.foh`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from hcobs._validation import InputError, as_finite_array, check_choice
+
+__all__ = ["MAX_MODAL_CONDITION", "RECURSION_METHODS", "LinearRecursion"]
+
+#: The conditioning rule: modal coordinates when ``cond(V) <= MAX_MODAL_CONDITION``.
+MAX_MODAL_CONDITION = 1e6
+
+#: Accepted ``method`` values of :class:`LinearRecursion`.
+RECURSION_METHODS = ("auto", "modal", "schur", "loop")
+
+
+def _first_order(pole, drive: np.ndarray, start) -> np.ndarray:
+    """``w[k] = pole w[k-1] + drive[k]`` for ``k = 0..L-1`` from ``w[-1] = start``."""
+    out, _ = scipy.signal.lfilter([1.0], [1.0, -pole], drive, zi=[pole * start])
+    return out
+
+
+class LinearRecursion:
+    """``x[k+1] = A x[k] + B u[k]``, evaluated by first-order IIR filters (module docstring).
+
+    Parameters
+    ----------
+    transition : array_like of shape (n, n)
+        ``A`` (real).
+    input_matrix : array_like of shape (n, m), optional
+        ``B`` (real); default the identity (the inputs are the forcing ``B u`` itself).
+    method : {"auto", "modal", "schur", "loop"}
+        ``"auto"`` applies the conditioning rule; ``"modal"`` refuses a matrix that
+        fails it (:class:`InputError`).
+
+    Attributes
+    ----------
+    method : str
+        The method used: ``"modal"``, ``"schur"`` or ``"loop"``.
+    condition : float
+        ``cond(V)`` of the eigenvector matrix (inf if an eigenvalue is not finite).
+
+    Examples
+    --------
+    A damped rotation driven by a unit step in its first state, against the loop:
+
+    >>> A = 0.9 * np.array([[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
+    >>> u = np.ones((50, 1))
+    >>> modal = LinearRecursion(A, [[1.0], [0.0]])
+    >>> loop = LinearRecursion(A, [[1.0], [0.0]], method="loop")
+    >>> modal.method, bool(np.allclose(modal.run(u), loop.run(u), rtol=0, atol=1e-13))
+    ('modal', True)
+    """
+
+    def __init__(self, transition, input_matrix=None, *, method: str = "auto"):
+        A = as_finite_array("transition", transition, ndim=2)
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise InputError(f"transition must be a square matrix, got shape {A.shape}")
+        if input_matrix is None:
+            B = np.eye(n)
+        else:
+            B = as_finite_array("input_matrix", input_matrix, ndim=2)
+            if B.shape[0] != n:
+                raise InputError(f"input_matrix must have {n} rows, got shape {B.shape}")
+        check_choice("method", method, RECURSION_METHODS)
+        self.n_states, self.n_inputs = n, B.shape[1]
+        lam, V = np.linalg.eig(A)
+        finite = bool(np.isfinite(lam).all() and np.isfinite(V).all())
+        self.condition = float(np.linalg.cond(V)) if finite else float("inf")
+        well_conditioned = self.condition <= MAX_MODAL_CONDITION
+        if method == "modal" and not well_conditioned:
+            raise InputError(
+                f"method='modal' needs eigenvectors with cond(V) <= {MAX_MODAL_CONDITION:g}, "
+                f"got {self.condition:.3g}; use 'auto', 'schur' or 'loop'"
+            )
+        if method == "auto":
+            method = "modal" if well_conditioned else "schur"
+        self.method = method
+        if method == "modal":
+            self._setup_modal(lam, V, B)
+        elif method == "schur":
+            T, U = scipy.linalg.schur(A.astype(complex), output="complex")
+            self._T, self._U = T, U
+            self._UH = U.conj().T
+            self._UHB = self._UH @ B
+        else:
+            self._A, self._B = A, B
+
+    def _setup_modal(self, lam: np.ndarray, V: np.ndarray, B: np.ndarray) -> None:
+        # Real arithmetic throughout: with ``w = V⁻¹ x`` the input of mode i is
+        # ``b @ Re(V⁻¹)_iᵀ (+ 1j b @ Im(V⁻¹)_iᵀ)`` and ``x = Re(Σ_i V_i w_i)``. The mode
+        # inputs and outputs are columns of real (L, n_col) arrays, a complex mode as an
+        # adjacent (re, im) pair (viewed as complex for its filter), and a real eigenvalue
+        # filters real data (its eigenvector is real, so the imaginary part of its input
+        # never reaches x). Complex modes come first.
+        n = lam.size
+        Vinv = np.linalg.inv(V)
+        cplx = np.flatnonzero(lam.imag > 0)  # one of each conjugate pair (weight 2)
+        real = np.flatnonzero(lam.imag == 0)
+        nc, nr = cplx.size, real.size
+        self._lam_c, self._lam_r = lam[cplx], lam[real].real
+        state_in = np.empty((n, 2 * nc + nr))
+        state_in[:, 0 : 2 * nc : 2] = Vinv[cplx].real.T
+        state_in[:, 1 : 2 * nc : 2] = Vinv[cplx].imag.T
+        state_in[:, 2 * nc :] = Vinv[real].real.T
+        modes_out = np.empty((2 * nc + nr, n))
+        modes_out[0 : 2 * nc : 2] = 2.0 * V[:, cplx].real.T  # Re(2 V w) = 2 (Vr wr − Vi wi)
+        modes_out[1 : 2 * nc : 2] = -2.0 * V[:, cplx].imag.T
+        modes_out[2 * nc :] = V[:, real].real.T
+        self._state_in, self._modes_out = state_in, modes_out
+        self._input_in = B.T @ state_in  # u -> mode inputs in one product
+
+    def run(self, inputs, initial_state=None) -> np.ndarray:
+        """States ``x[1..L]`` (shape ``(L, n)``) from ``u[0..L-1]`` (``(L, m)``) and ``x[0]``.
+
+        ``initial_state`` defaults to zero. Inputs and states are time first.
+        """
+        u = np.asarray(inputs, dtype=float)
+        if u.ndim != 2 or u.shape[1] != self.n_inputs:
+            raise InputError(f"inputs must have shape (L, {self.n_inputs}), got {u.shape}")
+        x0 = np.zeros(self.n_states) if initial_state is None else np.asarray(initial_state)
+        if self.method == "modal":
+            return self._run_modal(u, x0)
+        if self.method == "schur":
+            return self._run_schur(u, x0)
+        return self._run_loop(u, x0)
+
+    def _run_modal(self, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
+        nc = self._lam_c.size
+        drive = u @ self._input_in  # (L, 2 nc + nr): mode inputs, time first
+        w_init = x0 @ self._state_in
+        W = np.empty_like(drive)
+        drive_c, W_c = drive[:, : 2 * nc].view(complex), W[:, : 2 * nc].view(complex)
+        winit_c = w_init[: 2 * nc].view(complex)
+        for i, lam in enumerate(self._lam_c):
+            W_c[:, i] = _first_order(lam, drive_c[:, i], winit_c[i])
+        for i, lam in enumerate(self._lam_r, start=2 * nc):
+            W[:, i] = _first_order(lam, drive[:, i], w_init[i])
+        return W @ self._modes_out
+
+    def _run_schur(self, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
+        n, L = self.n_states, u.shape[0]
+        T = self._T
+        drive = self._UHB @ u.T  # (n, L): inputs in the Schur basis w = Uᴴ x
+        w_init = self._UH @ x0
+        W = np.empty((n, L), dtype=complex)
+        shifted = np.empty(L, dtype=complex)
+        # T is upper triangular: component i depends only on components j > i, so the
+        # last component is a first-order filter of its input; each solved component
+        # then feeds T[:i, i] times its one-step-delayed sequence into the ones above it.
+        for i in range(n - 1, -1, -1):
+            W[i] = _first_order(T[i, i], drive[i], w_init[i])
+            if i:
+                shifted[0] = w_init[i]
+                shifted[1:] = W[i, :-1]
+                drive[:i] += T[:i, i, None] * shifted[None, :]
+        return (self._U @ W).real.T
+
+    def _run_loop(self, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
+        forcing = u @ self._B.T
+        states = np.empty((u.shape[0], self.n_states))
+        x = np.array(x0, dtype=float)
+        for k in range(u.shape[0]):
+            x = self._A @ x + forcing[k]
+            states[k] = x
+        return states

@@ -1,0 +1,85 @@
+"""Tests of hcobs.lti.iir: the one modal-IIR engine for ``x[k+1] = A x[k] + B u[k]``.
+
+Reference values: ``scipy.signal.dlsim`` (an independent implementation of the same
+discrete recursion) and, for the conditioning rule, ``numpy.linalg.cond`` of an
+eigenvector matrix built with a known condition number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import dlsim
+
+from hcobs import InputError
+from hcobs.lti.iir import MAX_MODAL_CONDITION, LinearRecursion
+
+
+def _dlsim_states(A, B, u, x0):
+    """x[1..L] from scipy's dlsim (it returns x[0..L-1]; one more step gives x[L])."""
+    n, m = B.shape
+    _, _, x = dlsim((A, B, np.eye(n), np.zeros((n, m)), 1.0), u, x0=x0)
+    return np.vstack([x[1:], A @ x[-1] + B @ u[-1]])
+
+
+def _mixed_system(seed=4):
+    """A stable real 5x5 A with two complex pairs and one real eigenvalue, and a 5x2 B."""
+    rng = np.random.default_rng(seed)
+    blocks = np.zeros((5, 5))
+    for i, (r, a) in enumerate([(0.95, 0.2), (0.7, 1.1)]):
+        blocks[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = r * np.array(
+            [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+        )
+    blocks[4, 4] = -0.5
+    T = rng.normal(size=(5, 5)) + 3 * np.eye(5)
+    return T @ blocks @ np.linalg.inv(T), rng.normal(size=(5, 2)), rng.normal(size=(400, 2))
+
+
+@pytest.mark.parametrize("method", ["auto", "modal", "schur", "loop"])
+def test_every_method_equals_scipy_dlsim(method):
+    A, B, u = _mixed_system()
+    x0 = np.array([0.3, -0.1, 0.2, 0.0, 1.0])
+    engine = LinearRecursion(A, B, method=method)
+    assert engine.method == ("modal" if method == "auto" else method)
+    ref = _dlsim_states(A, B, u, x0)
+    np.testing.assert_allclose(engine.run(u, x0), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+def test_default_input_matrix_is_the_identity_and_the_initial_state_zero():
+    A, _, _ = _mixed_system()
+    b = np.random.default_rng(1).normal(size=(50, 5))
+    ref = _dlsim_states(A, np.eye(5), b, np.zeros(5))
+    np.testing.assert_allclose(LinearRecursion(A).run(b), ref, rtol=0, atol=1e-12)
+
+
+def test_defective_matrix_falls_back_to_schur():
+    # A Jordan block has no eigenvector basis: cond(V) is astronomically large.
+    A = np.array([[0.9, 1.0, 0.0], [0.0, 0.9, 1.0], [0.0, 0.0, 0.9]])
+    u = np.random.default_rng(2).normal(size=(300, 3))
+    engine = LinearRecursion(A)
+    assert engine.method == "schur" and engine.condition > MAX_MODAL_CONDITION
+    ref = _dlsim_states(A, np.eye(3), u, np.ones(3))
+    np.testing.assert_allclose(engine.run(u, np.ones(3)), ref, rtol=0, atol=1e-11)
+    with pytest.raises(InputError, match="cond"):
+        LinearRecursion(A, method="modal")
+
+
+@pytest.mark.parametrize("eps, expected", [(1e-4, "modal"), (1e-8, "schur")])
+def test_the_conditioning_rule_is_the_stated_threshold(eps, expected):
+    # V = [[1, 1], [0, eps]] has cond(V) ~ 2 / eps: 2e4 passes the 1e6 rule, 2e8 does not.
+    V = np.array([[1.0, 1.0], [0.0, eps]])
+    A = V @ np.diag([0.5, 0.8]) @ np.linalg.inv(V)
+    engine = LinearRecursion(A)
+    assert engine.method == expected
+    assert (np.linalg.cond(V) <= MAX_MODAL_CONDITION) == (expected == "modal")
+
+
+def test_bad_shapes_and_methods_are_named():
+    with pytest.raises(InputError, match="transition must be a square"):
+        LinearRecursion(np.ones((2, 3)))
+    with pytest.raises(InputError, match="input_matrix must have 2 rows"):
+        LinearRecursion(np.eye(2), np.ones((3, 1)))
+    with pytest.raises(InputError, match="method must be one of"):
+        LinearRecursion(np.eye(2), method="fast")
+    with pytest.raises(InputError, match=r"inputs must have shape \(L, 1\)"):
+        LinearRecursion(np.eye(2), np.ones((2, 1))).run(np.ones((5, 2)))
