@@ -3,7 +3,7 @@
 In one run on one noise-free hump drive (Table 3 car, 10 km/h, 0.30 x 0.05 m
 half-sine, phone at 1.8 m, 100 Hz):
 
-1. **hcobs**: :func:`hcobs.calibration.core.calibrate` with the Table 5 GA, 3 runs, then
+1. **hcobs**: :func:`hcobs.calibration.calibrate` with the Table 5 GA, 3 runs, then
    the Nelder–Mead refinement — timed end to end, with the objective for one
    generation (200 individuals, batched frequency responses) timed separately
    (median of ``--repeat``);
@@ -33,17 +33,17 @@ import time
 
 import numpy as np
 
-from hcobs.calibration.core import (
+from hcobs.calibration import (
     GAOptions,
     Hump,
     HumpProblem,
-    _feasible_draws,
-    _misfit,
     calibrate,
     measure_record,
     objective,
     search_space,
 )
+from hcobs.calibration.objective import _misfit
+from hcobs.calibration.search import _feasible_draws
 from hcobs.simulation.drive import simulate_hump_drive
 from hcobs.vehicles.halfcar import preset
 

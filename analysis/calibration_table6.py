@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcobs.calibration.core import (
+from hcobs.calibration import (
     PAPER_TABLE6_ERRORS_PERCENT,
     GAOptions,
     ObjectiveOptions,
@@ -236,7 +236,7 @@ def figure4(case, path):
 
 
 def result_hump():
-    from hcobs.calibration.core import Hump
+    from hcobs.calibration import Hump
 
     return Hump()
 
@@ -281,7 +281,7 @@ def main(argv=None) -> int:
         "--norm",
         choices=("l1", "l2"),
         default="l1",
-        help="misfit norm of Eq. 9 (l1, the default reading; l2, SPEC's)",
+        help="misfit norm of Eq. 9 (l1, the default reading; l2, the relative L2 reading)",
     )
     args = parser.parse_args(argv)
     out = Path(args.output)

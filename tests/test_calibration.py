@@ -1,4 +1,4 @@
-"""Tests of hcobs.calibration.core: hump spectra, the Eq. 9 objective, screening, GA, DE, calibrate.
+"""Tests of hcobs.calibration: hump spectra, the Eq. 9 objective, screening, GA, DE, calibrate.
 
 Reference values and where they come from:
 
@@ -10,7 +10,8 @@ Reference values and where they come from:
   (:func:`hcobs.simulation.drive.simulate_hump_drive`, exact first-order hold);
 - natural frequencies: the paper's Table 3 values (1.11, 1.46, 8.43, 10.02 Hz) and
   ``scipy.linalg.eigh(K, M)`` per individual;
-- the feasible share of the Table 4 box: SPEC section 5 (~14 %, mr <= 0 for more than half).
+- the feasible share of the Table 4 box: the method notes (docs/method.md: ~14 %, mr <= 0 for
+  more than half).
 """
 
 from __future__ import annotations
@@ -21,16 +22,13 @@ import numpy as np
 import pytest
 
 from hcobs._validation import InputError
-from hcobs.calibration.core import (
+from hcobs.calibration import (
     UNKNOWNS,
     GAOptions,
     Hump,
     HumpProblem,
     ObjectiveOptions,
     Screening,
-    _breed,
-    _decode,
-    _encode,
     calibrate,
     feasible,
     frequency_response,
@@ -43,6 +41,7 @@ from hcobs.calibration.core import (
     run_ga,
     search_space,
 )
+from hcobs.calibration.search import _breed, _decode, _encode
 from hcobs.recordings.recording import Recording
 from hcobs.simulation.drive import simulate_drive, simulate_hump_drive
 from hcobs.vehicles.halfcar import preset, read_vehicle_toml, vehicle_to_toml
@@ -279,7 +278,7 @@ def test_natural_frequencies_match_table3_and_scipy_eigh():
 
     car = preset("table3")
     f = natural_frequencies(unknowns(car), total_mass_kg=1098, wheelbase_m=2.87)
-    np.testing.assert_allclose(f[0], [1.11, 1.46, 8.43, 10.02], atol=0.005)  # SPEC Table 3
+    np.testing.assert_allclose(f[0], [1.11, 1.46, 8.43, 10.02], atol=0.005)  # the paper's Table 3
     space = search_space(car, total_mass_kg=1098, location_m=1.8)
     u = np.random.default_rng(4).random((30, 11))
     p = space.to_physical(u)
@@ -301,7 +300,7 @@ def test_feasible_share_of_the_table4_box_is_about_14_percent():
     u = np.random.default_rng(0).random((40000, 11))
     ok = space.feasible_unit(u)
     p = space.to_physical(u)
-    assert 0.12 < ok.mean() < 0.17  # SPEC section 5: ~14 %
+    assert 0.12 < ok.mean() < 0.17  # docs/method.md: ~14 %
     assert (1098 - p[:, 7] - p[:, 8] <= 0).mean() > 0.5  # mr <= 0 for more than half
     # tighter bounds screen more
     strict = search_space(
@@ -512,6 +511,34 @@ def test_several_drives_keep_the_smallest_objective_and_seed_reproduces():
     messages = []
     calibrate(recs[1], progress=messages.append, **kwargs)
     assert any("J =" in m for m in messages)
+
+
+def test_seed_policy_integer_seedsequence_and_fresh_entropy(drive):
+    # hcobs._validation.seed_sequence: an integer n and SeedSequence(n) are the same stream
+    # (numpy's definition of an integer seed), only the integer is recorded; None draws fresh
+    # entropy and records it, so that the recorded seed repeats the run.
+    kwargs = dict(
+        nominal=preset("table3"),
+        total_mass_kg=1098,
+        location_m=1.8,
+        ga=GAOptions(generations=2, population=20),
+        runs=1,
+        refine=False,
+    )
+    by_int = calibrate(drive.recording, seed=11, **kwargs)
+    by_sequence = calibrate(drive.recording, seed=np.random.SeedSequence(11), **kwargs)
+    assert by_int.parameters == by_sequence.parameters
+    assert by_int.vehicle.meta["calibration_seed"] == 11
+    assert "calibration_seed" not in by_sequence.vehicle.meta
+    fresh = calibrate(drive.recording, seed=None, **kwargs)
+    recorded = fresh.vehicle.meta["calibration_seed"]
+    assert isinstance(recorded, int) and recorded >= 0
+    assert calibrate(drive.recording, seed=recorded, **kwargs).parameters == fresh.parameters
+    for bad, word in ((-1, "seed must be"), (1.5, "seed must be")):
+        with pytest.raises(InputError, match=word):
+            calibrate(drive.recording, seed=bad, **kwargs)
+    with pytest.raises(InputError, match="runs must be an integer >= 1"):
+        calibrate(drive.recording, seed=0, **{**kwargs, "runs": 0})
 
 
 def test_differential_evolution_on_the_same_objective(measured, drive):

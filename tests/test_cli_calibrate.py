@@ -1,6 +1,6 @@
 """Tests of `hcobs calibrate` (vehicle file, JSON and text reports, progress, errors).
 
-Reference values: :func:`hcobs.calibration.core.calibrate` called directly with the same
+Reference values: :func:`hcobs.calibration.calibrate` called directly with the same
 arguments (the command is a thin layer over it), the vehicle file format of
 :mod:`hcobs.vehicles.halfcar`, and the paper's Table 6 errors printed beside ours.
 """
@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 
-from hcobs.calibration.core import GAOptions, calibrate
+from hcobs.calibration import GAOptions, calibrate
 from hcobs.recordings.recording import Recording, write_recording
 from hcobs.simulation.drive import simulate_hump_drive
 from hcobs.vehicles.halfcar import load_vehicle, preset, vehicle_to_toml
@@ -178,7 +178,7 @@ def test_objective_norm_reaches_the_objective_and_the_toml(capsys, hump_file, fl
     assert status == 0
     data = json.loads(out)
     # the reported J is Eq. 9 under that norm at the reported parameters
-    from hcobs.calibration.core import Hump, ObjectiveOptions, measure_record, objective
+    from hcobs.calibration import Hump, ObjectiveOptions, measure_record, objective
     from hcobs.recordings.recording import read_recording
 
     p = data["parameters"]

@@ -35,7 +35,7 @@ def _truth_speed(args, recordings, index):
 
 
 def _text_report(result, errors, truth) -> str:
-    from hcobs.calibration.core import PAPER_TABLE6_ERRORS_PERCENT
+    from hcobs.calibration import PAPER_TABLE6_ERRORS_PERCENT
 
     how = "refined" if result.refined else "no refinement"
     lines = [
@@ -67,20 +67,10 @@ def _text_report(result, errors, truth) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _calibrate(args) -> int:
-    import time
+def _options(args):
+    """The library's option objects (hump, GA, objective, screening) from the command line."""
+    from hcobs.calibration import GAOptions, Hump, ObjectiveOptions, Screening
 
-    from hcobs._files import write_text_atomic
-    from hcobs._validation import InputError, check_positive
-    from hcobs.calibration.core import GAOptions, Hump, ObjectiveOptions, Screening, calibrate
-    from hcobs.cli._common import check_output_path, to_json
-    from hcobs.recordings.recording import read_recording
-    from hcobs.vehicles.halfcar import load_vehicle, vehicle_to_toml
-
-    check_output_path("-o/--output", args.output)
-    started = time.perf_counter()
-    nominal = load_vehicle(args.nominal)
-    truth = load_vehicle(args.truth) if args.truth is not None else None
     hump = Hump(
         shape=args.hump_shape,
         length_m=args.hump_length_m,
@@ -97,6 +87,55 @@ def _calibrate(args) -> int:
     screening = Screening(
         low_max_hz=args.low_max_hz, high_range_hz=_pair("--high-range-hz", args.high_range_hz)
     )
+    return hump, ga, objective_options, screening
+
+
+def _json_report(args, result, errors, truth, seconds: float) -> str:
+    from hcobs.cli._common import to_json
+
+    data = {
+        "parameters": result.vehicle.parameters(),
+        "speed_kmh": result.speed_mps * 3.6,
+        "objective": result.objective,
+        "objective_global": result.objective_global,
+        "refined": result.refined,
+        "optimizer": args.optimizer,
+        "seed": args.seed,
+        "inputs": list(args.records),
+        "drive": args.records[result.drive],
+        "runs": [run.to_dict() for run in result.runs],
+        "seconds": seconds,
+    }
+    if truth is not None:
+        data["relative_errors_percent"] = errors
+    return to_json(data) + "\n"
+
+
+def _write_vehicle(args, vehicle) -> None:
+    """The calibrated vehicle file to -o (atomically), to stdout for '-', or nowhere."""
+    from hcobs._files import write_text_atomic
+    from hcobs.vehicles.halfcar import vehicle_to_toml
+
+    if args.output not in (None, "-"):
+        write_text_atomic(args.output, vehicle_to_toml(vehicle))
+    elif args.output == "-":
+        sys.stdout.write(vehicle_to_toml(vehicle))
+
+
+def _calibrate(args) -> int:
+    import time
+
+    from hcobs._validation import check_int, check_positive
+    from hcobs.calibration import calibrate
+    from hcobs.cli._common import check_output_path
+    from hcobs.recordings.recording import read_recording
+    from hcobs.vehicles.halfcar import load_vehicle
+
+    check_output_path("-o/--output", args.output)
+    started = time.perf_counter()
+    nominal = load_vehicle(args.nominal)
+    truth = load_vehicle(args.truth) if args.truth is not None else None
+    hump, ga, objective_options, screening = _options(args)
     recordings = [read_recording(path) for path in args.records]
     quiet = args.quiet
 
@@ -104,8 +143,6 @@ def _calibrate(args) -> int:
         if not quiet:
             print(f"hcobs calibrate: {text}", file=sys.stderr, flush=True)
 
-    if args.runs < 1:
-        raise InputError(f"--runs must be a positive integer, got {args.runs}")
     result = calibrate(
         recordings,
         nominal=nominal,
@@ -114,7 +151,7 @@ def _calibrate(args) -> int:
         hump=hump,
         optimizer=args.optimizer,
         ga=ga,
-        runs=args.runs,
+        runs=check_int("--runs", args.runs, minimum=1),
         refine=not args.no_refine,
         seed=args.seed,
         speed_range_kmh=_pair("--speed-range-kmh", args.speed_range_kmh),
@@ -130,28 +167,10 @@ def _calibrate(args) -> int:
         errors = result.relative_errors_percent(truth, speed)
     seconds = time.perf_counter() - started
     if args.format == "json":
-        data = {
-            "parameters": result.vehicle.parameters(),
-            "speed_kmh": result.speed_mps * 3.6,
-            "objective": result.objective,
-            "objective_global": result.objective_global,
-            "refined": result.refined,
-            "optimizer": args.optimizer,
-            "seed": args.seed,
-            "inputs": list(args.records),
-            "drive": args.records[result.drive],
-            "runs": [run.to_dict() for run in result.runs],
-            "seconds": seconds,
-        }
-        if truth is not None:
-            data["relative_errors_percent"] = errors
-        report = to_json(data) + "\n"
+        report = _json_report(args, result, errors, truth, seconds)
     else:
         report = _text_report(result, errors, truth)
-    if args.output not in (None, "-"):
-        write_text_atomic(args.output, vehicle_to_toml(result.vehicle))
-    elif args.output == "-":
-        sys.stdout.write(vehicle_to_toml(result.vehicle))
+    _write_vehicle(args, result.vehicle)
     sys.stdout.write(report)
     if not quiet and args.output not in (None, "-"):
         print(f"hcobs calibrate: vehicle -> {args.output}", file=sys.stderr)
@@ -187,65 +206,80 @@ def register(subparsers) -> None:
     cal.add_argument(
         "--location", type=float, default=1.8, help="phone location, m behind the front axle (1.8)"
     )
-    cal.add_argument("--generations", type=int, default=150, help="generations (150)")
-    cal.add_argument("--population", type=int, default=200, help="population (200)")
-    cal.add_argument("--runs", type=int, default=3, help="runs per drive (3)")
-    cal.add_argument(
+    _add_search_arguments(cal)
+    _add_model_arguments(cal)
+    _add_report_arguments(cal)
+    cal.set_defaults(func=_calibrate)
+
+
+def _add_search_arguments(parser) -> None:
+    """The optimizer, its budget and its seed."""
+    parser.add_argument("--generations", type=int, default=150, help="generations (150)")
+    parser.add_argument("--population", type=int, default=200, help="population (200)")
+    parser.add_argument("--runs", type=int, default=3, help="runs per drive (3)")
+    parser.add_argument(
         "--optimizer",
         choices=("ga", "de"),
         default="ga",
         help="ga (the paper's) or de (scipy differential_evolution)",
     )
-    cal.add_argument(
+    parser.add_argument(
         "--no-refine", action="store_true", help="no Nelder-Mead refinement (the paper's GA alone)"
     )
-    cal.add_argument("--seed", type=int, default=0, help="seed (0)")
-    cal.add_argument(
+    parser.add_argument("--seed", type=int, default=0, help="seed (0)")
+
+
+def _add_model_arguments(parser) -> None:
+    """The hump, the speed range, the objective (Eq. 9) and the screening."""
+    parser.add_argument(
         "--hump-shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine"
     )
-    cal.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
-    cal.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
-    cal.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
-    cal.add_argument("--speed-range-kmh", default="6,15", help="speed search range (6,15)")
-    cal.add_argument("--band-hz", default="0,10", help="objective band (0,10; DC left out)")
-    cal.add_argument("--estimator", choices=("periodogram", "smoothed"), default="periodogram")
-    cal.add_argument(
+    parser.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
+    parser.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
+    parser.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
+    parser.add_argument("--speed-range-kmh", default="6,15", help="speed search range (6,15)")
+    parser.add_argument("--band-hz", default="0,10", help="objective band (0,10; DC left out)")
+    parser.add_argument("--estimator", choices=("periodogram", "smoothed"), default="periodogram")
+    parser.add_argument(
         "--alias-terms", type=int, default=1, help="aliased images added to the model spectrum (1)"
     )
-    cal.add_argument(
+    parser.add_argument(
         "--objective-norm",
         choices=("l1", "l2"),
         default="l1",
         help="misfit of each spectrum in Eq. 9: l1 sqrt(sum|S^-S|/sum S) "
         "(default) or l2 sqrt(sum(S^-S)^2/sum S^2)",
     )
-    cal.add_argument(
+    parser.add_argument(
         "--low-max-hz",
         type=float,
         default=2.0,
         help="screening: 1st and 2nd natural frequencies below (2)",
     )
-    cal.add_argument(
+    parser.add_argument(
         "--high-range-hz",
         default="5,15",
         help="screening: 3rd and 4th natural frequencies within (5,15)",
     )
-    cal.add_argument(
+
+
+def _add_report_arguments(parser) -> None:
+    """The truth for the error table, the output vehicle and the report."""
+    parser.add_argument(
         "--truth",
         default=None,
         metavar="FILE",
         help="true vehicle (preset or TOML): report relative errors",
     )
-    cal.add_argument(
+    parser.add_argument(
         "--truth-speed-kmh",
         type=float,
         default=None,
         help="true speed (default: the simulator's constant speed in the record)",
     )
-    cal.add_argument("--name", default="calibrated", help="name of the calibrated vehicle")
-    cal.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    cal.add_argument("--format", choices=("text", "json"), default="text")
-    cal.add_argument(
+    parser.add_argument("--name", default="calibrated", help="name of the calibrated vehicle")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    parser.add_argument("--format", choices=("text", "json"), default="text")
+    parser.add_argument(
         "-o", "--output", default=None, help="calibrated vehicle file (TOML; '-' for stdout)"
     )
-    cal.set_defaults(func=_calibrate)
