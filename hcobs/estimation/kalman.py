@@ -937,17 +937,24 @@ class _SmootherPass:
             # x̂(k) = F x̂(k+1) + (I − F A) x(k|k), run backwards
             self.recursion = LinearRecursion(self.F_ss, np.eye(n) - self.F_ss @ self.A)
 
-    def step(self, k: int) -> int:
-        """Step k with its own gain ``F(k)`` (Eq. 48-51); returns the next step, ``k - 1``."""
-        Pf_k, Pp_next = self.Pf_vals[self.Pf_idx[k]], self.Pp_vals[self.Pp_idx[k + 1]]
-        _, _, Ft, info = _dgesv(Pp_next, self.A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
-        if info > 0:
-            raise np.linalg.LinAlgError("Singular matrix")
-        F = Ft.T
-        self.Ps_next = _sym(Pf_k - F.dot(Pp_next - self.Ps_next).dot(Ft))
-        self.Ps.set(k, self.Ps_next)
-        self.xs[k] = self.xf[k] + F.dot(self.xs[k + 1] - self.xp[k + 1])
-        return k - 1
+    def varying_run(self, k: int) -> int:
+        """Steps ``k, k-1, ..`` with their own gains ``F(k)`` (Eq. 48-51), down to the next
+        constant-gain step; returns it (or -1)."""
+        A, xs, xf, xp, constant = self.A, self.xs, self.xf, self.xp, self.constant
+        Pf_vals, Pf_idx, Pp_vals, Pp_idx = self.Pf_vals, self.Pf_idx, self.Pp_vals, self.Pp_idx
+        Ps_next = self.Ps_next
+        while k >= 0 and not constant[k]:
+            Pf_k, Pp_next = Pf_vals[Pf_idx[k]], Pp_vals[Pp_idx[k + 1]]
+            _, _, Ft, info = _dgesv(Pp_next, A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
+            if info > 0:
+                raise np.linalg.LinAlgError("Singular matrix")
+            F = Ft.T
+            Ps_next = _sym(Pf_k - F.dot(Pp_next - Ps_next).dot(Ft))
+            self.Ps.set(k, Ps_next)
+            xs[k] = xf[k] + F.dot(xs[k + 1] - xp[k + 1])
+            k -= 1
+        self.Ps_next = Ps_next
+        return k
 
     def constant_run(self, k: int) -> int:
         """The run ``a..k`` of constant gain, means in compiled code; returns ``a - 1``."""
@@ -1021,7 +1028,7 @@ def rts_smoother(
     run = _SmootherPass(filtered, tol)
     k = filtered.mean.shape[0] - 2
     while k >= 0:
-        k = run.constant_run(k) if run.constant[k] else run.step(k)
+        k = run.constant_run(k) if run.constant[k] else run.varying_run(k)
     return SmootherResult(
         mean=run.xs,
         covariance=run.Ps.build(),
