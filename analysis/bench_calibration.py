@@ -91,7 +91,7 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     return total
 
 
-def main(argv=None) -> int:
+def _arguments(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--baseline-generations", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=5)
@@ -106,31 +106,21 @@ def main(argv=None) -> int:
         help="forced_response on a grid this many times finer than the record "
         "(1: the record's 100 Hz grid)",
     )
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
 
-    car = preset("table3")
-    record = simulate_hump_drive(car, speed_mps=SPEED_MPS, location_m=LOCATION_M, seed=1).recording
-    measured = measure_record(record)
-    hump = Hump()
-    space = search_space(car, total_mass_kg=TOTAL_MASS_KG, location_m=LOCATION_M)
-    problem = HumpProblem(space, measured, hump)
-    rng = np.random.default_rng(args.seed)
-    n_base = args.baseline_generations * args.population
-    u, _ = _feasible_draws(problem, n_base, rng, None)
-    individuals = space.to_physical(u)
 
-    # 1. the batched objective for one generation
-    gen = individuals[: args.population]
-    kw = dict(total_mass_kg=TOTAL_MASS_KG, wheelbase_m=car.L, location_m=LOCATION_M, hump=hump)
-    objective(gen, measured, **kw)
+def _median_seconds(fn, repeat: int) -> float:
+    fn()  # warm-up
     times = []
-    for _ in range(args.repeat):
+    for _ in range(repeat):
         t0 = time.perf_counter()
-        J_fast = objective(gen, measured, **kw)
+        fn()
         times.append(time.perf_counter() - t0)
-    per_gen_fast = float(np.median(times))
+    return float(np.median(times))
 
-    # 2. the full calibration
+
+def _time_calibration(args, car, record) -> dict:
+    """The full calibration: wall time, GA time per generation, objective evaluations."""
     t0 = time.perf_counter()
     result = calibrate(
         record,
@@ -143,25 +133,38 @@ def main(argv=None) -> int:
     )
     full_fast = time.perf_counter() - t0
     ga_seconds = sum(r.seconds for r in result.runs)
-    evaluations = sum(r.evaluations for r in result.runs) + result.refine_evaluations
-    n_generations = args.runs * args.generations
-    per_gen_ga = ga_seconds / n_generations
+    return {
+        "result": result,
+        "full_fast": full_fast,
+        "per_gen_ga": ga_seconds / (args.runs * args.generations),
+        "evaluations": sum(r.evaluations for r in result.runs) + result.refine_evaluations,
+    }
 
-    # 3. baseline: the same individuals one by one in the time domain
+
+def _time_baseline(args, individuals, space, record, measured, hump) -> dict:
+    """The same individuals one by one in the time domain (control.forced_response)."""
     sub = args.baseline_substeps
     time_domain_objective(individuals[0], space, record, measured, hump, sub)  # warm-up
     t0 = time.perf_counter()
     J_slow = np.array(
         [time_domain_objective(p, space, record, measured, hump, sub) for p in individuals]
     )
-    base_seconds = time.perf_counter() - t0
-    per_individual = base_seconds / individuals.shape[0]
+    per_individual = (time.perf_counter() - t0) / individuals.shape[0]
+    return {"J_slow": J_slow, "per_individual": per_individual}
+
+
+def _report(args, record, individuals, fast: dict, slow: dict, J_fast_all) -> None:
+    result, evaluations = fast["result"], fast["evaluations"]
+    per_gen_fast, per_gen_ga, full_fast = (
+        fast["per_gen_fast"],
+        fast["per_gen_ga"],
+        fast["full_fast"],
+    )
+    per_individual, J_slow = slow["per_individual"], slow["J_slow"]
     per_gen_slow = per_individual * args.population
     full_slow = per_individual * evaluations
-    J_fast_all = objective(individuals, measured, **kw)
     rank = np.corrcoef(np.argsort(np.argsort(J_fast_all)), np.argsort(np.argsort(J_slow)))[0, 1]
     rel = np.abs(J_slow - J_fast_all) / J_fast_all
-
     print(f"hump drive: {record.describe()}")
     print(
         f"GA: {args.generations} generations x {args.population} x {args.runs} runs, "
@@ -174,7 +177,7 @@ def main(argv=None) -> int:
     print(f"{'hcobs: full calibration incl. refinement':44}{full_fast:>12.2f}")
     print(
         f"{'baseline: one individual (forced_response)':44}{per_individual:>12.5f}"
-        f"   (input grid {record.dt_s / sub * 1e3:g} ms)"
+        f"   (input grid {record.dt_s / args.baseline_substeps * 1e3:g} ms)"
     )
     print(f"{'baseline: one generation':44}{per_gen_slow:>12.3f}")
     print(
@@ -194,7 +197,27 @@ def main(argv=None) -> int:
     print(
         f"calibration result: J = {result.objective:.3g}, speed {result.speed_mps * 3.6:.4f} km/h"
     )
-    del J_fast
+
+
+def main(argv=None) -> int:
+    args = _arguments(argv)
+    car = preset("table3")
+    record = simulate_hump_drive(car, speed_mps=SPEED_MPS, location_m=LOCATION_M, seed=1).recording
+    measured = measure_record(record)
+    hump = Hump()
+    space = search_space(car, total_mass_kg=TOTAL_MASS_KG, location_m=LOCATION_M)
+    problem = HumpProblem(space, measured, hump)
+    rng = np.random.default_rng(args.seed)
+    u, _ = _feasible_draws(problem, args.baseline_generations * args.population, rng, None)
+    individuals = space.to_physical(u)
+    kw = dict(total_mass_kg=TOTAL_MASS_KG, wheelbase_m=car.L, location_m=LOCATION_M, hump=hump)
+    gen = individuals[: args.population]
+    # 1. the batched objective for one generation; 2. the full calibration
+    per_gen_fast = _median_seconds(lambda: objective(gen, measured, **kw), args.repeat)
+    fast = {**_time_calibration(args, car, record), "per_gen_fast": per_gen_fast}
+    # 3. baseline: the same individuals one by one in the time domain
+    slow = _time_baseline(args, individuals, space, record, measured, hump)
+    _report(args, record, individuals, fast, slow, objective(individuals, measured, **kw))
     return 0
 
 

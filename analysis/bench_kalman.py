@@ -100,7 +100,7 @@ def timed(fn, repeat=1):
     return out, float(np.median(times))
 
 
-def main(argv=None):
+def _arguments(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=156_000)
     parser.add_argument("--seed", type=int, default=1)
@@ -113,9 +113,63 @@ def main(argv=None):
     parser.add_argument(
         "--no-loop", action="store_true", help="skip the pure-loop reference (saves ~20 s)"
     )
-    args = parser.parse_args(argv)
-    N = args.samples
+    return parser.parse_args(argv)
 
+
+def _print_times(rows, t_fp, N):
+    print(
+        f"\n{'path (filter + smoother)':44s} {'time s':>8s} {'us/sample':>10s} "
+        f"{'speed-up vs filterpy':>21s}"
+    )
+    for name, t in rows:
+        print(f"{name:44s} {t:8.3f} {1e6 * t / N:10.2f} {t_fp / t:20.1f}x")
+
+
+def _worst(a, b, scale):
+    return float(np.max(np.abs(a - b) / scale))
+
+
+def _print_differences(tv_f, tv_s, st_s, fp, loop):
+    """Largest differences between the paths, in units of each state's std."""
+    fp_xf, fp_xs, fp_Ps = fp
+    std = tv_s.covariance.std()
+    fstd = tv_f.covariance.std()
+    print(
+        "\nlargest differences (in units of each state's std; front/rear profile "
+        "states only in brackets):"
+    )
+    prof = [8, 10]
+    print(
+        f"  filtered mean, hcobs default vs filterpy:   {_worst(tv_f.mean, fp_xf, fstd):.2e} "
+        f"[{_worst(tv_f.mean[:, prof], fp_xf[:, prof], fstd[:, prof]):.2e}]"
+    )
+    print(
+        f"  smoothed mean, hcobs default vs filterpy:   {_worst(tv_s.mean, fp_xs, std):.2e} "
+        f"[{_worst(tv_s.mean[:, prof], fp_xs[:, prof], std[:, prof]):.2e}]"
+    )
+    fp_std = np.sqrt(np.diagonal(fp_Ps, axis1=1, axis2=2))
+    print(
+        f"  smoothed std, hcobs default vs filterpy (relative): {_worst(std, fp_std, fp_std):.2e}"
+    )
+    if loop is not None:
+        lp_f, lp_s = loop
+        print(
+            f"  filtered mean, default vs loop (tolerance cost): "
+            f"{_worst(tv_f.mean, lp_f.mean, fstd):.2e}"
+        )
+        print(
+            f"  smoothed mean, default vs loop (tolerance cost): "
+            f"{_worst(tv_s.mean, lp_s.mean, std):.2e}"
+        )
+    print(
+        f"  smoothed mean, steady-state vs time-varying, after the first 10 s: "
+        f"{_worst(st_s.mean[1000:], tv_s.mean[1000:], std[1000:]):.2e}"
+    )
+
+
+def main(argv=None):
+    args = _arguments(argv)
+    N = args.samples
     A, C, Q = build_model()
     X, Y0 = simulate(A, C, N, args.seed)
     R = noise.measurement_covariance_from_percent(Y0, 10.0)  # Eq. 55, 10 %
@@ -144,62 +198,22 @@ def main(argv=None):
 
     (tv_f, tv_s), t_tv = timed(tv, args.repeat)
     (_, st_s), t_st = timed(st, args.repeat)
-    (fp_xf, fp_xs, fp_Ps), t_fp = timed(
-        lambda: filterpy_filter_smoother(A, C, Q, R, Y, x_prev, P_prev)
-    )
+    fp, t_fp = timed(lambda: filterpy_filter_smoother(A, C, Q, R, Y, x_prev, P_prev))
     rows = [("hcobs time-varying (default, fast path)", t_tv), ("hcobs steady-state", t_st)]
+    loop_result = None
     if not args.no_loop:
-        (lp_f, lp_s), t_lp = timed(loop)
+        loop_result, t_lp = timed(loop)
         rows.append(("hcobs time-varying, fast path off (loop)", t_lp))
     rows.append(("filterpy batch_filter + rts_smoother", t_fp))
-
-    print(
-        f"\n{'path (filter + smoother)':44s} {'time s':>8s} {'us/sample':>10s} "
-        f"{'speed-up vs filterpy':>21s}"
-    )
-    for name, t in rows:
-        print(f"{name:44s} {t:8.3f} {1e6 * t / N:10.2f} {t_fp / t:20.1f}x")
+    _print_times(rows, t_fp, N)
     print(
         f"\ntime-varying filter: stationary from step {tv_f.converged_step} "
         f"({tv_f.converged_step * DT_S:.2f} s), convergence_tolerance = "
         f"{tv_f.convergence_tolerance:g}; Riccati residual "
         f"{tv_f.steady_state.riccati_residual:.1e}"
     )
-
-    std = tv_s.covariance.std()
-    fstd = tv_f.covariance.std()
-
-    def worst(a, b, scale):
-        return float(np.max(np.abs(a - b) / scale))
-
-    print(
-        "\nlargest differences (in units of each state's std; front/rear profile "
-        "states only in brackets):"
-    )
+    _print_differences(tv_f, tv_s, st_s, fp, loop_result)
     prof = [8, 10]
-    print(
-        f"  filtered mean, hcobs default vs filterpy:   {worst(tv_f.mean, fp_xf, fstd):.2e} "
-        f"[{worst(tv_f.mean[:, prof], fp_xf[:, prof], fstd[:, prof]):.2e}]"
-    )
-    print(
-        f"  smoothed mean, hcobs default vs filterpy:   {worst(tv_s.mean, fp_xs, std):.2e} "
-        f"[{worst(tv_s.mean[:, prof], fp_xs[:, prof], std[:, prof]):.2e}]"
-    )
-    fp_std = np.sqrt(np.diagonal(fp_Ps, axis1=1, axis2=2))
-    print(f"  smoothed std, hcobs default vs filterpy (relative): {worst(std, fp_std, fp_std):.2e}")
-    if not args.no_loop:
-        print(
-            f"  filtered mean, default vs loop (tolerance cost): "
-            f"{worst(tv_f.mean, lp_f.mean, fstd):.2e}"
-        )
-        print(
-            f"  smoothed mean, default vs loop (tolerance cost): "
-            f"{worst(tv_s.mean, lp_s.mean, std):.2e}"
-        )
-    print(
-        f"  smoothed mean, steady-state vs time-varying, after the first 10 s: "
-        f"{worst(st_s.mean[1000:], tv_s.mean[1000:], std[1000:]):.2e}"
-    )
     rms = np.sqrt(np.mean((tv_s.mean[:, prof] - X[:, prof]) ** 2, axis=0))
     print(
         f"\nsmoothed profile RMS error front/rear (unfiltered, all wavelengths): "
