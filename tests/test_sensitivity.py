@@ -1,7 +1,7 @@
 """Tests of hcobs.sensitivity: Eq. 58 cascades against finite differences, the paper's findings.
 
 Reference values: central finite differences of the responses of the simulator
-(:func:`hcobs.simulation.drive.simulate_hump_drive`, an independent path through
+(:func:`hcobs.simulation.hump.simulate_hump_drive`, an independent path through
 :func:`hcobs.models.statespace.plant`) and of python-control frequency responses of the perturbed
 plant; the exact polynomial dependence of M, C, K, P on the parameters; the scale
 invariance of Eq. 1; the paper's section 3.3 findings in a measurable form (the

@@ -1,8 +1,21 @@
-"""Generic linear time-invariant tools: observability that does not depend on units or sampling."""
+"""Generic linear time-invariant tools: the one modal-IIR engine, first-order-hold simulation,
+observability that does not depend on units or sampling."""
 
 from __future__ import annotations
 
-from .observability import (
+from hcobs.lti.foh import (
+    DEFAULT_SUBSTEPS,
+    MAX_SUBSTEPS,
+    FOHSimulation,
+    auto_substeps,
+    simulate_foh,
+)
+from hcobs.lti.iir import (
+    MAX_MODAL_CONDITION,
+    RECURSION_METHODS,
+    LinearRecursion,
+)
+from hcobs.lti.observability import (
     DirectionWords,
     ModeObservability,
     ObservabilityResult,
@@ -13,11 +26,19 @@ from .observability import (
 )
 
 __all__ = [
+    "DEFAULT_SUBSTEPS",
+    "MAX_MODAL_CONDITION",
+    "MAX_SUBSTEPS",
+    "RECURSION_METHODS",
     "DirectionWords",
+    "FOHSimulation",
+    "LinearRecursion",
     "ModeObservability",
     "ObservabilityResult",
     "UnobservableDirection",
+    "auto_substeps",
     "describe_direction",
     "naive_rank",
     "observability",
+    "simulate_foh",
 ]

@@ -1,7 +1,7 @@
 """Sensitivities over the calibration hump drive, and in the frequency domain.
 
 :func:`hump_inputs` lays out the hump drive (the road of
-:func:`hcobs.simulation.drive.simulate_hump_drive`: half-sine 0.30 m x 0.05 m at
+:func:`hcobs.simulation.hump.simulate_hump_drive`: half-sine 0.30 m x 0.05 m at
 10 km/h by default); :func:`hump_sensitivity` simulates the sensitivity systems of
 :mod:`hcobs.sensitivity.systems` over it, and :func:`frequency_sensitivity` gives
 the magnitudes ``|p ∂H/∂p|`` of their transfer functions from each profile.
@@ -48,7 +48,7 @@ def hump_inputs(
 ):
     """Profile inputs ``[yf, yr]`` of a hump drive on the internal grid of the FOH integrator.
 
-    The road layout is that of :func:`hcobs.simulation.drive.simulate_hump_drive` on a flat
+    The road layout is that of :func:`hcobs.simulation.hump.simulate_hump_drive` on a flat
     road with ``after_m = after_s · V``: the wheelbase of flat road under the car at
     rest, ``approach_m`` to the hump, the hump, then the wheelbase plus ``after_m``; the
     profile is sampled every ``dx_m`` and read as piecewise linear; the rear tyre is at
@@ -73,7 +73,7 @@ def hump_inputs(
     dt_s : float
         Phone sampling interval, s (default 0.01).
     substeps : int, optional
-        Internal steps per sample; default :func:`hcobs.simulation.drive.auto_substeps`.
+        Internal steps per sample; default :func:`hcobs.lti.foh.auto_substeps`.
 
     Returns
     -------
@@ -90,8 +90,8 @@ def hump_inputs(
     >>> u.shape == ((n - 1) * n_sub + 1, 2), n_sub, round(float(u.max()), 3)
     (True, 20, 0.05)
     """
+    from hcobs.lti.foh import auto_substeps
     from hcobs.roads.humps import hump
-    from hcobs.simulation.drive import auto_substeps
 
     if not isinstance(vehicle, HalfCar):
         raise InputError(f"vehicle must be a HalfCar, got {type(vehicle).__name__}")
@@ -199,7 +199,7 @@ def hump_sensitivity(
 
     Simulates :func:`sensitivity_system` (with the nominal channels) over the inputs
     of :func:`hump_inputs` with the exact first-order-hold integrator
-    (:func:`hcobs.simulation.drive.simulate_foh`), from rest.
+    (:func:`hcobs.lti.foh.simulate_foh`), from rest.
 
     Parameters
     ----------
@@ -225,7 +225,7 @@ def hump_sensitivity(
     >>> bool(peak[1, 0] > 3 * peak[0, 0])      # above the rear axle: ktr >> ktf
     True
     """
-    from hcobs.simulation.drive import simulate_foh
+    from hcobs.lti.foh import simulate_foh
 
     params = _check_parameters(parameters)
     sensor_set = parse_sensors(sensors, location_m=location_m)

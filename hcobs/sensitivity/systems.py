@@ -29,7 +29,7 @@ simulates them over the calibration hump drive and gives the magnitudes
 of a hump drive, the Cramér–Rao bounds and the parameter correlations.
 
 Accuracy, measured against central finite differences of the responses of
-:func:`hcobs.simulation.drive.simulate_hump_drive` (an independent path through
+:func:`hcobs.simulation.hump.simulate_hump_drive` (an independent path through
 :func:`hcobs.models.statespace.plant`; Table 3 vehicle, 10 km/h, acc at 2.87 m and gyro):
 the largest difference over the drive, as a fraction of the largest sensitivity,
 is 6e-6 with a relative step of 1e-3 and 6e-8 with 1e-4 (the O(step²) error of
