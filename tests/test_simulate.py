@@ -49,7 +49,8 @@ def test_constant_profile_gives_the_rigid_static_lift(table3):
     road = Profile([0.0, 40.0], [c, c])
     d = simulate_drive(table3, road, speed_mps=10.0)
     np.testing.assert_allclose(d.states[:, :4], np.tile([c, 0, c, c], (d.n_steps, 1)), atol=1e-15)
-    np.testing.assert_allclose(d.states[:, 4:], 0.0, atol=1e-14)
+    # Rounding only: the modal recursion (complex IIR filters) accumulates ~1e-14 m/s.
+    np.testing.assert_allclose(d.states[:, 4:], 0.0, atol=3e-14)
     np.testing.assert_allclose(d.acc_mps2, 0.0, atol=1e-12)
     np.testing.assert_allclose(d.gyro_radps, 0.0, atol=1e-14)
     np.testing.assert_allclose(d.disp_m, c, atol=1e-15)
@@ -68,7 +69,8 @@ def test_constant_grade_is_integrated_exactly(table3):
     s = d.distance_under("yr")
     np.testing.assert_allclose(s, V * d.time_s, rtol=1e-14)
     np.testing.assert_allclose(d.disp_m, a * (s + car.L - LOCATION), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(d.angle_rad, -a, rtol=1e-12)
+    # Rounding only (a relative 2e-12 of the modal recursion's complex filters).
+    np.testing.assert_allclose(d.angle_rad, -a, rtol=5e-12)
     np.testing.assert_allclose(d.acc_mps2, 0.0, atol=1e-9)
     np.testing.assert_allclose(d.gyro_radps, 0.0, atol=1e-12)
     np.testing.assert_allclose(d.states[:, 2], a * (s + car.L), rtol=0, atol=1e-12)

@@ -23,10 +23,10 @@ step ``h = dt / N`` (``N`` substeps per phone sample) and held **first-order**
 one matrix exponential of the block matrix ``[[A, B, 0], [0, 0, I], [0, 0, 0]] h``).
 The N internal steps of one phone interval are lifted into one step,
 ``x[k+1] = e^{A dt} x[k] + Σ_m W_m u[kN + m]`` (m = 0..N), whose forcing for
-all k is one matrix product; the recursion itself runs in modal coordinates
-as first-order complex IIR filters (``scipy.signal.lfilter``), so nothing
-loops in Python per step. (If the plant is not safely diagonalisable, the
-lifted recursion runs as a Python loop per phone sample, not per internal step.)
+all k is one matrix product; the recursion itself runs on the one modal-IIR
+engine (:class:`hcobs.lti.iir.LinearRecursion`: first-order complex IIR filters,
+``scipy.signal.lfilter``, or its Schur form when the plant is not safely
+diagonalisable), so nothing loops in Python per step (:mod:`hcobs.lti.foh`).
 The only error is the piecewise-linear approximation of the input between
 internal grid points where a kink of the road falls inside an internal step:
 O(h²). Measured on a class C road (dx 0.05 m) with the default 20 substeps
@@ -128,7 +128,7 @@ class DriveSimulation:
     substeps : int
         Internal steps per phone sample.
     recursion : str
-        ``"modal"`` or ``"loop"`` (see :func:`simulate_foh`).
+        ``"modal"``, ``"schur"`` or ``"loop"`` (see :func:`hcobs.lti.foh.simulate_foh`).
     seed : int or None
         Entropy that reproduces the noise (None if a Generator was given).
     """
