@@ -89,3 +89,7 @@ def test_golden_car_on_the_command_line(road, tmp_path, capsys):
     assert set(report["iri"]) == {"track"} and set(report["truth"]) == {"file", "track"}
     assert report["truth"]["track"]["iri_relative_error_percent"] <= 3.0
     assert out_csv.read_text().splitlines()[0] == "distance_m,track_m,track_std_m"
+
+    # Without --sensors the default is the paper's channels that the body has: acc and disp.
+    assert main(["estimate", str(rec), "--vehicle", "golden-car", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["sensors"] == ["acc", "disp"]

@@ -161,7 +161,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "--sensors",
         default=defaults.sensors,
-        help=f"channels fed to the filter (default {defaults.sensors})",
+        help="channels fed to the filter (default: the paper's acc,gyro,disp,angle that the "
+        "vehicle has; acc,disp for a quarter-car)",
     )
     _add_estimate_options(p, defaults)
     p.add_argument("--segment-m", type=float, default=200.0, help="IRI window (200)")

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hcobs._validation import InputError
-from hcobs.models.sensors import SensorSet, parse_sensors
+from hcobs.models.sensors import SensorSet, default_sensors, parse_sensors
 from hcobs.pipeline.options import EstimateOptions
 from hcobs.pipeline.tyres import TyreEstimate, track_estimate, tyre_names, tyres_on_grid
 from hcobs.recordings.recording import Recording
@@ -161,7 +161,13 @@ class ProfileEstimate:
 
 
 def phone_sensors(vehicle: VehicleModel, sensors, location_m: float) -> SensorSet:
-    """The sensor set of a phone at ``location_m`` on ``vehicle``'s body, checked for it."""
+    """The sensor set of a phone at ``location_m`` on ``vehicle``'s body, checked for it.
+
+    ``sensors=None`` means the paper's channels that the vehicle has
+    (:func:`hcobs.models.sensors.default_sensors`).
+    """
+    if sensors is None:
+        sensors = default_sensors(vehicle)
     sensor_set = parse_sensors(sensors, location_m=location_m, vehicle=vehicle)
     for channel in sensor_set:
         if channel.location_m not in (None, location_m):

@@ -37,9 +37,11 @@ class EstimateOptions:
         Phone location, m behind the front axle (default the paper's 1.8 m,
         :data:`hcobs.constants.DEFAULT_LOCATION_M`). It applies where the body
         pitches: every point of a body that does not pitch moves alike.
-    sensors : str
-        Channels fed to the filter, among ``acc, gyro, vel, disp, angle`` (default the
-        paper's four); they must make the profile observable.
+    sensors : str or None
+        Channels fed to the filter, among ``acc, gyro, vel, disp, angle``; they must
+        make the profile observable. Default (None): the paper's four channels that the
+        vehicle has (:func:`hcobs.models.sensors.default_sensors`: ``acc,gyro,disp,angle``
+        for the half-car, ``acc,disp`` for a body that does not pitch).
     filter : {"time-varying", "steady-state"}
         Time-varying (default, with its converged fast path) or steady-state gain.
     smoother : bool
@@ -76,7 +78,7 @@ class EstimateOptions:
     """
 
     location_m: float = DEFAULT_LOCATION_M
-    sensors: str = "acc,gyro,disp,angle"
+    sensors: str | None = None
     filter: str = "time-varying"
     smoother: bool = True
     highpass_hz: float | None = HIGHPASS_CUTOFF_HZ
