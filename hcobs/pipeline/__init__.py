@@ -1,26 +1,44 @@
-"""From a recording and a vehicle to a road profile and its IRI."""
+"""From a recording and a vehicle to a road profile and its IRI.
+
+The public names below are loaded on first use (PEP 562), so that the command line
+can read the shared defaults of :class:`EstimateOptions` while it builds its parser
+without importing the estimation machinery (start-up stays close to ``import control``).
+"""
 
 from __future__ import annotations
 
-from .estimate import (
-    ProfileEstimate,
-    estimate_profile,
-    phone_sensors,
-)
-from .options import (
-    FILTERS,
-    PROFILE_MODELS,
-    EstimateOptions,
-)
-from .tyres import (
-    AXLE_NAMES,
-    TyreEstimate,
-    combine_tyres,
-    on_grid,
-    track_estimate,
-    tyre_names,
-    tyres_on_grid,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from hcobs.pipeline.estimate import ProfileEstimate, estimate_profile, phone_sensors
+    from hcobs.pipeline.options import FILTERS, PROFILE_MODELS, EstimateOptions
+    from hcobs.pipeline.tyres import (
+        AXLE_NAMES,
+        TyreEstimate,
+        combine_tyres,
+        on_grid,
+        track_estimate,
+        tyre_names,
+        tyres_on_grid,
+    )
+
+#: Public name -> the submodule that defines it.
+_HOME = {
+    "ProfileEstimate": "estimate",
+    "estimate_profile": "estimate",
+    "phone_sensors": "estimate",
+    "FILTERS": "options",
+    "PROFILE_MODELS": "options",
+    "EstimateOptions": "options",
+    "AXLE_NAMES": "tyres",
+    "TyreEstimate": "tyres",
+    "combine_tyres": "tyres",
+    "on_grid": "tyres",
+    "track_estimate": "tyres",
+    "tyre_names": "tyres",
+    "tyres_on_grid": "tyres",
+}
 
 __all__ = [
     "AXLE_NAMES",
@@ -37,3 +55,15 @@ __all__ = [
     "tyre_names",
     "tyres_on_grid",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))
