@@ -11,6 +11,7 @@ __all__ = [
     "DEFAULT_DT_S",
     "DEFAULT_LOCATION_M",
     "DEFAULT_NOISE_PERCENT",
+    "DEFAULT_SPEEDS_KMH",
     "HIGHPASS_CUTOFF_HZ",
     "HIGHPASS_ORDER",
     "ISO8608_CLASSES",
@@ -27,6 +28,9 @@ DEFAULT_LOCATION_M = 1.8
 
 #: Default measurement noise as a percentage of each signal's standard deviation (Eq. 55).
 DEFAULT_NOISE_PERCENT = 10.0
+
+#: Speeds of the paper's Table 7 (the design report's spatial bands), km/h.
+DEFAULT_SPEEDS_KMH = (10.0, 30.0, 50.0, 70.0, 100.0, 130.0)
 
 #: Cut-off of the zero-phase high-pass applied before integrating acc and gyro, Hz.
 HIGHPASS_CUTOFF_HZ = 0.15

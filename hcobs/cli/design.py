@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 from hcobs.cli._common import location_option, model_option, parse_float_list, to_json
+from hcobs.constants import DEFAULT_SPEEDS_KMH
+
+#: The default speeds as the option writes them (10,30,...).
+_SPEEDS_TEXT = ",".join(f"{v:g}" for v in DEFAULT_SPEEDS_KMH)
 
 
 def _add_model_options(parser, *, sensors_required: bool):
@@ -188,8 +192,8 @@ def register(subparsers) -> None:
     _add_model_options(design, sensors_required=True)
     design.add_argument(
         "--speeds-kmh",
-        default="10,30,50,70,100,130",
-        help="speeds for the spatial band, km/h (default 10,30,50,70,100,130)",
+        default=_SPEEDS_TEXT,
+        help=f"speeds for the spatial band, km/h (default {_SPEEDS_TEXT})",
     )
     design.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
     design.add_argument(

@@ -12,7 +12,12 @@ import itertools
 import numpy as np
 
 from hcobs._validation import InputError, check_positive
-from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M, HIGHPASS_CUTOFF_HZ
+from hcobs.constants import (
+    DEFAULT_DT_S,
+    DEFAULT_LOCATION_M,
+    DEFAULT_SPEEDS_KMH,
+    HIGHPASS_CUTOFF_HZ,
+)
 from hcobs.lti.observability import ObservabilityResult, observability
 from hcobs.models.sensors import Channel, SensorSet, available_channels, parse_sensors
 from hcobs.models.statespace import augmented, augmented_state_names, direction_words
@@ -20,7 +25,6 @@ from hcobs.vehicles.base import VehicleModel
 from hcobs.vehicles.modal import ModalAnalysis, modal_analysis
 
 __all__ = [
-    "DEFAULT_SPEEDS_KMH",
     "LOCATION_STUDY_SETS",
     "design_report",
     "estimation_accuracy",
@@ -28,9 +32,6 @@ __all__ = [
     "observability_vs_location",
     "spatial_band",
 ]
-
-#: Speeds of the paper's Table 7, km/h.
-DEFAULT_SPEEDS_KMH = (10.0, 30.0, 50.0, 70.0, 100.0, 130.0)
 
 
 def spatial_band(

@@ -199,10 +199,13 @@ def _std_mm(value) -> str:
 
 def _accuracy_note(accuracy: dict) -> str:
     noise = accuracy["noise_std"]
+    levels = f"acc {noise['acc']:g} m/s²"
+    if any(label.split("@")[0] in ("gyro", "angle") for label in accuracy["sensors"]):
+        levels += f", gyro {noise['gyro']:g} rad/s"
     return (
-        f"class {accuracy['road_class']} road; sensor noise acc {noise['acc']:g} m/s², "
-        f"gyro {noise['gyro']:g} rad/s per sample; recovered band: where the gain from the "
-        f"true profile to its estimate is within ±{accuracy['tolerance_db']:g} dB of 1"
+        f"class {accuracy['road_class']} road; sensor noise {levels} per sample; recovered "
+        f"band: where the gain from the true profile to its estimate is within "
+        f"±{accuracy['tolerance_db']:g} dB of 1"
     )
 
 
