@@ -14,6 +14,8 @@ __all__ = [
     "DEFAULT_SPEEDS_KMH",
     "HIGHPASS_CUTOFF_HZ",
     "HIGHPASS_ORDER",
+    "HUMP_HEIGHT_M",
+    "HUMP_LENGTH_M",
     "ISO8608_CLASSES",
     "ISO8608_CLASS_A_GD_N0_M3",
     "ISO8608_N0_CYCLE_PER_M",
@@ -37,6 +39,10 @@ HIGHPASS_CUTOFF_HZ = 0.15
 
 #: Butterworth order of that high-pass, per pass (filtfilt doubles it).
 HIGHPASS_ORDER = 2
+
+#: The paper's calibration hump: a half-sine 0.30 m long and 0.05 m high (Table 4 set-up).
+HUMP_LENGTH_M = 0.30
+HUMP_HEIGHT_M = 0.05
 
 #: ISO 8608 reference spatial frequency n0, cycle/m.
 ISO8608_N0_CYCLE_PER_M = 0.1

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcobs._validation import InputError, check_choice, check_finite, check_positive
+from hcobs.constants import HUMP_HEIGHT_M, HUMP_LENGTH_M
 
 __all__ = ["Hump"]
 
@@ -38,8 +39,8 @@ class Hump:
     """
 
     shape: str = "half-sine"
-    length_m: float = 0.30
-    height_m: float = 0.05
+    length_m: float = HUMP_LENGTH_M
+    height_m: float = HUMP_HEIGHT_M
     ramp_length_m: float | None = None
 
     def __post_init__(self):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from hcobs.constants import DEFAULT_LOCATION_M
+from hcobs.constants import DEFAULT_LOCATION_M, HUMP_HEIGHT_M, HUMP_LENGTH_M
 
 
 def _pair(name: str, text: str) -> tuple[float, float]:
@@ -252,8 +252,15 @@ def _add_model_arguments(parser) -> None:
     parser.add_argument(
         "--hump-shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine"
     )
-    parser.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
-    parser.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
+    parser.add_argument(
+        "--hump-length-m",
+        type=float,
+        default=HUMP_LENGTH_M,
+        help=f"along the road ({HUMP_LENGTH_M})",
+    )
+    parser.add_argument(
+        "--hump-height-m", type=float, default=HUMP_HEIGHT_M, help=f"height ({HUMP_HEIGHT_M})"
+    )
     parser.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
     parser.add_argument("--speed-range-kmh", default="6,15", help="speed search range (6,15)")
     parser.add_argument("--band-hz", default="0,10", help="objective band (0,10; DC left out)")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from hcobs.constants import HUMP_HEIGHT_M, HUMP_LENGTH_M
+
 _PLOT_TYPES = ("png", "pdf", "svg", "jpg", "jpeg", "tif", "tiff", "webp", "eps")
 
 
@@ -230,8 +232,12 @@ def register(subparsers) -> None:
         description="A hump (half-sine, trapezoid or circular segment) on a flat or given road.",
     )
     hmp.add_argument("--shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine")
-    hmp.add_argument("--length-m", type=float, default=0.30, help="hump length, m (0.30)")
-    hmp.add_argument("--height-m", type=float, default=0.05, help="hump height, m (0.05)")
+    hmp.add_argument(
+        "--length-m", type=float, default=HUMP_LENGTH_M, help=f"hump length, m ({HUMP_LENGTH_M})"
+    )
+    hmp.add_argument(
+        "--height-m", type=float, default=HUMP_HEIGHT_M, help=f"hump height, m ({HUMP_HEIGHT_M})"
+    )
     hmp.add_argument("--start-m", type=float, default=5.0, help="hump start, m (5)")
     hmp.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramp, m")
     hmp.add_argument("--road-length-m", type=float, default=None, help="flat road length, m")

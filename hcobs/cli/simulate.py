@@ -10,6 +10,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from hcobs.constants import HUMP_HEIGHT_M, HUMP_LENGTH_M
+
 _TRUTH_HELP = (
     "also write the truth (rear/front road distance, speed, profile under each tyre, noise-free "
     "acc/gyro, exact disp/angle) to this CSV"
@@ -244,8 +246,15 @@ def register(subparsers) -> None:
     hmp.add_argument(
         "--hump-shape", choices=("half-sine", "trapezoid", "circular"), default="half-sine"
     )
-    hmp.add_argument("--hump-length-m", type=float, default=0.30, help="along the road (0.30)")
-    hmp.add_argument("--hump-height-m", type=float, default=0.05, help="height (0.05)")
+    hmp.add_argument(
+        "--hump-length-m",
+        type=float,
+        default=HUMP_LENGTH_M,
+        help=f"along the road ({HUMP_LENGTH_M})",
+    )
+    hmp.add_argument(
+        "--hump-height-m", type=float, default=HUMP_HEIGHT_M, help=f"height ({HUMP_HEIGHT_M})"
+    )
     hmp.add_argument("--ramp-length-m", type=float, default=None, help="trapezoid ramps")
     hmp.add_argument(
         "--approach-m",

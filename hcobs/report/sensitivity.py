@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from hcobs._validation import InputError, check_finite, check_positive
+from hcobs.constants import HUMP_HEIGHT_M, HUMP_LENGTH_M
 from hcobs.sensitivity.hump import frequency_sensitivity, hump_sensitivity
 from hcobs.sensitivity.identifiability import DEFAULT_NOISE_STD, identifiability
 from hcobs.sensitivity.systems import PAPER_LOCATIONS_M, SENSITIVITY_PARAMETERS
@@ -27,8 +28,8 @@ REAR_FRONT_PAIRS = (("ktr", "ktf"), ("kr", "kf"), ("cr", "cf"), ("mr", "mf"))
 
 _DRIVE_DEFAULTS = {
     "shape": "half-sine",
-    "hump_length_m": 0.30,
-    "hump_height_m": 0.05,
+    "hump_length_m": HUMP_LENGTH_M,
+    "hump_height_m": HUMP_HEIGHT_M,
     "approach_m": 1.0,
     "after_s": 3.0,
     "dx_m": 0.01,

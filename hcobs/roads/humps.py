@@ -17,6 +17,7 @@ from hcobs._validation import (
     check_finite,
     check_positive,
 )
+from hcobs.constants import HUMP_HEIGHT_M, HUMP_LENGTH_M
 from hcobs.roads.profile import Profile
 
 __all__ = ["HUMP_SHAPES", "add_hump", "hump", "hump_elevation"]
@@ -29,8 +30,8 @@ def hump_elevation(
     distance_m,
     *,
     shape: str = "half-sine",
-    length_m: float = 0.30,
-    height_m: float = 0.05,
+    length_m: float = HUMP_LENGTH_M,
+    height_m: float = HUMP_HEIGHT_M,
     start_m: float = 0.0,
     ramp_length_m: float | None = None,
 ) -> np.ndarray:
@@ -82,8 +83,8 @@ def hump_elevation(
 def hump(
     *,
     shape: str = "half-sine",
-    length_m: float = 0.30,
-    height_m: float = 0.05,
+    length_m: float = HUMP_LENGTH_M,
+    height_m: float = HUMP_HEIGHT_M,
     start_m: float = 5.0,
     road_length_m: float | None = None,
     dx_m: float = 0.01,
@@ -128,8 +129,8 @@ def add_hump(
     *,
     start_m: float,
     shape: str = "half-sine",
-    length_m: float = 0.30,
-    height_m: float = 0.05,
+    length_m: float = HUMP_LENGTH_M,
+    height_m: float = HUMP_HEIGHT_M,
     ramp_length_m: float | None = None,
 ) -> Profile:
     """Place a hump on an existing (e.g. rough) profile, starting at ``start_m``.

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcobs._validation import InputError, as_finite_array, check_int, check_positive
-from hcobs.constants import DEFAULT_LOCATION_M
+from hcobs.constants import DEFAULT_LOCATION_M, HUMP_HEIGHT_M, HUMP_LENGTH_M
 from hcobs.models.sensors import parse_sensors
 from hcobs.sensitivity.systems import SENSITIVITY_PARAMETERS, _cached_system, _check_parameters
 from hcobs.vehicles.halfcar import HalfCar
@@ -38,8 +38,8 @@ def hump_inputs(
     *,
     speed_mps: float = DEFAULT_HUMP_SPEED_MPS,
     shape: str = "half-sine",
-    hump_length_m: float = 0.30,
-    hump_height_m: float = 0.05,
+    hump_length_m: float = HUMP_LENGTH_M,
+    hump_height_m: float = HUMP_HEIGHT_M,
     approach_m: float = 1.0,
     after_s: float = 3.0,
     dx_m: float = 0.01,
@@ -187,8 +187,8 @@ def hump_sensitivity(
     location_m: float = DEFAULT_LOCATION_M,
     speed_mps: float = DEFAULT_HUMP_SPEED_MPS,
     shape: str = "half-sine",
-    hump_length_m: float = 0.30,
-    hump_height_m: float = 0.05,
+    hump_length_m: float = HUMP_LENGTH_M,
+    hump_height_m: float = HUMP_HEIGHT_M,
     approach_m: float = 1.0,
     after_s: float = 3.0,
     dx_m: float = 0.01,

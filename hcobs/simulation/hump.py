@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hcobs._validation import InputError, check_choice, check_finite, check_positive, seed_sequence
-from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M
+from hcobs.constants import DEFAULT_DT_S, DEFAULT_LOCATION_M, HUMP_HEIGHT_M, HUMP_LENGTH_M
 from hcobs.recordings.recording import Recording
 from hcobs.roads.profile import Profile
 from hcobs.simulation.drive import DriveSimulation, simulate_drive
@@ -133,8 +133,8 @@ def simulate_hump_drive(
     speed_profile: SpeedProfile | None = None,
     location_m: float = DEFAULT_LOCATION_M,
     shape: str = "half-sine",
-    hump_length_m: float = 0.30,
-    hump_height_m: float = 0.05,
+    hump_length_m: float = HUMP_LENGTH_M,
+    hump_height_m: float = HUMP_HEIGHT_M,
     ramp_length_m: float | None = None,
     approach_m: float | None = None,
     approach_range_m: tuple[float, float] = APPROACH_RANGE_M,
