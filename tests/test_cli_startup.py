@@ -11,7 +11,7 @@ import json
 import subprocess
 import sys
 
-HEAVY = ("control", "scipy.signal", "scipy.linalg", "matplotlib", "hcobs.estimation")
+HEAVY = ("control", "scipy.signal", "scipy.linalg", "matplotlib", "cvxpy", "hcobs.estimation")
 
 
 def test_building_the_parser_imports_no_heavy_module():
