@@ -196,22 +196,23 @@ def _octaves(low_hz: float, high_hz: float) -> list[tuple[float, float]]:
 
 
 def _window_powers(acc, gyro, speed_mps, freq_hz, responses, delays_m, bands):
-    """``(measured, predicted)`` gyro power per band for one window (arbitrary common unit)."""
-    taper = np.hanning(acc.size)
-    acc_power = np.abs(np.fft.rfft((acc - acc.mean()) * taper)) ** 2
-    gyro_power = np.abs(np.fft.rfft((gyro - gyro.mean()) * taper)) ** 2
-    phasors = np.exp(-2j * np.pi * freq_hz[:, None] * np.asarray(delays_m) / speed_mps)
-    h_acc = np.abs(np.sum(responses[0] * phasors, axis=1)) ** 2
-    h_gyro = np.abs(np.sum(responses[1] * phasors, axis=1)) ** 2
+    """``(measured, predicted)`` gyro power per band and window (arbitrary common unit).
+
+    ``acc`` and ``gyro`` are (windows, samples), ``speed_mps`` (windows,): every window
+    in one FFT, each band a row of a 0/1 matrix summed over its frequencies.
+    """
+    taper = np.hanning(acc.shape[1])
+    acc_power = np.abs(np.fft.rfft((acc - acc.mean(axis=1, keepdims=True)) * taper)) ** 2
+    gyro_power = np.abs(np.fft.rfft((gyro - gyro.mean(axis=1, keepdims=True)) * taper)) ** 2
+    delays_s = np.asarray(delays_m)[None, :] / np.asarray(speed_mps)[:, None]  # (windows, tyres)
+    phasors = np.exp(-2j * np.pi * freq_hz[None, :, None] * delays_s[:, None, :])
+    h_acc = np.abs(np.sum(responses[0] * phasors, axis=2)) ** 2  # (windows, frequencies)
+    h_gyro = np.abs(np.sum(responses[1] * phasors, axis=2)) ** 2
     road = np.zeros_like(freq_hz)
     road[1:] = freq_hz[1:] ** -2.0  # ISO 8608 shape in time at a constant speed
-    measured, predicted = [], []
-    for lo, hi in bands:
-        inside = (freq_hz >= lo) & (freq_hz < hi)
-        gain = np.sum(h_gyro[inside] * road[inside]) / np.sum(h_acc[inside] * road[inside])
-        measured.append(np.sum(gyro_power[inside]))
-        predicted.append(np.sum(acc_power[inside]) * gain)
-    return np.array(measured), np.array(predicted)
+    in_band = np.array([(freq_hz >= lo) & (freq_hz < hi) for lo, hi in bands], float).T
+    gain = ((h_gyro * road) @ in_band) / ((h_acc * road) @ in_band)
+    return gyro_power @ in_band, (acc_power @ in_band) * gain
 
 
 def _windows(recording: Recording, n_window: int):
@@ -231,18 +232,19 @@ def _band_powers(recording, vehicle, location_m, bands):
     freq = np.fft.rfftfreq(n_window, dt)
     responses = _tyre_responses(vehicle, location_m, freq)
     delays = vehicle.tyre_positions_m
-    measured = np.zeros(len(bands))
-    predicted = np.zeros(len(bands))
-    count = 0
+    acc, gyro, speeds = [], [], []
     for start, stop, speed in _windows(recording, n_window):
-        acc, gyro = recording.acc_mps2[start:stop], recording.gyro_radps[start:stop]
-        if not (np.all(np.isfinite(acc)) and np.all(np.isfinite(gyro))):
-            continue
-        m, p = _window_powers(acc, gyro, speed, freq, responses, delays, bands)
-        measured += m
-        predicted += p
-        count += 1
-    return measured, predicted, count, n_window
+        window_acc, window_gyro = recording.acc_mps2[start:stop], recording.gyro_radps[start:stop]
+        if np.all(np.isfinite(window_acc)) and np.all(np.isfinite(window_gyro)):
+            acc.append(window_acc)
+            gyro.append(window_gyro)
+            speeds.append(speed)
+    if not speeds:
+        return np.zeros(len(bands)), np.zeros(len(bands)), 0, n_window
+    measured, predicted = _window_powers(
+        np.array(acc), np.array(gyro), np.array(speeds), freq, responses, delays, bands
+    )
+    return measured.sum(axis=0), predicted.sum(axis=0), len(speeds), n_window
 
 
 def _ratio(measured: float, predicted: float) -> float:

@@ -66,14 +66,18 @@ def _on_grid(estimate, truth):
 def band_limit(values: np.ndarray, dx_m: float, gain) -> np.ndarray:
     """Filter a uniformly sampled profile by a real, zero-phase gain ``gain(n)`` (FFT).
 
-    The record is zero-padded to twice its length (no wrap-around) and its mean
+    The record is zero-padded to at least twice its length (no wrap-around), to the
+    next length with only small prime factors (an FFT of 2 x 156 001 points, a prime
+    factor 2137, takes ~40x longer than one of the next such length), and its mean
     removed first. ``gain`` maps wavenumbers (cycle/m) to gains.
     """
+    from scipy import fft
+
     n = values.size
-    padded = 2 * n
-    spectrum = np.fft.rfft(values - values.mean(), padded)
-    wavenumber = np.fft.rfftfreq(padded, dx_m)
-    return np.fft.irfft(spectrum * gain(wavenumber), padded)[:n]
+    padded = fft.next_fast_len(2 * n, real=True)
+    spectrum = fft.rfft(values - values.mean(), padded)
+    wavenumber = fft.rfftfreq(padded, dx_m)
+    return fft.irfft(spectrum * gain(wavenumber), padded)[:n]
 
 
 def _gains(band, *, speed_mps, highpass_hz, sample_rate_hz):
