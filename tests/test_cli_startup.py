@@ -11,7 +11,16 @@ import json
 import subprocess
 import sys
 
-HEAVY = ("control", "scipy.signal", "scipy.linalg", "matplotlib", "cvxpy", "hcobs.estimation")
+HEAVY = (
+    "control",
+    "scipy.signal",
+    "scipy.linalg",
+    "matplotlib",
+    "cvxpy",
+    "dask",
+    "distributed",
+    "hcobs.estimation",
+)
 
 
 def test_building_the_parser_imports_no_heavy_module():
