@@ -22,6 +22,10 @@ Functions
     Filter + smoother keeping only a few states' means and standard deviations
     (what the pipeline needs: the profile states), without the full result's
     per-step predictions and innovations, in place.
+:func:`posterior_samples` (and ``estimate_states(..., samples=M)``)
+    Draws of the whole state trajectory from the smoother's joint posterior
+    (forward filtering, backward sampling), for intervals of any function of the
+    profile (e.g. its IRI).
 :func:`steady_state`
     The stationary solution: DARE covariance, filter-form and predictor gains,
     the stationary smoother gain and smoothed covariance.
@@ -94,7 +98,13 @@ from scipy.linalg.blas import idamax as _idamax
 from scipy.linalg.lapack import dgesv as _dgesv
 from scipy.linalg.lapack import dpotrf as _dpotrf
 
-from hcobs._validation import InputError, as_finite_array, check_choice, check_positive
+from hcobs._validation import (
+    InputError,
+    as_finite_array,
+    check_choice,
+    check_int,
+    check_positive,
+)
 from hcobs.lti.iir import LinearRecursion, rows_times
 
 __all__ = [
@@ -107,6 +117,7 @@ __all__ = [
     "estimate_states",
     "kalman_filter",
     "model_matrices",
+    "posterior_samples",
     "rts_smoother",
     "steady_state",
     "steady_state_filter",
@@ -1049,6 +1060,117 @@ def _smooth(filtered: FilterResult, tol: float, in_place: bool = False) -> _Smoo
     return run
 
 
+def _psd_root(M: np.ndarray) -> np.ndarray:
+    """``S`` with ``S Sᵀ = M`` for a symmetric PSD ``M`` (eigenvalues below 0, rounding,
+    clipped to 0): a singular conditional covariance (a state the data fix) has one."""
+    values, vectors = np.linalg.eigh(_sym(M))
+    return vectors * np.sqrt(np.maximum(values, 0.0))
+
+
+class _Deviations:
+    """Posterior draws minus the smoothed mean, backwards in time (forward filtering,
+    backward sampling).
+
+    Given all measurements, ``x(k)`` conditioned on ``x(k+1)`` is Gaussian with mean
+    ``x(k|k) + F(k) [x(k+1) − x(k+1|k)]`` and covariance
+    ``Σ(k) = P(k|k) − F(k) P(k+1|k) F(k)ᵀ`` (the RTS gain ``F(k)``, Eq. 48). Subtracting
+    the smoothed mean (Eq. 50–51, the same form) leaves a recursion that does not
+    involve the data::
+
+        δ(N-1) ~ N(0, P(N-1|N-1)),   δ(k) = F(k) δ(k+1) + Σ(k)^½ w(k),  w(k) ~ N(0, I)
+
+    so a draw is ``x̂(k) + δ(k)``. Where the smoother ran with the stationary gain on
+    stationary covariances, ``F`` and ``Σ`` are constant and the recursion runs in the
+    modal-IIR engine; elsewhere step by step, with every draw as a column at once.
+    """
+
+    def __init__(self, run: _SmootherPass, filtered: FilterResult):
+        self.run, self.A = run, filtered.transition_matrix
+        self.n_steps, self.n = filtered.mean.shape
+        self.start_root = _psd_root(run.Pf_vals[run.Pf_idx[-1]])
+        ss = filtered.steady_state
+        if ss is not None and run.cov_stat.any():
+            F = ss.smoother_gain
+            root = _psd_root(ss.covariance - F @ ss.predicted_covariance @ F.T)
+            self.recursion = LinearRecursion(F, root)
+
+    def _step(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(F(k), Σ(k)^½)`` of a step outside the stationary runs."""
+        run = self.run
+        Pf, Pp_next = run.Pf_vals[run.Pf_idx[k]], run.Pp_vals[run.Pp_idx[k + 1]]
+        F = run.F_ss if run.constant[k] else np.linalg.solve(Pp_next, self.A @ Pf).T
+        return F, _psd_root(Pf - F @ Pp_next @ F.T)
+
+    def draw(self, count: int, rows: list[int], rng: np.random.Generator) -> np.ndarray:
+        """``count`` deviations of the states ``rows``: shape (count, n_steps, len(rows))."""
+        run, n = self.run, self.n
+        out = np.empty((count, self.n_steps, len(rows)))
+        delta = self.start_root @ rng.standard_normal((n, count))  # (n, count)
+        out[:, -1] = delta[rows].T
+        k = self.n_steps - 2
+        while k >= 0:
+            if run.cov_stat[k]:
+                a = int(run.cov_start[k])
+                for j in range(count):
+                    noise = rng.standard_normal((k + 1 - a, n))
+                    states = self.recursion.run(noise, delta[:, j], reverse=True)
+                    out[j, a : k + 1] = states[:, rows]
+                    delta[:, j] = states[0]
+                k = a - 1
+                continue
+            F, root = self._step(k)
+            delta = F @ delta + root @ rng.standard_normal((n, count))
+            out[:, k] = delta[rows].T
+            k -= 1
+        return out
+
+
+def posterior_samples(
+    smoothed: SmootherResult, count: int, *, rng: np.random.Generator | None = None
+) -> np.ndarray:
+    """Draws of the whole state trajectory from the smoother's joint posterior.
+
+    Forward filtering, backward sampling (Frühwirth-Schnatter 1994; Carter & Kohn
+    1994): each draw is a trajectory ``x(0..N-1)`` distributed as the states given
+    every measurement, under the model. Its mean is the RTS mean and its per-step
+    covariance the RTS covariance; unlike independent draws at each step it has the
+    posterior's correlation in time, so any function of the trajectory (the IRI of
+    a profile window, a slope) gets a proper posterior distribution.
+
+    Parameters
+    ----------
+    smoothed : SmootherResult
+        From :func:`rts_smoother`.
+    count : int
+        Number of draws (≥ 1).
+    rng : numpy.random.Generator, keyword-only, optional
+        Default: a fresh generator.
+
+    Returns
+    -------
+    ndarray of shape (count, n_steps, n_states)
+        State units; time second.
+
+    Examples
+    --------
+    A constant observed three times: every draw is one value for all steps, spread
+    as the posterior (variance ``1/4``).
+
+    >>> f = kalman_filter([[1.0]], [[1.0]], [[0.0]], [[1.0]], [[1.0], [3.0], [2.0]], P0=[[1.0]])
+    >>> draws = posterior_samples(rts_smoother(f), 4000, rng=np.random.default_rng(1))
+    >>> bool(np.ptp(draws[:, :, 0], axis=1).max() < 1e-12), round(float(draws.std()), 1)
+    (True, 0.5)
+    """
+    if not isinstance(smoothed, SmootherResult):
+        raise InputError(f"smoothed must be a SmootherResult, got {type(smoothed).__name__}")
+    count = check_int("count", count, minimum=1)
+    filtered = smoothed.filtered
+    run = _SmootherPass(filtered, smoothed.convergence_tolerance)
+    rows = list(range(filtered.mean.shape[1]))
+    rng = np.random.default_rng() if rng is None else rng
+    return _Deviations(run, filtered).draw(count, rows, rng) + smoothed.mean[None]
+
+
 def rts_smoother(
     filtered: FilterResult, *, convergence_tolerance: float | None = None
 ) -> SmootherResult:
@@ -1119,6 +1241,9 @@ class StateEstimate:
         The filter's (as :attr:`FilterResult.log_likelihood`).
     converged_step : int or None
         The filter's first stationary step.
+    samples : ndarray of shape (n_samples, n_steps, len(states)) or None
+        Draws of those states' trajectories from the smoother's joint posterior
+        (:func:`posterior_samples`), when asked for.
     """
 
     states: tuple[int, ...]
@@ -1126,6 +1251,7 @@ class StateEstimate:
     std: np.ndarray
     log_likelihood: float
     converged_step: int | None
+    samples: np.ndarray | None = None
 
 
 def estimate_states(
@@ -1141,6 +1267,8 @@ def estimate_states(
     solution: SteadyStateSolution | None = None,
     smoother: bool = True,
     convergence_tolerance: float = DEFAULT_CONVERGENCE_TOLERANCE,
+    samples: int = 0,
+    rng: np.random.Generator | None = None,
 ) -> StateEstimate:
     """:func:`kalman_filter` (or :func:`steady_state_filter`) and :func:`rts_smoother`,
     keeping only the means and standard deviations of ``states``: in about a third of
@@ -1166,6 +1294,11 @@ def estimate_states(
     smoother : bool, keyword-only
         Smooth (default) or keep the filtered estimates.
     convergence_tolerance : float, keyword-only
+    samples : int, keyword-only, default 0
+        Also draw this many trajectories of ``states`` from the smoother's joint
+        posterior (:func:`posterior_samples`; needs ``smoother=True``).
+    rng : numpy.random.Generator, keyword-only, optional
+        The draws' generator (default: a fresh one).
 
     Returns
     -------
@@ -1193,10 +1326,18 @@ def estimate_states(
     if P0 is None:
         raise InputError("P0 must be given for the time-varying filter")
     P0 = _symmetric("P0", P0, n, definite=False, what="one row per state")
+    n_draws = check_int("samples", samples, minimum=0)
+    if n_draws and not smoother:
+        raise InputError("samples need the smoother's posterior; got smoother=False")
     filtered = _run_filter(A, C, Q, R, Y, np.zeros(n), P0, ss, tol, method, lean=True)
+    draws = None
     if smoother:
         run = _smooth(filtered, tol, in_place=True)
         mean, covariance = run.xs, run.Ps.build()
+        if n_draws:
+            deviations = _Deviations(run, filtered)
+            rng = np.random.default_rng() if rng is None else rng
+            draws = deviations.draw(n_draws, rows, rng) + mean[None, :, rows]
     else:
         mean, covariance = filtered.mean, filtered.covariance
     return StateEstimate(
@@ -1205,6 +1346,7 @@ def estimate_states(
         std=covariance.std(rows),
         log_likelihood=filtered.log_likelihood,
         converged_step=filtered.converged_step,
+        samples=draws,
     )
 
 
