@@ -37,6 +37,8 @@ def _run_estimate(args, recording, vehicle):
         gyro_noise_radps=args.gyro_noise_radps,
         road_class=args.road_class,
         model_error_percent=args.model_error_percent,
+        posterior_samples=args.iri_intervals,
+        seed=args.seed,
     )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SignalWarning)
@@ -118,6 +120,11 @@ def _check_outputs(args) -> None:
     from hcobs.cli._common import band_option, check_output_path, window_options
 
     window_options(args.segment_m, args.step_m)
+    if args.iri_intervals:
+        if args.iri_intervals < 2:
+            raise InputError(f"--iri-intervals needs at least 2 draws, got {args.iri_intervals}")
+        if args.no_smoother:
+            raise InputError("--iri-intervals needs the smoother's posterior; got --no-smoother")
     band_option("--band", args.band, "cycle/m")
     check_output_path("-o/--output", args.output)
     check_output_path("--geojson", args.geojson)
@@ -254,6 +261,27 @@ def _add_estimate_options(p, defaults) -> None:
     )
 
 
+def _add_interval_options(p) -> None:
+    from hcobs.pipeline.options import INTERVAL_DRAWS
+
+    p.add_argument(
+        "--iri-intervals",
+        nargs="?",
+        type=int,
+        const=INTERVAL_DRAWS,
+        default=0,
+        metavar="DRAWS",
+        help="a 95 %% interval for every IRI from DRAWS posterior draws of the profile "
+        f"(default {INTERVAL_DRAWS}; each draw costs about one more IRI of every window)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the posterior draws (default: fresh entropy, reported in the JSON)",
+    )
+
+
 def register(subparsers) -> None:
     from hcobs.cli.import_export import add_export_options
     from hcobs.pipeline.options import EstimateOptions
@@ -291,6 +319,7 @@ def register(subparsers) -> None:
     _add_estimate_options(p, defaults)
     p.add_argument("--segment-m", type=float, default=200.0, help="IRI window (200)")
     p.add_argument("--step-m", type=float, default=10.0, help="IRI window step (10)")
+    _add_interval_options(p)
     p.add_argument(
         "--truth",
         default=None,

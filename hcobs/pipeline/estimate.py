@@ -63,6 +63,8 @@ from hcobs.models.sensors import SensorSet, default_sensors, parse_sensors
 from hcobs.pipeline.options import EstimateOptions
 from hcobs.pipeline.tyres import (
     TyreEstimate,
+    combine_tyres,
+    fill_grid,
     on_grid,
     segments_on_grid,
     track_estimate,
@@ -88,6 +90,7 @@ __all__ = [
     "estimate_profile",
     "grid_positions",
     "phone_sensors",
+    "stretches",
 ]
 
 #: ``low-sample-rate`` below this many times the vehicle's highest natural frequency (Nyquist).
@@ -141,6 +144,13 @@ class ProfileEstimate:
     latitude_deg, longitude_deg : ndarray of shape (n_grid,) or None
         The wheel path's position at each grid distance, degrees (:func:`grid_positions`);
         NaN where unknown, all NaN for a recording without positions.
+    posterior_draws : tuple of ndarray
+        Per estimated segment, ``options.posterior_samples`` draws of the tyres' states
+        from the smoother's joint posterior, shape (n_draws, n_segment_steps, n_tyres) in
+        ``tyres`` order, m (:func:`hcobs.estimation.kalman.posterior_samples`); empty
+        without draws. On the grid: :meth:`samples` and :meth:`draw`.
+    posterior_seed : int or None
+        The draws' seed (recorded also when drawn from fresh entropy).
     """
 
     distance_m: np.ndarray
@@ -164,6 +174,47 @@ class ProfileEstimate:
     warnings: tuple[QualityWarning, ...] = ()
     latitude_deg: np.ndarray | None = field(default=None, repr=False)
     longitude_deg: np.ndarray | None = field(default=None, repr=False)
+    posterior_draws: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    posterior_seed: int | None = None
+
+    @property
+    def n_draws(self) -> int:
+        """The number of posterior draws (0 without)."""
+        return int(self.posterior_draws[0].shape[0]) if self.posterior_draws else 0
+
+    def draw(self, index: int) -> dict[str, np.ndarray]:
+        """Posterior draw ``index`` of every profile of :attr:`profile_names` on the grid, m.
+
+        Each tyre's draw is placed on the grid as its mean is (NaN at the same rows);
+        the track combines the axles' draws with the weights of the mean
+        (:func:`hcobs.pipeline.tyres.combine_tyres`), so its spread is that of the
+        combined estimate, the two axles' posterior correlation included.
+        """
+        if not 0 <= index < self.n_draws:
+            raise InputError(
+                f"index must be a posterior draw 0..{self.n_draws - 1}, got {index!r} "
+                "(estimate with posterior_samples > 0 for draws)"
+            )
+        sizes = np.cumsum([d.shape[1] for d in self.posterior_draws])[:-1]
+        travels = np.split(self.travel_m, sizes)
+        out = {}
+        for i, tyre in enumerate(self.tyres):
+            at_m = [travel + tyre.ahead_m for travel in travels]
+            out[tyre.name] = fill_grid(
+                self.distance_m, at_m, [d[index, :, i] for d in self.posterior_draws]
+            )
+        if len(self.tyres) > 1:
+            front, rear = self.tyre("front"), self.tyre("rear")
+            out["track"], _ = combine_tyres(out["front"], front.std_m, out["rear"], rear.std_m)
+        return out
+
+    def samples(self, name: str = "track") -> np.ndarray:
+        """All posterior draws of one profile on the grid: shape (n_draws, n_grid), m."""
+        if name not in self.profile_names:
+            raise InputError(f"name must be one of {', '.join(self.profile_names)}; got {name!r}")
+        if not self.n_draws:
+            raise InputError("this estimate has no posterior draws (posterior_samples=0)")
+        return np.array([self.draw(j)[name] for j in range(self.n_draws)])
 
     @property
     def has_positions(self) -> bool:
@@ -224,11 +275,8 @@ class ProfileEstimate:
     def profile_pieces(self, name: str = "track") -> list[Profile]:
         """One of :attr:`profile_names` as one :class:`~hcobs.roads.profile.Profile` per
         unbroken stretch (split where the profile is NaN: holes, stops, the ends)."""
-        from hcobs.roads.profile import Profile
-
         values = self.track_m if name == "track" else self.tyre(name).profile_m
-        runs = true_runs(np.isfinite(values))
-        return [Profile(self.distance_m[a:b], values[a:b]) for a, b in runs if b - a >= 2]
+        return stretches(self.distance_m, values)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The CSV columns: ``distance_m``, each axle's ``<name>_m`` then ``<name>_std_m``,
@@ -241,6 +289,15 @@ class ProfileEstimate:
         if self.has_positions and self.latitude_deg is not None and self.longitude_deg is not None:
             out.update({"latitude_deg": self.latitude_deg, "longitude_deg": self.longitude_deg})
         return out
+
+
+def stretches(distance_m: np.ndarray, values: np.ndarray) -> list[Profile]:
+    """A profile on the grid as one :class:`~hcobs.roads.profile.Profile` per unbroken
+    stretch of finite values (at least two rows each)."""
+    from hcobs.roads.profile import Profile
+
+    runs = true_runs(np.isfinite(values))
+    return [Profile(distance_m[a:b], values[a:b]) for a, b in runs if b - a >= 2]
 
 
 def phone_sensors(vehicle: VehicleModel, sensors, location_m: float) -> SensorSet:
@@ -323,8 +380,9 @@ def _covariances(recording, vehicle, state_labels, kinds, Y, dt, options: Estima
     return R, Qv, profile, Q
 
 
-def _filter_and_smooth(A, C, Q, R, Y, rows: list[int], options: EstimateOptions):
-    """``(mean, std, log-likelihood)`` of the states ``rows``, smoothed unless turned off.
+def _filter_and_smooth(A, C, Q, R, Y, rows: list[int], options: EstimateOptions, rng=None):
+    """``(mean, std, log-likelihood, draws)`` of the states ``rows``, smoothed unless turned
+    off; ``draws`` (``options.posterior_samples`` posterior trajectories, from ``rng``) or None.
 
     The DARE is solved once: its solution gives the time-varying filter's prior
     (100 times the stationary covariance) and the filter's converged gains. Only the
@@ -349,8 +407,10 @@ def _filter_and_smooth(A, C, Q, R, Y, rows: list[int], options: EstimateOptions)
         P0=P0,
         solution=solution,
         smoother=options.smoother,
+        samples=options.posterior_samples,
+        rng=rng,
     )
-    return result.mean, result.std, result.log_likelihood
+    return result.mean, result.std, result.log_likelihood, result.samples
 
 
 def check_sample_rate(recording: Recording, vehicle: VehicleModel) -> list[QualityWarning]:
@@ -427,9 +487,12 @@ class _SegmentRun:
     Q: np.ndarray
     S: np.ndarray
     dt_s: float
+    draws: np.ndarray | None = None
 
 
-def _estimate_segment(recording, vehicle, sensor_set, options, start_m, models) -> _SegmentRun:
+def _estimate_segment(
+    recording, vehicle, sensor_set, options, start_m, models, rng=None
+) -> _SegmentRun:
     """Steps 1-4 of the module docstring on one segment's recording (uniform grid first)."""
     from hcobs.signals.channels import prepare_channels
     from hcobs.signals.resample import uniform_recording
@@ -450,7 +513,7 @@ def _estimate_segment(recording, vehicle, sensor_set, options, start_m, models) 
         recording, vehicle, model.state_labels, sensor_set.kinds, Y, dt, options
     )
     rows = [model.find_state(y) for y in vehicle.road_inputs]
-    mean, std, log_likelihood = _filter_and_smooth(A, C, Q, R, Y, rows, options)
+    mean, std, log_likelihood, draws = _filter_and_smooth(A, C, Q, R, Y, rows, options, rng)
     return _SegmentRun(
         time_s=recording.t_s,
         travel_m=recording.distance_m(start_m=start_m),
@@ -462,6 +525,7 @@ def _estimate_segment(recording, vehicle, sensor_set, options, start_m, models) 
         Q=Qv,
         S=profile.covariance,
         dt_s=dt,
+        draws=draws,
     )
 
 
@@ -511,6 +575,17 @@ def grid_positions(
         _along_fixes(at, recording.latitude_deg[rows], grid_m, reach_m),
         _along_fixes(at, recording.longitude_deg[rows], grid_m, reach_m),
     )
+
+
+def _draw_generators(options: EstimateOptions, n_segments: int) -> tuple[list, int | None]:
+    """One generator per segment for the posterior draws (None each without draws), and
+    the seed recorded (:func:`hcobs._validation.seed_sequence`)."""
+    if not options.posterior_samples:
+        return [None] * n_segments, None
+    from hcobs._validation import seed_sequence
+
+    sequence, recorded = seed_sequence(options.seed)
+    return [np.random.default_rng(s) for s in sequence.spawn(n_segments)], recorded
 
 
 def estimate_profile(
@@ -563,6 +638,7 @@ def estimate_profile(
     sensor_set = phone_sensors(vehicle, options.sensors, options.location_m)
     distance = recording.distance_m()
     models: dict = {}
+    rngs, seed = _draw_generators(options, len(usable))
     runs = [
         _estimate_segment(
             segment_recording(recording, segment),
@@ -571,8 +647,9 @@ def estimate_profile(
             options,
             float(distance[segment.start_index]),
             models,
+            rng,
         )
-        for segment in usable
+        for segment, rng in zip(usable, rngs)
     ]
     ahead = [vehicle.wheelbase_m - p for p in vehicle.tyre_positions_m]
     grid, tyres = segments_on_grid(
@@ -612,4 +689,6 @@ def estimate_profile(
         warnings=tuple(warnings),
         latitude_deg=latitude,
         longitude_deg=longitude,
+        posterior_draws=tuple(run.draws for run in runs if run.draws is not None),
+        posterior_seed=seed,
     )

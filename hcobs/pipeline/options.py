@@ -10,7 +10,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from hcobs._validation import InputError, check_choice, check_finite, check_positive
+from hcobs._validation import (
+    InputError,
+    check_choice,
+    check_finite,
+    check_int,
+    check_positive,
+)
 from hcobs.constants import (
     DEFAULT_LOCATION_M,
     DEFAULT_NOISE_PERCENT,
@@ -18,10 +24,15 @@ from hcobs.constants import (
     ISO8608_CLASSES,
 )
 
-__all__ = ["FILTERS", "PROFILE_MODELS", "EstimateOptions"]
+__all__ = ["FILTERS", "INTERVAL_DRAWS", "PROFILE_MODELS", "EstimateOptions"]
 
 #: The filters :func:`hcobs.pipeline.estimate.estimate_profile` can run.
 FILTERS = ("time-varying", "steady-state")
+
+#: Posterior draws for IRI intervals unless told otherwise (``hcobs estimate --iri-intervals``):
+#: the interval's ends from mean ± 1.96 sd of the draws' IRIs are within ~13 % of its
+#: half-width at 30 draws (the standard error of a standard deviation, 1/sqrt(2 (M - 1))).
+INTERVAL_DRAWS = 30
 
 #: How the profile noise matches the ISO road (:func:`hcobs.estimation.noise.profile_noise`).
 PROFILE_MODELS = ("mixed", "double-integrator", "random-walk")
@@ -66,6 +77,14 @@ class EstimateOptions:
         :func:`hcobs.estimation.noise.default_process_noise`).
     dx_m : float
         Spacing of the output distance grid, m (default 0.05).
+    posterior_samples : int
+        Draws of the profiles from the smoother's joint posterior (default 0: none;
+        :meth:`hcobs.pipeline.estimate.ProfileEstimate.samples`), e.g. for IRI
+        intervals. Needs the smoother.
+    seed : int or None
+        Seed of those draws (the project's seed policy,
+        :func:`hcobs._validation.seed_sequence`: None draws fresh entropy and the
+        estimate records it).
 
     Examples
     --------
@@ -90,6 +109,8 @@ class EstimateOptions:
     profile_model: str = "mixed"
     model_error_percent: float = 0.0
     dx_m: float = 0.05
+    posterior_samples: int = 0
+    seed: int | None = None
 
     def __post_init__(self):
         from hcobs.signals.channels import INTEGRATIONS
@@ -112,6 +133,13 @@ class EstimateOptions:
                 checked[name] = check_positive(name, value)
         if not isinstance(self.smoother, bool):
             raise InputError(f"smoother must be True or False, got {self.smoother!r}")
+        checked["posterior_samples"] = check_int(
+            "posterior_samples", self.posterior_samples, minimum=0
+        )
+        if checked["posterior_samples"] and not self.smoother:
+            raise InputError("posterior_samples need the smoother's posterior; got smoother=False")
+        if self.seed is not None:
+            checked["seed"] = check_int("seed", self.seed, minimum=0)
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 

@@ -31,6 +31,7 @@ __all__ = [
     "AXLE_NAMES",
     "TyreEstimate",
     "combine_tyres",
+    "fill_grid",
     "on_grid",
     "segments_on_grid",
     "track_estimate",
@@ -208,23 +209,30 @@ def segments_on_grid(
     grid = np.arange(0.0, total + 0.5 * dx_m, dx_m)
     tyres = []
     for i, (name, road_input, ahead) in enumerate(zip(names, road_inputs, ahead_m)):
-        profile, std = np.full(grid.shape, np.nan), np.full(grid.shape, np.nan)
-        for travel, mean, sd in zip(travels_m, means, stds):
-            free = np.isnan(profile)
-            profile[free] = on_grid(travel + ahead, mean[:, i], grid)[free]
-            std[free] = on_grid(travel + ahead, sd[:, i], grid)[free]
+        at_m = [travel + ahead for travel in travels_m]
         tyres.append(
             TyreEstimate(
                 name=name,
                 road_input=road_input,
                 ahead_m=float(ahead),
-                profile_m=profile,
-                std_m=std,
+                profile_m=fill_grid(grid, at_m, [mean[:, i] for mean in means]),
+                std_m=fill_grid(grid, at_m, [sd[:, i] for sd in stds]),
                 time_m=np.concatenate([mean[:, i] for mean in means]),
                 time_std_m=np.concatenate([sd[:, i] for sd in stds]),
             )
         )
     return grid, tuple(tyres)
+
+
+def fill_grid(grid_m: np.ndarray, at_m: Sequence[np.ndarray], values: Sequence[np.ndarray]):
+    """One tyre's in-time values of several segments on the distance grid: each segment's
+    interpolated (:func:`on_grid`) where no earlier segment has filled the grid; NaN where
+    none passed. ``at_m[k]`` is the tyre's road distance at segment ``k``'s samples."""
+    out = np.full(grid_m.shape, np.nan)
+    for at, value in zip(at_m, values):
+        free = np.isnan(out)
+        out[free] = on_grid(at, value, grid_m)[free]
+    return out
 
 
 def track_estimate(tyres: Sequence[TyreEstimate]) -> tuple[np.ndarray, np.ndarray]:

@@ -10,6 +10,17 @@ A profile with holes (a drive split into moving segments) gets its IRI on each
 unbroken stretch on its own: the windows of every stretch, and as the whole
 profile's IRI the stretches' IRIs weighted by their lengths (the IRI is an average
 slope per length). A window never spans a hole.
+
+With posterior draws (``EstimateOptions(posterior_samples=M)``, ``hcobs estimate
+--iri-intervals``) every IRI gets a 95 % interval (``iri_low_m_per_km``,
+``iri_high_m_per_km``): the IRI of each draw of the profile from the smoother's joint
+posterior, summarised as mean ± 1.96 standard deviations of the draws' IRIs (a window's
+IRI is an average over thousands of slopes, close to normal; a few tens of draws
+then fix both ends to a few percent of the width, where the 2.5 and 97.5 percentiles
+would need hundreds). It is an interval for the *true* profile's IRI under the model
+(its road class, its noise, its car), not for the reported IRI: the reported value,
+the IRI of the posterior mean profile, is smoother than any draw and lies low in the
+interval or below it where the estimate is uncertain (docs/method.md §15).
 """
 
 from __future__ import annotations
@@ -27,6 +38,7 @@ if TYPE_CHECKING:
     from hcobs.roads.profile import Profile
 
 __all__ = [
+    "IRI_INTERVAL_Z",
     "estimate_report",
     "estimate_text",
     "iri_geojson",
@@ -35,6 +47,10 @@ __all__ = [
     "quality_block",
     "write_profile_csv",
 ]
+
+
+#: Half-width of the 95 % IRI interval in standard deviations of the draws' IRIs.
+IRI_INTERVAL_Z = 1.959963984540054
 
 
 def profile_label(name: str, n_axles: int) -> str:
@@ -130,6 +146,48 @@ def _iri_entry(estimate: ProfileEstimate, name: str, outcomes: list) -> dict:
     }
 
 
+def _whole_and_windows(outcomes: list) -> np.ndarray:
+    """``[whole IRI, window IRIs...]`` from a profile's stretches' ``(piece, result)``, as
+    :func:`_iri_entry` combines them (a stretch without an IRI left out)."""
+    results = [(p, r) for p, r in outcomes if not isinstance(r, InputError)]
+    lengths = np.array([p.distance_m[-1] - p.distance_m[0] for p, _ in results])
+    values = np.array([r.iri_m_per_km for _, r in results])
+    whole = values[0] if len(results) == 1 else lengths @ values / lengths.sum()
+    windows = [r.segment_table[:, 2] for _, r in results]
+    return np.concatenate([[whole], *windows])
+
+
+def _draw_iris(estimate: ProfileEstimate, names, segment_m, step_m) -> dict[str, np.ndarray]:
+    """Per profile, the IRIs of every posterior draw: shape (n_draws, 1 + n_windows), the
+    whole profile's first; the draws one at a time (a draw of a long drive is large)."""
+    from hcobs.pipeline.estimate import stretches
+    from hcobs.roads.roughness import iri_many
+
+    out: dict[str, list] = {name: [] for name in names}
+    for j in range(estimate.n_draws):
+        draw = estimate.draw(j)
+        pieces = {name: stretches(estimate.distance_m, draw[name]) for name in names}
+        every = [piece for name in names for piece in pieces[name]]
+        results = iter(iri_many(every, segment_m=segment_m, step_m=step_m))
+        for name in names:
+            out[name].append(_whole_and_windows([(p, next(results)) for p in pieces[name]]))
+    return {name: np.array(rows) for name, rows in out.items()}
+
+
+def _add_intervals(estimate: ProfileEstimate, iri: dict, segment_m, step_m) -> None:
+    """``iri_low_m_per_km`` and ``iri_high_m_per_km`` on each profile and window of ``iri``."""
+    names = [name for name, entry in iri.items() if "error" not in entry]
+    for name, values in _draw_iris(estimate, names, segment_m, step_m).items():
+        centre, spread = values.mean(axis=0), values.std(axis=0, ddof=1)
+        low = np.maximum(centre - IRI_INTERVAL_Z * spread, 0.0).tolist()
+        high = (centre + IRI_INTERVAL_Z * spread).tolist()
+        entry = iri[name]
+        entry["iri_low_m_per_km"], entry["iri_high_m_per_km"] = low[0], high[0]
+        for window, lo, hi in zip(entry["segments"], low[1:], high[1:], strict=True):
+            window["iri_low_m_per_km"], window["iri_high_m_per_km"] = lo, hi
+        entry["posterior_draws"] = estimate.n_draws
+
+
 def _truth_entries(estimate, recording, truth, band) -> dict:
     from hcobs.roads.accuracy import compare_profiles
 
@@ -188,6 +246,9 @@ def estimate_report(
         "segments": [segment.as_dict() for segment in estimate.segments],
         "quality": quality_block(estimate, extra_warnings, checks),
     }
+    if estimate.n_draws:
+        _add_intervals(estimate, out["iri"], segment_m, step_m)
+        out["posterior_seed"] = estimate.posterior_seed
     if truth is not None:
         out["truth"] = {"file": truth_name, **_truth_entries(estimate, recording, truth, band)}
     return out
@@ -296,6 +357,11 @@ def estimate_text(report: dict) -> str:
             continue
         segs = entry["segments"]
         text = f"  {label}: IRI {entry['iri_m_per_km']:.3f} m/km"
+        if "iri_low_m_per_km" in entry:
+            text += (
+                f" (95 % interval {entry['iri_low_m_per_km']:.3f}-"
+                f"{entry['iri_high_m_per_km']:.3f} from {entry['posterior_draws']} posterior draws)"
+            )
         if segs:
             values = [s["iri_m_per_km"] for s in segs]
             text += f"; {len(segs)} windows, {min(values):.3f}-{max(values):.3f} m/km"
