@@ -1135,7 +1135,8 @@ def posterior_samples(
     every measurement, under the model. Its mean is the RTS mean and its per-step
     covariance the RTS covariance; unlike independent draws at each step it has the
     posterior's correlation in time, so any function of the trajectory (the IRI of
-    a profile window, a slope) gets a proper posterior distribution.
+    a profile window, a slope) gets a proper posterior distribution (docs/method.md
+    §15: the deviation from the smoothed mean obeys a data-free backward recursion).
 
     Parameters
     ----------
