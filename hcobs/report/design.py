@@ -289,6 +289,37 @@ def observability_table(
     }
 
 
+def _accuracy_model(vehicle, sensor_set, *, acc_noise_mps2, gyro_noise_radps, dt_s, highpass_hz):
+    """The discrete augmented model of :func:`estimation_accuracy`: (model, A, C, R).
+
+    ``R`` is diagonal, each channel's white sensor noise carried through its
+    preparation chain; one home for that model, shared with the sensor placement
+    (:mod:`hcobs.report.placement`), whose objective must be the same numbers.
+    """
+    from hcobs.estimation.noise import noise_variances
+    from hcobs.models.statespace import discretize
+
+    R = np.diag(
+        noise_variances(
+            sensor_set.kinds,
+            acc_noise_mps2=acc_noise_mps2,
+            gyro_noise_radps=gyro_noise_radps,
+            sample_rate_hz=1.0 / dt_s,
+            highpass_hz=highpass_hz,
+        )
+    )
+    model = discretize(augmented(vehicle, sensor_set), dt_s)
+    return model, np.asarray(model.A), np.asarray(model.C), R
+
+
+def _accuracy_process_covariance(model, vehicle, speed_mps, *, dt_s, road_class) -> np.ndarray:
+    """The process covariance of :func:`estimation_accuracy` at one speed (ISO 8608 class)."""
+    from hcobs.estimation.noise import augmented_process_covariance, profile_noise
+
+    S = profile_noise(speed_mps, dt_s, road_class=road_class, n_tyres=len(vehicle.road_inputs))
+    return augmented_process_covariance(model.state_labels, vehicle, profile=S)
+
+
 def estimation_accuracy(
     vehicle: VehicleModel,
     sensors,
@@ -330,14 +361,9 @@ def estimation_accuracy(
         for plotting.
     """
     from hcobs.estimation.kalman import steady_state, steady_state_response
-    from hcobs.estimation.noise import (
-        augmented_process_covariance,
-        noise_variances,
-        preparation_gain,
-        profile_noise,
-    )
+    from hcobs.estimation.noise import preparation_gain
     from hcobs.models.sensors import TYPICAL_NOISE_STD
-    from hcobs.models.statespace import discretize, plant
+    from hcobs.models.statespace import plant
     from hcobs.pipeline.tyres import tyre_names
     from hcobs.roads.accuracy import widest_band
 
@@ -345,17 +371,14 @@ def estimation_accuracy(
     acc = TYPICAL_NOISE_STD["acc"] if acc_noise_mps2 is None else acc_noise_mps2
     gyro = TYPICAL_NOISE_STD["gyro"] if gyro_noise_radps is None else gyro_noise_radps
     fs = 1.0 / check_positive("dt (s)", dt_s)
-    R = np.diag(
-        noise_variances(
-            sensor_set.kinds,
-            acc_noise_mps2=acc,
-            gyro_noise_radps=gyro,
-            sample_rate_hz=fs,
-            highpass_hz=highpass_hz,
-        )
+    model, A, C, R = _accuracy_model(
+        vehicle,
+        sensor_set,
+        acc_noise_mps2=acc,
+        gyro_noise_radps=gyro,
+        dt_s=dt_s,
+        highpass_hz=highpass_hz,
     )
-    model = discretize(augmented(vehicle, sensor_set), dt_s)
-    A, C = np.asarray(model.A), np.asarray(model.C)
     tyres = list(zip(tyre_names(vehicle), vehicle.road_inputs))
     profile_rows = [model.find_state(y) for _, y in tyres]
     frequency = np.geomspace(0.01, 0.5 * fs * 0.999, n_frequencies)
@@ -371,8 +394,7 @@ def estimation_accuracy(
     rows, curves = [], []
     for speed_kmh in speeds_kmh:
         v = check_positive("speed (km/h)", speed_kmh) / 3.6
-        S = profile_noise(v, dt_s, road_class=road_class, n_tyres=len(tyres))
-        Q = augmented_process_covariance(model.state_labels, vehicle, profile=S)
+        Q = _accuracy_process_covariance(model, vehicle, v, dt_s=dt_s, road_class=road_class)
         solution = steady_state(A, C, Q, R)
         row: dict[str, float | list[float] | None] = {
             "speed_kmh": float(speed_kmh),
