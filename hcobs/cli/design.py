@@ -13,9 +13,9 @@ def _add_model_options(parser, *, sensors_required: bool):
     if sensors_required:
         parser.add_argument(
             "--sensors",
-            required=True,
+            default=None,
             help="channels, e.g. acc,gyro,disp,angle or acc@0.43,acc@2.47,gyro (acc,disp for a "
-            "quarter-car)",
+            "quarter-car); required unless --place or --place-phones",
         )
     else:
         parser.add_argument(
@@ -93,6 +93,7 @@ _EXTENSION = {"text": "txt", "json": "json", "md": "md", "html": "html"}
 
 
 def _design(args) -> int:
+    from hcobs._validation import InputError
     from hcobs.report.design import design_report, estimation_accuracy
     from hcobs.report.render import (
         design_blocks,
@@ -104,6 +105,13 @@ def _design(args) -> int:
     )
     from hcobs.vehicles import load_vehicle
 
+    if args.place is not None or args.place_phones is not None:
+        return _placement(args)
+    for option, value in (("--candidates", args.candidates), ("--locations", args.locations)):
+        if value is not None:
+            raise InputError(f"{option} goes with --place or --place-phones, which were not given")
+    if args.sensors is None:
+        raise InputError("--sensors is required (or --place K / --place-phones N)")
     file, folder = _destination(args.output, "design", _EXTENSION[args.format])
     vehicle = load_vehicle(args.vehicle)
     speeds = parse_float_list("--speeds-kmh", args.speeds_kmh)
@@ -139,6 +147,105 @@ def _design(args) -> int:
             text += "\n" + render_accuracy(accuracy, markdown=args.format == "md")
     _write(text, figures, file, folder, "design")
     return 0
+
+
+def _count(option: str, text: str) -> int:
+    """A whole number >= 1 of an option, or one line naming it."""
+    from hcobs._validation import InputError
+
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1:
+        raise InputError(f"{option} must be a whole number >= 1, got {text!r}")
+    return count
+
+
+def _placement_request(args):
+    """(what, count, candidates) of --place K --candidates LIST or --place-phones N --locations."""
+    from hcobs._validation import InputError
+
+    if args.place is not None and args.place_phones is not None:
+        raise InputError("--place and --place-phones are alternatives: give one of them")
+    if args.sensors is not None:
+        raise InputError("--sensors does not go with --place or --place-phones (they choose it)")
+    if args.model is not None:
+        raise InputError("--model does not go with --place: placement uses the default model")
+    if args.format not in ("text", "json"):
+        raise InputError(f"--format must be text or json with placement, got {args.format!r}")
+    if args.place is not None:
+        if args.candidates is None or args.locations is not None:
+            raise InputError("--place K needs --candidates LIST (and no --locations)")
+        return "channels", _count("--place", args.place), args.candidates
+    if args.locations is None or args.candidates is not None:
+        raise InputError("--place-phones N needs --locations A:B:STEP (and no --candidates)")
+    return "phones", _count("--place-phones", args.place_phones), args.locations
+
+
+def _placement(args) -> int:
+    from hcobs._validation import InputError
+    from hcobs.report.placement import (
+        parse_locations,
+        place_phones,
+        place_sensors,
+        render_placement,
+    )
+    from hcobs.vehicles import load_vehicle
+
+    what, count, candidates = _placement_request(args)
+    file, folder = _destination(args.output, "placement", _EXTENSION[args.format])
+    vehicle = load_vehicle(args.vehicle)
+    options = {
+        "speeds_kmh": parse_float_list("--speeds-kmh", args.speeds_kmh),
+        "road_class": args.road_class,
+        "method": args.place_method,
+    }
+    if what == "channels":
+        location = location_option(vehicle, args.location)
+        result = place_sensors(vehicle, count, candidates, location_m=location, **options)
+    else:
+        if args.location is not None:
+            raise InputError("--location does not go with --place-phones (--locations does)")
+        locations = parse_locations(candidates)
+        result = place_phones(vehicle, count, locations, **options)
+    text = to_json({"placement": result}) if args.format == "json" else render_placement(result)
+    _write(text, {}, file, folder, "placement")
+    return 0
+
+
+def _add_placement_options(design) -> None:
+    group = design.add_argument_group(
+        "sensor placement",
+        "choose the channels (or phone locations) that minimise the stationary smoothed "
+        "variance of the profile, sigma^2(front) + sigma^2(rear), mean over --speeds-kmh",
+    )
+    group.add_argument("--place", default=None, metavar="K", help="choose K of --candidates")
+    group.add_argument(
+        "--candidates",
+        default=None,
+        metavar="LIST",
+        help="candidate channels, e.g. acc@0.4,acc@1.8,gyro,disp@2.6,angle",
+    )
+    group.add_argument(
+        "--place-phones",
+        default=None,
+        metavar="N",
+        help="choose the locations of N phones (each acc, gyro, disp, angle) among --locations",
+    )
+    group.add_argument(
+        "--locations",
+        default=None,
+        metavar="A:B:STEP",
+        help="candidate phone locations, m behind the front axle, e.g. 0:2.8:0.2",
+    )
+    group.add_argument(
+        "--place-method",
+        choices=("auto", "exhaustive", "relaxation"),
+        default="auto",
+        help="auto (default): every subset up to the exhaustive limit, else a convex relaxation "
+        "with rounding and swap search",
+    )
 
 
 def _report_observability(args) -> int:
@@ -193,7 +300,8 @@ def register(subparsers) -> None:
     design.add_argument(
         "--speeds-kmh",
         default=_SPEEDS_TEXT,
-        help=f"speeds for the spatial band, km/h (default {_SPEEDS_TEXT})",
+        help=f"speeds for the spatial band, km/h (default {_SPEEDS_TEXT}); with --place or "
+        "--place-phones, the placement objective is the mean over them",
     )
     design.add_argument("--format", choices=("text", "json", "md", "html"), default="text")
     design.add_argument(
@@ -204,6 +312,7 @@ def register(subparsers) -> None:
     design.add_argument(
         "--road-class", default="C", help="ISO 8608 class for the accuracy (default C)"
     )
+    _add_placement_options(design)
     design.set_defaults(func=_design)
 
     report = subparsers.add_parser("report", help="analysis reports (observability, ...)")
