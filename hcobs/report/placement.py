@@ -424,7 +424,7 @@ def _search(problem: _Problem, k: int, method: str, exhaustive_limit: int) -> di
         raise InputError(f"method must be auto, exhaustive or relaxation, got {method!r}")
     m = len(problem.units)
     n_subsets = math.comb(m, k)
-    if not problem.observable(tuple(range(m))):
+    if problem.rank(tuple(range(m))) < problem.n_states:  # tested alone: no core or hull
         raise InputError(
             f"no set of the candidates makes the profile observable (not even all {m} together)"
         )
