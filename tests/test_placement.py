@@ -164,6 +164,10 @@ def test_unobservable_sets_are_never_chosen_though_a_riccati_solver_returns():
     assert _observable(CAR, result["chosen"])
     for entry in result["ranking"]:
         assert _observable(CAR, entry["sensors"]), entry["sensors"]
+
+
+@pytest.mark.slow
+def test_the_relaxation_and_swaps_end_on_an_observable_set():
     relaxed = place_sensors(
         CAR, 3, "acc,gyro,vel,disp,angle", speeds_kmh=[50.0], method="relaxation"
     )
