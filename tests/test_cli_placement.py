@@ -136,3 +136,11 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, message):
     assert out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], err
+
+
+def test_help_states_the_exhaustive_limit(capsys):
+    from hcobs.report.placement import EXHAUSTIVE_LIMIT
+
+    status, out, _ = run(capsys, "design", "--help")
+    assert status == 0
+    assert f"at most {EXHAUSTIVE_LIMIT}" in " ".join(out.split())

@@ -243,8 +243,8 @@ def _add_placement_options(design) -> None:
         "--place-method",
         choices=("auto", "exhaustive", "relaxation"),
         default="auto",
-        help="auto (default): every subset up to the exhaustive limit, else a convex relaxation "
-        "with rounding and swap search",
+        help="auto (default): every set of K when there are at most 2000, else a convex "
+        "relaxation with rounding and swap search",
     )
 
 
@@ -294,7 +294,8 @@ def register(subparsers) -> None:
         help="design report of a phone sensor set",
         description="Design report of a sensor set: the vehicle and its modes, whether the road "
         "profile is observable (and what to add if not), and the band of spatial "
-        "frequencies the estimate can hold at each speed (Table 7).",
+        "frequencies the estimate can hold at each speed (Table 7). With --place or --place-phones "
+        "it chooses the sensor set instead.",
     )
     _add_model_options(design, sensors_required=True)
     design.add_argument(
@@ -310,7 +311,9 @@ def register(subparsers) -> None:
         help="add the steady-state estimation accuracy and recovered band (always in html)",
     )
     design.add_argument(
-        "--road-class", default="C", help="ISO 8608 class for the accuracy (default C)"
+        "--road-class",
+        default="C",
+        help="ISO 8608 class for the accuracy and the placement (default C)",
     )
     _add_placement_options(design)
     design.set_defaults(func=_design)
