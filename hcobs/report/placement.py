@@ -63,8 +63,10 @@ __all__ = [
     "render_placement",
 ]
 
-#: Largest number of K-subsets searched exhaustively (``method="auto"``): ~25 ms per
-#: subset and speed on the 12-state half-car, so about a minute at the limit.
+#: Largest number of K-subsets searched exhaustively (``method="auto"``). On the 12-state
+#: half-car an observability test takes ~25 ms and a stationary smoother ~10 ms per speed
+#: (``analysis/placement_timing.py``, quiet machine), and most tests are inferred by
+#: inclusion, so the limit is about a minute at one speed.
 EXHAUSTIVE_LIMIT = 2000
 
 #: How far the body reaches ahead of the front axle and behind the rear one, m (a
