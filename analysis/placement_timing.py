@@ -10,13 +10,16 @@ In one process, on the Table 3 half-car (12 states, class C road):
    candidate channels, exhaustively and by the relaxation with rounding and swap
    search: wall time, sets, observability tests run (the rest inferred by inclusion),
    whether both found the same set, the relaxation's bound and certified gap;
-3. **phones**: ``place_phones`` for 1 and 2 phones along the body, both ways.
+3. **phones**: ``place_phones`` for 1 and 2 phones along the body, both ways;
+4. **beyond the limit** (``--large``): 3 phones among 29 locations (3654 sets, more than
+   :data:`hcobs.report.placement.EXHAUSTIVE_LIMIT`), the relaxation with swaps (what
+   ``auto`` runs) against the exhaustive search (minutes).
 
 Only ratios measured in one run are meaningful (the machine is shared).
 
 Run::
 
-    python -m analysis.placement_timing [--k 3] [--speeds-kmh 50] [--repeat 5]
+    python -m analysis.placement_timing [--k 3] [--speeds-kmh 50] [--repeat 5] [--large]
 """
 
 from __future__ import annotations
@@ -93,6 +96,7 @@ def main(argv=None) -> None:
     parser.add_argument("--k", type=int, default=3)
     parser.add_argument("--speeds-kmh", default="50")
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--large", action="store_true", help="add 3 phones among 29 locations")
     args = parser.parse_args(argv)
     speeds = [float(v) for v in args.speeds_kmh.split(",")]
     car = preset("table3")
@@ -117,10 +121,12 @@ def main(argv=None) -> None:
         naive = exh["n_subsets"] * test_s + exh["n_observable"] * len(speeds) * solve_s
         row = _row(f"{m} candidates", exh, t_exh, rel, t_rel)
         print(f"{row}   (testing every set: ~{naive:.1f} s)")
-    print(f"\nphones along the body (0 to 2.8 m by 0.2 m), speeds {args.speeds_kmh} km/h")
+    print(
+        f"\nphones along the body (0 to 2.8 m by 0.2 m; 0.1 m for 3), speeds {args.speeds_kmh} km/h"
+    )
     print(_header())
-    locations = placement.parse_locations("0:2.8:0.2")
-    for n in (1, 2):
+    for n in (1, 2, 3) if args.large else (1, 2):
+        locations = placement.parse_locations("0:2.8:0.1" if n == 3 else "0:2.8:0.2")
         exh, t_exh = _timed(
             placement.place_phones, car, n, locations, method="exhaustive", speeds_kmh=speeds
         )
