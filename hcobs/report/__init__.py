@@ -15,6 +15,7 @@ from hcobs.report.design import (
     spatial_band,
 )
 from hcobs.report.estimate import (
+    IRI_INTERVAL_Z,
     estimate_report,
     estimate_text,
     iri_geojson,
@@ -27,6 +28,16 @@ from hcobs.report.html import (
     CSS,
     blocks_to_html,
     figure_png,
+)
+from hcobs.report.placement import (
+    BODY_OVERHANG_M,
+    EXHAUSTIVE_LIMIT,
+    PHONE_CHANNELS,
+    parse_locations,
+    place_phones,
+    place_sensors,
+    placement_objective,
+    render_placement,
 )
 from hcobs.report.render import (
     design_blocks,
@@ -57,9 +68,13 @@ from hcobs.report.tables import (
 )
 
 __all__ = [
+    "BODY_OVERHANG_M",
     "CSS",
     "DEFAULT_SPEEDS_KMH",
+    "EXHAUSTIVE_LIMIT",
+    "IRI_INTERVAL_Z",
     "LOCATION_STUDY_SETS",
+    "PHONE_CHANNELS",
     "REAR_FRONT_PAIRS",
     "blocks_to_html",
     "design_blocks",
@@ -75,6 +90,10 @@ __all__ = [
     "observability_figures",
     "observability_table",
     "observability_vs_location",
+    "parse_locations",
+    "place_phones",
+    "place_sensors",
+    "placement_objective",
     "profile_csv",
     "profile_label",
     "quality_block",
@@ -84,6 +103,7 @@ __all__ = [
     "render_design_html",
     "render_observability_html",
     "render_observability_table",
+    "render_placement",
     "render_sensitivity_html",
     "render_sensitivity_json",
     "render_sensitivity_text",
