@@ -1,0 +1,238 @@
+"""Tests of hcobs.estimation.als (autocovariance least squares).
+
+References: the innovation autocovariances of the error system computed independently
+of the module — in exact rational arithmetic (sympy: the steady-state covariance from
+the linear equations ``P = Ā P Āᵀ + G Q Gᵀ + L R Lᵀ`` solved as they stand, then
+``C_j`` by matrix powers) and in floating point through the Kronecker form
+``vec P = (I - Ā ⊗ Ā)⁻¹ vec(...)`` (the module uses Lyapunov solves instead);
+simulations of the papers' example (Odelson, Rajamani & Rawlings, Automatica 42 (2006)
+303–308): A = [[0.1, 0, 0.1], [0, 0.2, 0], [0, 0, 0.3]], G = [1, 2, 3]ᵀ,
+C = [0.1, 0.2, 0], Qw = 0.5, Rv = 0.1, the filter from 0.4 Qw and 4 Rv, N = 15.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy
+
+from hcobs.estimation.als import (
+    als,
+    als_design,
+    als_from_autocovariance,
+    innovation_autocovariance,
+    predictor_innovations,
+)
+from hcobs.estimation.kalman import steady_state
+from tests._errors import one_line_error
+
+# ------------------------------------------------------------------ references
+
+#: A small rational system with two outputs and two noise inputs (full Q and R unique).
+SMALL_A = [["1/2", "1/5", "0"], ["0", "1/3", "1/4"], ["1/10", "0", "1/5"]]
+SMALL_C = [["1", "0", "0"], ["0", "1", "1"]]
+SMALL_G = [["1", "0"], ["0", "1"], ["1", "1"]]
+SMALL_L = [["1/4", "0"], ["0", "1/5"], ["1/10", "1/10"]]
+SMALL_Q = [["2", "1/2"], ["1/2", "1"]]
+SMALL_R = [["3/10", "1/10"], ["1/10", "1/5"]]
+
+
+def _rational(rows) -> sympy.Matrix:
+    return sympy.Matrix([[sympy.Rational(x) for x in row] for row in rows])
+
+
+def exact_autocovariances(A, C, G, L, Q, R, lags: int) -> np.ndarray:
+    """``C_j`` of the error system in exact arithmetic (sympy), as floats at the end."""
+    A, C, G, L, Q, R = (sympy.Matrix(m) for m in (A, C, G, L, Q, R))
+    closed = A - L * C
+    n = A.shape[0]
+    unknown = sympy.Matrix(n, n, lambda i, j: sympy.Symbol(f"p{min(i, j)}_{max(i, j)}"))
+    equations = unknown - closed * unknown * closed.T - G * Q * G.T - L * R * L.T
+    solution = sympy.solve(list(equations), list(unknown.free_symbols), dict=True)[0]
+    P = unknown.subs(solution)
+    blocks = [C * P * C.T + R]
+    for j in range(1, lags):
+        blocks.append(C * closed**j * P * C.T - C * closed ** (j - 1) * L * R)
+    return np.array([np.array(b.evalf(30).tolist(), dtype=float) for b in blocks])
+
+
+def kronecker_autocovariances(A, C, G, L, Q, R, lags: int) -> np.ndarray:
+    """``C_j`` by the Kronecker form of the Lyapunov equation and explicit powers."""
+    closed = A - L @ C
+    n = A.shape[0]
+    forcing = G @ Q @ G.T + L @ R @ L.T
+    P = np.linalg.solve(np.eye(n * n) - np.kron(closed, closed), forcing.reshape(-1))
+    P = P.reshape(n, n)
+    blocks = [C @ P @ C.T + R]
+    for j in range(1, lags):
+        power = np.linalg.matrix_power(closed, j)
+        blocks.append(C @ power @ P @ C.T - C @ np.linalg.matrix_power(closed, j - 1) @ L @ R)
+    return np.array(blocks)
+
+
+PAPER_A = np.array([[0.1, 0.0, 0.1], [0.0, 0.2, 0.0], [0.0, 0.0, 0.3]])
+PAPER_G = np.array([[1.0], [2.0], [3.0]])
+PAPER_C = np.array([[0.1, 0.2, 0.0]])
+PAPER_QW, PAPER_RV = 0.5, 0.1
+
+
+def paper_gain() -> np.ndarray:
+    """The steady-state Kalman predictor gain of the mistuned model (0.4 Qw, 4 Rv)."""
+    Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T
+    return steady_state(PAPER_A, PAPER_C, Q, [[4 * PAPER_RV]]).predictor_gain
+
+
+# ------------------------------------------------------------------ exactness
+
+
+def test_small_system_full_structure_recovers_q_and_r_exactly():
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    blocks = exact_autocovariances(
+        _rational(SMALL_A), _rational(SMALL_C), _rational(SMALL_G), _rational(SMALL_L),
+        _rational(SMALL_Q), _rational(SMALL_R), 6,
+    )  # fmt: skip
+    result = als_from_autocovariance(A, C, L, blocks, G=G)
+    Q_true, R_true = np.array(_rational(SMALL_Q), float), np.array(_rational(SMALL_R), float)
+    assert result.solver == "clarabel" and result.status == "optimal"
+    assert result.unique and result.identifiable.all()
+    assert np.allclose(result.Q, Q_true, rtol=0, atol=1e-8 * np.abs(Q_true).max())
+    assert np.allclose(result.R, R_true, rtol=0, atol=1e-8 * np.abs(R_true).max())
+    assert result.names == ("Q[0,0]", "Q[0,1]", "Q[1,1]", "R[0,0]", "R[0,1]", "R[1,1]")
+    assert result.relative_residual < 1e-8
+
+
+def test_small_system_structured_recovers_the_weights_exactly():
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    # SMALL_Q = 1.75 diag(1, 0) + 1 [[1/4, 1/2], [1/2, 1]]: weights of two fixed matrices
+    Q_basis = [np.diag([1.0, 0.0]), np.array([[0.25, 0.5], [0.5, 1.0]])]
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    theta, phi = (1.75, 1.0), (0.3, 0.2)
+    Q_true = theta[0] * Q_basis[0] + theta[1] * Q_basis[1]
+    R_true = np.diag(phi)
+    blocks = exact_autocovariances(
+        _rational(SMALL_A), _rational(SMALL_C), _rational(SMALL_G), _rational(SMALL_L),
+        _rational(SMALL_Q), sympy.diag(sympy.Rational(3, 10), sympy.Rational(1, 5)), 6,
+    )  # fmt: skip
+    result = als_from_autocovariance(A, C, L, blocks, G=G, Q_basis=Q_basis, R_basis=R_basis)
+    assert result.solver == "nnls" and result.unique
+    assert np.allclose(result.parameters, [*theta, *phi], rtol=1e-8, atol=0)
+    assert np.allclose(result.Q, Q_true, rtol=0, atol=1e-8 * np.abs(Q_true).max())
+    assert np.allclose(result.R, R_true, rtol=0, atol=1e-8 * np.abs(R_true).max())
+
+
+@pytest.mark.parametrize("structured", [False, True])
+def test_paper_example_exact_autocovariances(structured):
+    L = paper_gain()
+    blocks = kronecker_autocovariances(
+        PAPER_A, PAPER_C, PAPER_G, L, np.array([[PAPER_QW]]), np.array([[PAPER_RV]]), 15
+    )
+    bases = dict(Q_basis=[np.eye(1)], R_basis=[np.eye(1)]) if structured else {}
+    result = als_from_autocovariance(PAPER_A, PAPER_C, L, blocks, G=PAPER_G, **bases)
+    assert result.solver == ("nnls" if structured else "clarabel")
+    assert abs(result.Q[0, 0] - PAPER_QW) < 1e-8 * PAPER_QW
+    assert abs(result.R[0, 0] - PAPER_RV) < 1e-8 * PAPER_RV
+
+
+def test_design_columns_are_the_autocovariances_of_unit_parameters():
+    # Reference: the Kronecker form, one unit parameter at a time
+    L = paper_gain()
+    D, names = als_design(PAPER_A, PAPER_C, L, 15, G=PAPER_G)
+    assert names == ("Q[0,0]", "R[0,0]")
+    for column, (Q, R) in enumerate([([[1.0]], [[0.0]]), ([[0.0]], [[1.0]])]):
+        Q, R = np.array(Q), np.array(R)
+        blocks = kronecker_autocovariances(PAPER_A, PAPER_C, PAPER_G, L, Q, R, 15)
+        assert np.allclose(D[:, column], blocks.ravel(), rtol=1e-12, atol=1e-15)
+
+
+def test_widely_scaled_structured_parameters_are_recovered():
+    # The road model's parameters span 4e-4 ... 2.5e-7: the NNLS scales its columns
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    Q_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    truth = np.array([4e-4, 3e-5, 2.5e-7, 1e-6])
+    Q, R = np.diag(truth[:2]), np.diag(truth[2:])
+    blocks = kronecker_autocovariances(A, C, G, L, Q, R, 10)
+    result = als_from_autocovariance(A, C, L, blocks, G=G, Q_basis=Q_basis, R_basis=R_basis)
+    assert np.allclose(result.parameters, truth, rtol=1e-8, atol=0)
+
+
+# ------------------------------------------------------------------ data path
+
+
+def test_predictor_innovations_match_the_loop():
+    rng = np.random.default_rng(3)
+    L = paper_gain()
+    y = rng.normal(size=(200, 1))
+    x, expected = np.zeros(3), []
+    for yk in y:
+        e = yk - PAPER_C @ x
+        expected.append(e)
+        x = PAPER_A @ x + L @ e
+    got = predictor_innovations(PAPER_A, PAPER_C, L, y)
+    assert np.allclose(got, np.array(expected), rtol=0, atol=1e-12)
+
+
+def test_sample_autocovariance_matches_the_direct_sum():
+    rng = np.random.default_rng(4)
+    e = rng.normal(size=(500, 2)) @ [[1.0, 0.3], [0.0, 0.5]]
+    got = innovation_autocovariance(e, 7)
+    for j in range(7):
+        direct = sum(np.outer(e[k + j], e[k]) for k in range(500 - j)) / (500 - j)
+        assert np.allclose(got[j], direct, rtol=0, atol=1e-12)
+
+
+def paper_record(n_samples: int, seed: int, burn_in: int = 200) -> np.ndarray:
+    """Innovations of the mistuned predictor on a simulated record of the papers' example."""
+    rng = np.random.default_rng(seed)
+    total = n_samples + burn_in
+    w = rng.normal(0.0, np.sqrt(PAPER_QW), total)
+    v = rng.normal(0.0, np.sqrt(PAPER_RV), total)
+    x = np.zeros((total, 3))
+    for k in range(total - 1):
+        x[k + 1] = PAPER_A @ x[k] + PAPER_G[:, 0] * w[k]
+    y = x @ PAPER_C.T + v[:, None]
+    return predictor_innovations(PAPER_A, PAPER_C, paper_gain(), y)[burn_in:]
+
+
+# ------------------------------------------------------------------ uniqueness
+
+
+def test_full_q_with_identity_noise_input_is_flagged_not_unique():
+    # G = I: a 3x3 Q from one output; its 6 entries cannot all be told apart
+    L = paper_gain()
+    e = paper_record(2000, seed=1)
+    result = als(PAPER_A, PAPER_C, L, e)
+    assert not result.unique
+    assert not result.identifiable[:6].all()
+    assert np.isnan(result.std_errors[~result.identifiable]).all()
+
+
+def test_duplicated_basis_matrices_are_not_identifiable():
+    L = paper_gain()
+    e = paper_record(2000, seed=2)
+    result = als(PAPER_A, PAPER_C, L, e, G=PAPER_G, Q_basis=[np.eye(1), 2 * np.eye(1)],
+                 R_basis=[np.eye(1)])  # fmt: skip
+    assert not result.unique
+    assert result.identifiable.tolist() == [False, False, True]
+
+
+# ------------------------------------------------------------------ bad input
+
+
+def test_bad_inputs_give_one_line_errors():
+    L = paper_gain()
+    e = paper_record(400, seed=0)
+    one_line_error(lambda: als(PAPER_A, PAPER_C, np.zeros((3, 1)) - 5.0, e), "L", "Schur")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L[:2], e), "L", "shape")
+    one_line_error(lambda: als(PAPER_A[:2], PAPER_C, L, e), "A", "square")
+    one_line_error(lambda: als(PAPER_A, PAPER_C[:, :2], L, e), "C", "shape")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, lags=101), "lags", "1..100")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, lags=0), "lags")
+    bad = e.copy()
+    bad[10, 0] = np.nan
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, bad), "innovations", "non-finite")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, np.hstack([e, e])), "innovations", "columns")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, G=PAPER_G, Q_basis=[-np.eye(1)],
+                               R_basis=[np.eye(1)]), "Q_basis[0]", "semidefinite")  # fmt: skip
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, solver="nope"), "solver")
+    one_line_error(lambda: als_design(PAPER_A, PAPER_C, L, 0), "lags")
