@@ -12,8 +12,11 @@ C = [0.1, 0.2, 0], Qw = 0.5, Rv = 0.1, the filter from 0.4 Qw and 4 Rv, N = 15.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
+import scipy.signal
 import sympy
 
 from hcobs.estimation.als import (
@@ -76,10 +79,15 @@ PAPER_C = np.array([[0.1, 0.2, 0.0]])
 PAPER_QW, PAPER_RV = 0.5, 0.1
 
 
-def paper_gain() -> np.ndarray:
-    """The steady-state Kalman predictor gain of the mistuned model (0.4 Qw, 4 Rv)."""
+@functools.cache
+def _paper_gain() -> np.ndarray:
     Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T
     return steady_state(PAPER_A, PAPER_C, Q, [[4 * PAPER_RV]]).predictor_gain
+
+
+def paper_gain() -> np.ndarray:
+    """The steady-state Kalman predictor gain of the mistuned model (0.4 Qw, 4 Rv)."""
+    return _paper_gain().copy()
 
 
 # ------------------------------------------------------------------ exactness
@@ -182,16 +190,86 @@ def test_sample_autocovariance_matches_the_direct_sum():
 
 
 def paper_record(n_samples: int, seed: int, burn_in: int = 200) -> np.ndarray:
-    """Innovations of the mistuned predictor on a simulated record of the papers' example."""
+    """Innovations of the mistuned predictor on a simulated record of the papers' example.
+
+    The states are simulated by scalar filters (A is triangular): x2 and x3 are
+    first-order filters of w, x1 of w + 0.1 x3; the first ``burn_in`` samples (the
+    system's and the predictor's start-up) are dropped.
+    """
     rng = np.random.default_rng(seed)
     total = n_samples + burn_in
     w = rng.normal(0.0, np.sqrt(PAPER_QW), total)
     v = rng.normal(0.0, np.sqrt(PAPER_RV), total)
-    x = np.zeros((total, 3))
-    for k in range(total - 1):
-        x[k + 1] = PAPER_A @ x[k] + PAPER_G[:, 0] * w[k]
-    y = x @ PAPER_C.T + v[:, None]
+    x2 = scipy.signal.lfilter([0.0, 2.0], [1.0, -0.2], w)
+    x3 = scipy.signal.lfilter([0.0, 3.0], [1.0, -0.3], w)
+    x1 = scipy.signal.lfilter([0.0, 1.0], [1.0, -0.1], w + 0.1 * x3)
+    y = (0.1 * x1 + 0.2 * x2 + v)[:, None]
     return predictor_innovations(PAPER_A, PAPER_C, paper_gain(), y)[burn_in:]
+
+
+def paper_estimates(n_samples: int, seeds) -> tuple[np.ndarray, np.ndarray]:
+    """(Qw, Rv) estimates and their standard errors over records, structured ALS, N = 15."""
+    L = paper_gain()
+    values, errors = [], []
+    for seed in seeds:
+        result = als(PAPER_A, PAPER_C, L, paper_record(n_samples, seed), lags=15, G=PAPER_G,
+                     Q_basis=[np.eye(1)], R_basis=[np.eye(1)])  # fmt: skip
+        assert result.unique and result.solver == "nnls"
+        values.append(result.parameters)
+        errors.append(result.std_errors)
+    return np.array(values), np.array(errors)
+
+
+# ------------------------------------------------------------------ consistency
+
+
+#: Seeds per record length of the consistency test (fewer where a record costs more).
+CONSISTENCY_PLAN = {1_000: range(40), 10_000: range(100, 130), 100_000: range(200, 215)}
+
+
+def consistency_checks(plan) -> list[str]:
+    """The consistency claims on the papers' example; the list of those that fail."""
+    truth = np.array([PAPER_QW, PAPER_RV])
+    spread, reported, normalised, failures = {}, {}, [], []
+    for n_samples, seeds in plan.items():
+        values, errors = paper_estimates(n_samples, seeds)
+        spread[n_samples] = values.std(axis=0, ddof=1)
+        reported[n_samples] = errors.mean(axis=0)
+        normalised.append((values - truth) / errors)
+        # unbiased: the mean within 3 standard errors of the mean
+        bias = np.abs(values.mean(axis=0) - truth) / (spread[n_samples] / np.sqrt(len(seeds)))
+        if not np.all(bias < 3):
+            failures.append(f"bias at {n_samples}: {bias} standard errors of the mean")
+    # each record's standard error describes the spread over records
+    z = np.concatenate(normalised)
+    if not (0.8 < z.std() < 1.5 and np.mean(np.abs(z) < 3) > 0.95):
+        failures.append(
+            f"normalised errors: std {z.std():.3g}, |z| < 3 in {np.mean(np.abs(z) < 3)}"
+        )
+    for small, large in zip(list(plan)[:-1], list(plan)[1:]):
+        expected = np.sqrt(large / small)
+        ratio = spread[small] / spread[large]
+        if not np.all((expected / 2 < ratio) & (ratio < 2 * expected)):
+            failures.append(f"spread {small} -> {large} fell {ratio}")
+        ratio = reported[small] / reported[large]
+        if not np.all(np.abs(ratio / expected - 1) < 0.25):
+            failures.append(f"standard error {small} -> {large} fell {ratio}")
+    return failures
+
+
+def test_paper_example_is_unbiased_and_its_spread_falls_as_root_n():
+    assert consistency_checks(CONSISTENCY_PLAN) == []
+
+
+def test_sdp_and_nnls_agree_on_a_record():
+    # one unknown per covariance: the full and the structured problems are the same
+    L = paper_gain()
+    e = paper_record(5000, seed=7)
+    full = als(PAPER_A, PAPER_C, L, e, G=PAPER_G)
+    structured = als(PAPER_A, PAPER_C, L, e, G=PAPER_G, Q_basis=[np.eye(1)], R_basis=[np.eye(1)])
+    assert full.solver == "clarabel" and structured.solver == "nnls"
+    assert np.allclose(full.parameters, structured.parameters, rtol=1e-7, atol=0)
+    assert np.allclose(full.std_errors, structured.std_errors, rtol=1e-6, atol=0)
 
 
 # ------------------------------------------------------------------ uniqueness
