@@ -1,0 +1,128 @@
+"""Tests of hcobs.estimation.whiteness (NIS and the multivariate portmanteau test).
+
+References: the χ² distribution (scipy.stats) of ``n · NIS`` and of the portmanteau
+statistic for white Gaussian sequences (checked over many seeds by their false-alarm
+rate and a Kolmogorov–Smirnov test); the univariate Ljung–Box statistic
+``n (n + 2) Σ r_j² / (n - j)`` written out with ``numpy.correlate`` (Hosking's
+statistic is it times ``n / (n + 2)`` for one channel); Hosking's trace formula
+evaluated as written (explicit inverses, no whitening); its invariance under a
+change of basis of the channels (Hosking 1980).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.signal
+import scipy.stats
+
+from hcobs.estimation.whiteness import nis_test, portmanteau_test
+from tests._errors import one_line_error
+
+
+def ljung_box(x: np.ndarray, lags: int) -> float:
+    """The textbook univariate Ljung–Box statistic."""
+    centred = x - x.mean()
+    full = np.correlate(centred, centred, mode="full")[centred.size - 1 :]
+    r = full[1 : lags + 1] / full[0]
+    n = x.size
+    return float(n * (n + 2) * np.sum(r**2 / (n - np.arange(1, lags + 1))))
+
+
+def hosking_as_written(e: np.ndarray, lags: int) -> float:
+    """Hosking's statistic by its trace formula, explicit sums and inverses."""
+    n = e.shape[0]
+    c = e - e.mean(axis=0)
+    C0inv = np.linalg.inv(c.T @ c / n)
+    total = 0.0
+    for j in range(1, lags + 1):
+        Cj = sum(np.outer(c[k], c[k - j]) for k in range(j, n)) / n
+        total += np.trace(Cj.T @ C0inv @ Cj @ C0inv) / (n - j)
+    return float(n**2 * total)
+
+
+def test_univariate_portmanteau_is_ljung_box_times_n_over_n_plus_2():
+    x = np.random.default_rng(5).normal(size=(300, 1))
+    result = portmanteau_test(x, lags=12)
+    n = 300
+    assert result.statistic == pytest.approx(ljung_box(x[:, 0], 12) * n / (n + 2), rel=1e-10)
+    assert result.dof == 12
+    assert result.p_value == pytest.approx(scipy.stats.chi2.sf(result.statistic, 12), rel=1e-12)
+
+
+def test_multivariate_portmanteau_matches_the_trace_formula_and_is_invariant():
+    rng = np.random.default_rng(6)
+    e = rng.normal(size=(200, 3)) @ [[1.0, 0.4, 0.0], [0.0, 2.0, 0.3], [0.0, 0.0, 0.1]]
+    e[1:] += 0.2 * e[:-1]
+    result = portmanteau_test(e, lags=5)
+    assert result.statistic == pytest.approx(hosking_as_written(e, 5), rel=1e-10)
+    assert result.dof == 9 * 5
+    basis = rng.normal(size=(3, 3))
+    assert portmanteau_test(e @ basis.T, lags=5).statistic == pytest.approx(
+        result.statistic, rel=1e-9
+    )
+
+
+def test_nis_matches_the_direct_sum_and_chi_square_band():
+    rng = np.random.default_rng(7)
+    S = np.array([[2.0, 0.5], [0.5, 1.0]])
+    e = rng.multivariate_normal([0.0, 0.0], S, size=400)
+    result = nis_test(e, S)
+    direct = np.mean([x @ np.linalg.inv(S) @ x for x in e])
+    assert result.statistic == pytest.approx(direct, rel=1e-12)
+    assert result.dof == 800
+    assert result.lower == pytest.approx(scipy.stats.chi2.ppf(0.025, 800) / 400, rel=1e-12)
+    assert result.upper == pytest.approx(scipy.stats.chi2.ppf(0.975, 800) / 400, rel=1e-12)
+    # one covariance per sample gives the same with S repeated
+    repeated = nis_test(e, np.broadcast_to(S, (400, 2, 2)))
+    assert repeated.statistic == pytest.approx(result.statistic, rel=1e-12)
+    assert result.to_dict()["band"] == [result.lower, result.upper]
+
+
+def test_white_gaussian_innovations_pass_at_the_nominal_rate():
+    # 300 records: the false-alarm rate of each test near alpha = 0.05 (3 sigma of a
+    # binomial proportion: 0.013 .. 0.087), and the statistics chi-square distributed
+    rng = np.random.default_rng(8)
+    S = np.diag([1.0, 4.0])
+    nis, port = [], []
+    for _ in range(300):
+        e = rng.normal(size=(500, 2)) * np.sqrt(np.diag(S))
+        nis.append(nis_test(e, S))
+        port.append(portmanteau_test(e, lags=10))
+    for results in (nis, port):
+        rate = np.mean([not r.passed for r in results])
+        assert 0.013 < rate < 0.087, rate
+    assert scipy.stats.kstest([r.statistic * 500 for r in nis], "chi2", args=(1000,)).pvalue > 1e-3
+    assert scipy.stats.kstest([r.statistic for r in port], "chi2", args=(40,)).pvalue > 1e-3
+
+
+def test_coloured_innovations_fail_the_portmanteau_but_not_nis():
+    # AR(1), coefficient 0.3, scaled to unit variance: the size is right, the colour is not
+    rng = np.random.default_rng(9)
+    a = 0.3
+    x = scipy.signal.lfilter([np.sqrt(1 - a**2)], [1.0, -a], rng.normal(size=(5000, 2)), axis=0)
+    assert not portmanteau_test(x).passed
+    assert portmanteau_test(x).p_value < 1e-10
+    assert nis_test(x[100:], np.eye(2)).passed
+
+
+def test_nis_fails_when_the_covariance_is_wrong():
+    e = np.random.default_rng(10).normal(size=(2000, 1))
+    assert not nis_test(e, [[2.0]]).passed
+    assert not nis_test(e, [[0.5]]).passed
+
+
+def test_bad_inputs_give_one_line_errors():
+    e = np.random.default_rng(11).normal(size=(100, 2))
+    one_line_error(lambda: nis_test(e, np.eye(3)), "S", "shape")
+    one_line_error(lambda: nis_test(e, -np.eye(2)), "S", "positive definite")
+    one_line_error(lambda: nis_test(e, [[1.0, 0.2], [0.0, 1.0]]), "S", "symmetric")
+    one_line_error(lambda: nis_test(e, np.eye(2), alpha=1.5), "alpha")
+    bad = e.copy()
+    bad[3, 1] = np.inf
+    one_line_error(lambda: nis_test(bad, np.eye(2)), "innovations", "non-finite")
+    one_line_error(lambda: portmanteau_test(bad), "innovations", "non-finite")
+    one_line_error(lambda: portmanteau_test(e, lags=30), "lags", "1..24")
+    one_line_error(lambda: portmanteau_test(e, lags=0), "lags")
+    one_line_error(lambda: portmanteau_test(np.ones((100, 1))), "innovations", "singular")
+    one_line_error(lambda: portmanteau_test(e[:, 0]), "innovations", "dimension")
