@@ -13,6 +13,7 @@ C = [0.1, 0.2, 0], Qw = 0.5, Rv = 0.1, the filter from 0.4 Qw and 4 Rv, N = 15.
 from __future__ import annotations
 
 import functools
+import json
 
 import numpy as np
 import pytest
@@ -314,3 +315,27 @@ def test_bad_inputs_give_one_line_errors():
                                R_basis=[np.eye(1)]), "Q_basis[0]", "semidefinite")  # fmt: skip
     one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, solver="nope"), "solver")
     one_line_error(lambda: als_design(PAPER_A, PAPER_C, L, 0), "lags")
+
+
+def test_full_q_with_structured_r_is_an_sdp_and_exact():
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    Q_true = np.array(_rational(SMALL_Q), dtype=float)
+    R_true = np.diag([0.3, 0.2])
+    blocks = kronecker_autocovariances(A, C, G, L, Q_true, R_true, 6)
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    result = als_from_autocovariance(A, C, L, blocks, G=G, R_basis=R_basis, n_samples=10)
+    assert result.solver == "clarabel" and result.unique and result.n_samples == 10
+    assert result.names[-2:] == ("R_basis[0]", "R_basis[1]")
+    assert np.allclose(result.Q, Q_true, rtol=0, atol=1e-8 * np.abs(Q_true).max())
+    assert np.allclose(result.parameters[-2:], [0.3, 0.2], rtol=1e-8, atol=0)
+
+
+def test_result_to_dict_is_json_ready():
+    L = paper_gain()
+    result = als(PAPER_A, PAPER_C, L, paper_record(2000, seed=3))
+    text = json.dumps(result.to_dict(), allow_nan=False)
+    back = json.loads(text)
+    assert back["unique"] is False and back["solver"] == "clarabel"
+    not_identified = [k for k, v in back["parameters"].items() if not v["identifiable"]]
+    assert not_identified
+    assert all(back["parameters"][k]["std_error"] is None for k in not_identified)
