@@ -27,7 +27,7 @@ from hcobs.estimation.als import (
     innovation_autocovariance,
     predictor_innovations,
 )
-from hcobs.estimation.kalman import steady_state
+from hcobs.estimation.kalman import steady_state, steady_state_filter
 from tests._errors import one_line_error
 
 # ------------------------------------------------------------------ references
@@ -179,6 +179,17 @@ def test_predictor_innovations_match_the_loop():
         x = PAPER_A @ x + L @ e
     got = predictor_innovations(PAPER_A, PAPER_C, L, y)
     assert np.allclose(got, np.array(expected), rtol=0, atol=1e-12)
+
+
+def test_steady_state_filter_innovations_are_the_predictors_with_gain_a_k():
+    # hcobs's filter form x(k|k) = x(k|k-1) + K e(k) predicts with L = A K
+    Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T
+    R = [[4 * PAPER_RV]]
+    y = np.random.default_rng(12).normal(size=(300, 1))
+    filtered = steady_state_filter(PAPER_A, PAPER_C, Q, R, y)
+    L = steady_state(PAPER_A, PAPER_C, Q, R).predictor_gain
+    assert np.allclose(filtered.innovation, predictor_innovations(PAPER_A, PAPER_C, L, y),
+                       rtol=0, atol=1e-12)  # fmt: skip
 
 
 def test_sample_autocovariance_matches_the_direct_sum():

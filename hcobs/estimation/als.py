@@ -53,8 +53,13 @@ Ordinary least squares on the linearised (unconstrained) problem: the entries of
 (M - rank D)``, so ``se(θ_i) = s / (|D_i| dist_i)`` with ``|D_i|`` the column's norm
 and ``dist_i`` the distance above. Sample autocovariances at different lags are in
 fact correlated and unequal in variance; the formula is a first-order measure (on
-the papers' example it matches the spread over repeated records, see the tests),
-not the optimally weighted covariance of Rajamani & Rawlings (2009).
+the papers' example it is 0–20 % below the spread over repeated records, see the
+tests), not the optimally weighted covariance of Rajamani & Rawlings (2009).
+
+With hcobs's Kalman filter (:mod:`hcobs.estimation.kalman`, filter form with gain
+``K``) the predictor gain is ``L = A K`` (``steady_state(...).predictor_gain``): use the
+innovations of :func:`hcobs.estimation.kalman.steady_state_filter` (constant gain) or
+of :func:`predictor_innovations`, after the start-up transient.
 """
 
 from __future__ import annotations
