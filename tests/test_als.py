@@ -306,6 +306,33 @@ def test_duplicated_basis_matrices_are_not_identifiable():
     assert result.identifiable.tolist() == [False, False, True]
 
 
+def small_record(Q, R, n_samples: int, seed: int, burn_in: int = 100) -> np.ndarray:
+    """Innovations of SMALL_L on a record of the small system, simulated step by step."""
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    rng = np.random.default_rng(seed)
+    w = rng.multivariate_normal(np.zeros(2), Q, size=n_samples + burn_in)
+    v = rng.multivariate_normal(np.zeros(2), R, size=n_samples + burn_in)
+    x, y = np.zeros(3), np.empty((n_samples + burn_in, 2))
+    for k in range(n_samples + burn_in):
+        y[k] = C @ x + v[k]
+        x = A @ x + G @ w[k]
+    return predictor_innovations(A, C, L, y)[burn_in:]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_tiny_noise_is_identifiable_but_not_determined_by_the_record(seed):
+    # the second channel's noise (1e-6 against 0.3) is invisible in 20 000 samples
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    truth = np.array([2.0, 1.0, 0.3, 1e-6])
+    e = small_record(np.diag(truth[:2]), np.diag(truth[2:]), 20_000, seed)
+    units = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    result = als(A, C, L, e, G=G, Q_basis=units, R_basis=units)
+    assert result.identifiable.all() and result.unique
+    assert result.determined().tolist() == [True, True, True, False]
+    assert np.all(np.abs(result.parameters - truth) < 3 * result.std_errors)
+    assert result.to_dict()["parameters"]["R_basis[1]"]["determined"] is False
+
+
 # ------------------------------------------------------------------ bad input
 
 
@@ -350,3 +377,5 @@ def test_result_to_dict_is_json_ready():
     not_identified = [k for k, v in back["parameters"].items() if not v["identifiable"]]
     assert not_identified
     assert all(back["parameters"][k]["std_error"] is None for k in not_identified)
+    assert not any(back["parameters"][k]["determined"] for k in not_identified)
+    one_line_error(lambda: result.determined(0.0), "max_relative_error")

@@ -86,6 +86,9 @@ __all__ = [
 #: Conic solvers (cvxpy names) accepted for the semidefinite program.
 SDP_SOLVERS = ("CLARABEL", "SCS")
 
+#: Default of :meth:`AlsResult.determined`: a standard error at most half the value.
+DETERMINED_RELATIVE_ERROR = 0.5
+
 #: Tighter than the solvers' defaults (Clarabel's 1e-8 left 8e-9 relative errors on an
 #: exact fit): the objective is the residual norm, so its gap is the fit's accuracy.
 SOLVER_OPTIONS = {
@@ -135,6 +138,13 @@ class AlsResult:
         The parameters' names (as :func:`als_design` returns them).
     relative_residual : float
         ``residual_norm / |b̂|₂``: 0 for a perfect fit.
+
+    Notes
+    -----
+    ``identifiable`` is a property of the map (of the model, the gain and the lags),
+    not of the record: a parameter whose contribution to the autocovariances is tiny
+    (a channel with a very small noise) is identifiable yet not *determined* by a
+    record of finite length. :meth:`determined` adds that test.
     """
 
     Q: np.ndarray
@@ -151,8 +161,26 @@ class AlsResult:
     names: tuple[str, ...] = field(default=())
     relative_residual: float = float("nan")
 
+    def determined(self, max_relative_error: float = DETERMINED_RELATIVE_ERROR) -> np.ndarray:
+        """Whether the record determines each parameter: identifiable, and its standard
+        error at most ``max_relative_error`` times its magnitude (default 0.5: the
+        estimate is at least two standard errors from zero).
+
+        Returns
+        -------
+        ndarray of bool, shape (m,)
+        """
+        if isinstance(max_relative_error, bool) or not max_relative_error > 0:
+            raise InputError(
+                f"max_relative_error must be a positive number, got {max_relative_error!r}"
+            )
+        with np.errstate(invalid="ignore"):
+            precise = self.std_errors <= max_relative_error * np.abs(self.parameters)
+        return self.identifiable & precise
+
     def to_dict(self) -> dict:
-        """JSON-ready: matrices as nested lists, NaN standard errors as None."""
+        """JSON-ready: matrices as nested lists, NaN standard errors as None; each
+        parameter's ``determined`` is :meth:`determined` at its default."""
         return {
             "Q": self.Q.tolist(),
             "R": self.R.tolist(),
@@ -161,9 +189,14 @@ class AlsResult:
                     "value": float(value),
                     "std_error": None if not np.isfinite(se) else float(se),
                     "identifiable": bool(ok),
+                    "determined": bool(known),
                 }
-                for name, value, se, ok in zip(
-                    self.names, self.parameters, self.std_errors, self.identifiable
+                for name, value, se, ok, known in zip(
+                    self.names,
+                    self.parameters,
+                    self.std_errors,
+                    self.identifiable,
+                    self.determined(),
                 )
             },
             "unique": self.unique,
