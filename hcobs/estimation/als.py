@@ -628,6 +628,8 @@ def _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol) -> AlsR
     unknowns = _unknowns(system, Q_basis, R_basis)
     design = _design(system, unknowns, blocks.shape[0])
     target = _stack(blocks)
+    geometry = _Geometry(design, float(rtol))
+    unique = bool(geometry.identifiable.all())
     if unknowns.Q_full or unknowns.R_full:
         parameters, status = _solve_sdp(design, target, unknowns, solver)
         solver_name = solver.lower()
@@ -635,21 +637,22 @@ def _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol) -> AlsR
         parameters, status = _solve_nnls(design, target)
         solver_name = "nnls"
     Q, R = _assemble(parameters, unknowns)
-    fit = _Fit(design, target, parameters, float(rtol))
+    residual = float(np.linalg.norm(design @ parameters - target))
+    target_norm = float(np.linalg.norm(target))
     return AlsResult(
         Q=Q,
         R=R,
         parameters=parameters,
-        std_errors=fit.std_errors(),
-        identifiable=fit.identifiable,
-        unique=bool(fit.identifiable.all()),
-        residual_norm=fit.residual_norm,
+        std_errors=geometry.std_errors(residual),
+        identifiable=geometry.identifiable,
+        unique=unique,
+        residual_norm=residual,
         lags=blocks.shape[0],
         n_samples=n_samples,
         solver=solver_name,
         status=status,
         names=unknowns.names,
-        relative_residual=fit.relative_residual,
+        relative_residual=residual / target_norm if target_norm > 0 else 0.0,
     )
 
 
@@ -661,13 +664,10 @@ def _assemble(parameters: np.ndarray, unknowns: _Unknowns) -> tuple[np.ndarray, 
     return Q, R
 
 
-class _Fit:
-    """Residual, identifiability and standard errors of a fitted ``D θ ≈ b`` (module docstring)."""
+class _Geometry:
+    """Identifiability and standard errors from the columns of ``D`` (module docstring)."""
 
-    def __init__(self, design: np.ndarray, target: np.ndarray, parameters: np.ndarray, rtol):
-        self.residual_norm = float(np.linalg.norm(design @ parameters - target))
-        target_norm = float(np.linalg.norm(target))
-        self.relative_residual = self.residual_norm / target_norm if target_norm > 0 else 0.0
+    def __init__(self, design: np.ndarray, rtol: float):
         self.column_norms = np.linalg.norm(design, axis=0)
         unit = design / np.where(self.column_norms > 0, self.column_norms, 1.0)
         # the triangle of a QR has the columns' geometry (lengths, angles) in m rows
@@ -681,12 +681,12 @@ class _Fit:
         self.identifiable = (self.column_norms > 0) & (self.distance > threshold)
         self.n_equations = design.shape[0]
 
-    def std_errors(self) -> np.ndarray:
-        """``s / (|D_i| dist_i)``, ``s² = |r|² / (M - rank)``; NaN where not determined."""
+    def std_errors(self, residual_norm: float) -> np.ndarray:
+        """``s / (|D_i| dist_i)``, ``s² = |r|² / (M - rank)``; NaN where not identifiable."""
         dof = self.n_equations - self.rank
         if dof <= 0:
             return np.full(self.distance.shape, np.nan)
-        spread = self.residual_norm / np.sqrt(dof)
+        spread = residual_norm / np.sqrt(dof)
         std = np.full(self.distance.shape, np.nan)
         ok = self.identifiable
         std[ok] = spread / (self.column_norms[ok] * self.distance[ok])
@@ -740,7 +740,13 @@ def _sdp_scaling(design: np.ndarray, unknowns: _Unknowns) -> np.ndarray:
 def _solve_sdp(
     design: np.ndarray, target: np.ndarray, unknowns: _Unknowns, solver: str
 ) -> tuple[np.ndarray, str]:
-    """Least squares with ``Q ⪰ 0, R ⪰ 0`` (full blocks) and ``θ >= 0`` (structured), cvxpy."""
+    """Least squares with ``Q ⪰ 0, R ⪰ 0`` (full blocks) and ``θ >= 0`` (structured), cvxpy.
+
+    When the map is not unique the optimal set is not a point and the solver stops
+    anywhere in it: only the identifiable parameters mean something. (Picking the
+    minimum-trace member by a second SDP was tried: Clarabel and SCS both returned
+    'optimal_inaccurate' on the papers' example with G = I.)
+    """
     import cvxpy as cp  # heavy: imported only when an SDP is solved
 
     scale = _sdp_scaling(design, unknowns)
@@ -748,19 +754,7 @@ def _solve_sdp(
     # |D z - b|² = |T z - Uᵀ b|² + const (D = U T): the same minimiser in m rows
     orthogonal, triangle = scipy.linalg.qr(design * scale, mode="economic")
     rhs = orthogonal.T @ (target / size)
-    blocks, constraints = [], []
-    for full, directions in (
-        (unknowns.Q_full, unknowns.Q_directions),
-        (unknowns.R_full, unknowns.R_directions),
-    ):
-        if full:
-            dim = directions[0].shape[0]
-            matrix = cp.Variable((dim, dim), symmetric=True)
-            constraints.append(matrix >> 0)
-            blocks.append(_upper_selector(dim) @ cp.vec(matrix, order="F"))
-        else:
-            blocks.append(cp.Variable(len(directions), nonneg=True))
-    z = cp.hstack(blocks)
+    z, constraints = _sdp_variables(cp, unknowns)
     problem = cp.Problem(cp.Minimize(cp.norm(triangle @ z - rhs, 2)), constraints)
     try:
         problem.solve(solver=solver, **SOLVER_OPTIONS.get(solver, {}))
@@ -773,6 +767,23 @@ def _solve_sdp(
         )
     parameters = np.asarray(z.value, dtype=float) * scale * size
     return _project_psd(parameters, unknowns, solver), problem.status
+
+
+def _sdp_variables(cp, unknowns: _Unknowns):
+    """The scaled unknowns ``z`` (a cvxpy expression) and their cone constraints."""
+    blocks, constraints = [], []
+    for full, directions in (
+        (unknowns.Q_full, unknowns.Q_directions),
+        (unknowns.R_full, unknowns.R_directions),
+    ):
+        if full:
+            dim = directions[0].shape[0]
+            matrix = cp.Variable((dim, dim), symmetric=True)
+            constraints.append(matrix >> 0)
+            blocks.append(_upper_selector(dim) @ cp.vec(matrix, order="F"))
+        else:
+            blocks.append(cp.Variable(len(directions), nonneg=True))
+    return cp.hstack(blocks), constraints
 
 
 def _upper_selector(dim: int) -> np.ndarray:
