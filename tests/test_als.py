@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -366,6 +367,18 @@ def test_full_q_with_structured_r_is_an_sdp_and_exact():
     assert result.names[-2:] == ("R_basis[0]", "R_basis[1]")
     assert np.allclose(result.Q, Q_true, rtol=0, atol=1e-8 * np.abs(Q_true).max())
     assert np.allclose(result.parameters[-2:], [0.3, 0.2], rtol=1e-8, atol=0)
+
+
+@pytest.mark.parametrize("solver", ["CLARABEL", "SCS"])
+def test_the_sdp_emits_no_warning(solver):
+    # cvxpy >= 1.6 warns on reshape/vec without order=, and on inaccurate solutions
+    L = paper_gain()
+    e = paper_record(3000, seed=5)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = als(PAPER_A, PAPER_C, L, e, G=PAPER_G, solver=solver)
+    assert [str(w.message) for w in caught] == []
+    assert result.status == "optimal" and result.solver == solver.lower()
 
 
 def test_result_to_dict_is_json_ready():

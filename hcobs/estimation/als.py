@@ -44,7 +44,11 @@ the span of the other columns (the sine of its angle to them) exceeds
 ``rtol · σ_max`` (``σ_max`` the largest singular value of the scaled ``D``): a
 parameter whose direction lies (numerically) in the null space is reported as such,
 with a NaN standard error, and the map is unique exactly when every parameter is
-identifiable.
+identifiable. The value of a parameter that is not identifiable is arbitrary (the
+solver stops somewhere in the set of equally good fits). Identifiability is a
+property of the map, not of the record: :meth:`AlsResult.determined` also asks that
+the standard error be small against the value (a channel with a tiny noise is
+identifiable yet not determined by a record of finite length).
 
 Standard errors
 ---------------
@@ -56,6 +60,8 @@ fact correlated and unequal in variance; the formula is a first-order measure (o
 the papers' example it is 0–20 % below the spread over repeated records, see the
 tests), not the optimally weighted covariance of Rajamani & Rawlings (2009).
 
+Innovations from hcobs's Kalman filter
+--------------------------------------
 With hcobs's Kalman filter (:mod:`hcobs.estimation.kalman`, filter form with gain
 ``K``) the predictor gain is ``L = A K`` (``steady_state(...).predictor_gain``): use the
 innovations of :func:`hcobs.estimation.kalman.steady_state_filter` (constant gain) or
