@@ -270,8 +270,23 @@ def consistency_checks(plan) -> list[str]:
     return failures
 
 
+@pytest.mark.slow
 def test_paper_example_is_unbiased_and_its_spread_falls_as_root_n():
     assert consistency_checks(CONSISTENCY_PLAN) == []
+
+
+def test_standard_errors_come_from_batches_when_the_record_allows():
+    L = paper_gain()
+    bases = dict(G=PAPER_G, Q_basis=[np.eye(1)], R_basis=[np.eye(1)])
+    long = als(PAPER_A, PAPER_C, L, paper_record(1200, seed=4), **bases)
+    short = als(PAPER_A, PAPER_C, L, paper_record(250, seed=4), **bases)  # 4 blocks of 60
+    assert long.std_error_method == "batch" and short.std_error_method == "residual"
+    assert np.all(np.isfinite(long.std_errors)) and np.all(np.isfinite(short.std_errors))
+    blocks = kronecker_autocovariances(
+        PAPER_A, PAPER_C, PAPER_G, L, np.array([[PAPER_QW]]), np.array([[PAPER_RV]]), 15
+    )
+    fed = als_from_autocovariance(PAPER_A, PAPER_C, L, blocks, **bases)
+    assert fed.std_error_method == "residual" and np.all(fed.std_errors < 1e-12)
 
 
 def test_sdp_and_nnls_agree_on_a_record():

@@ -52,13 +52,25 @@ identifiable yet not determined by a record of finite length).
 
 Standard errors
 ---------------
-Ordinary least squares on the linearised (unconstrained) problem: the entries of
-``b̂ - b`` are treated as uncorrelated with a common variance ``s² = |D θ̂ - b̂|² /
-(M - rank D)``, so ``se(θ_i) = s / (|D_i| dist_i)`` with ``|D_i|`` the column's norm
-and ``dist_i`` the distance above. Sample autocovariances at different lags are in
-fact correlated and unequal in variance; the formula is a first-order measure (on
-the papers' example it is 0–20 % below the spread over repeated records, see the
-tests), not the optimally weighted covariance of Rajamani & Rawlings (2009).
+For the linearised (unconstrained) estimator ``θ = D⁺ b̂``, two ways:
+
+``"batch"`` (:func:`als`, the default when the record holds at least
+:data:`MIN_BATCHES` blocks of ``4 N`` samples)
+    The record is cut into ``B = min(MAX_BATCHES, n_samples // 4N)`` consecutive
+    blocks; each gives ``θ_b = D⁺ b̂_b`` and ``se = std_b(θ_b) / √B``. Assumes a
+    stationary record and blocks much longer than the innovations' correlation time
+    (nearly independent blocks). It follows the spread over repeated records on the
+    papers' example (within 10 %) and on a 12-state road model, where the residual
+    formula below was 4–10x too small (the sample autocovariances at 200 lags are
+    strongly correlated).
+``"residual"`` (fed autocovariances, or a shorter record)
+    Ordinary least squares: the entries of ``b̂ - b`` treated as uncorrelated with a
+    common variance ``s² = |D θ̂ - b̂|² / (M - rank D)``, so
+    ``se(θ_i) = s / (|D_i| dist_i)`` with ``|D_i|`` the column's norm and ``dist_i``
+    the distance above. A first-order measure, optimistic when the autocovariance
+    errors are correlated.
+
+Neither is the optimally weighted covariance of Rajamani & Rawlings (2009).
 
 Innovations from hcobs's Kalman filter
 --------------------------------------
@@ -95,6 +107,11 @@ SDP_SOLVERS = ("CLARABEL", "SCS")
 #: Default of :meth:`AlsResult.determined`: a standard error at most half the value.
 DETERMINED_RELATIVE_ERROR = 0.5
 
+#: Batch standard errors: at most MAX_BATCHES consecutive blocks of the record, and at
+#: least MIN_BATCHES (else the residual standard errors are used).
+MAX_BATCHES = 20
+MIN_BATCHES = 5
+
 #: Tighter than the solvers' defaults (Clarabel's 1e-8 left 8e-9 relative errors on an
 #: exact fit): the objective is the residual norm, so its gap is the fit's accuracy.
 SOLVER_OPTIONS = {
@@ -125,7 +142,7 @@ class AlsResult:
         report "not identifiable" rather than the number.
     std_errors : ndarray of shape (m,)
         Standard errors (module docstring, *Standard errors*); NaN where not
-        identifiable or where the fit has no degrees of freedom left.
+        identifiable or not computable.
     identifiable : ndarray of bool, shape (m,)
         Whether the stacked map determines that parameter (relative to ``rtol``).
     unique : bool
@@ -144,6 +161,10 @@ class AlsResult:
         The parameters' names (as :func:`als_design` returns them).
     relative_residual : float
         ``residual_norm / |b̂|₂``: 0 for a perfect fit.
+    std_error_method : str
+        ``"batch"`` (from the spread over consecutive blocks of the record) or
+        ``"residual"`` (from the fit's residual; fed autocovariances, or a record too
+        short for :data:`MIN_BATCHES` blocks).
 
     Notes
     -----
@@ -166,6 +187,7 @@ class AlsResult:
     status: str
     names: tuple[str, ...] = field(default=())
     relative_residual: float = float("nan")
+    std_error_method: str = "residual"
 
     def determined(self, max_relative_error: float = DETERMINED_RELATIVE_ERROR) -> np.ndarray:
         """Whether the record determines each parameter: identifiable, and its standard
@@ -212,6 +234,7 @@ class AlsResult:
             "n_samples": self.n_samples,
             "solver": self.solver,
             "status": self.status,
+            "std_error_method": self.std_error_method,
         }
 
 
@@ -580,7 +603,7 @@ def als(
             f"innovations must have {p} columns (one per row of C), got shape {e.shape}"
         )
     blocks = innovation_autocovariance(e, lags)
-    return _estimate(system, blocks, e.shape[0], Q_basis, R_basis, solver, rtol)
+    return _estimate(system, blocks, e, Q_basis, R_basis, solver, rtol)
 
 
 def als_from_autocovariance(
@@ -626,8 +649,12 @@ def als_from_autocovariance(
     return _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol)
 
 
-def _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol) -> AlsResult:
-    """The shared core of :func:`als` and :func:`als_from_autocovariance`."""
+def _estimate(system, blocks, record, Q_basis, R_basis, solver, rtol) -> AlsResult:
+    """The shared core of :func:`als` and :func:`als_from_autocovariance`.
+
+    ``record`` is the innovations (batch standard errors where long enough) or the
+    number of samples to report (None or an int: residual standard errors).
+    """
     solver = check_choice("solver", str(solver).upper(), SDP_SOLVERS)
     if isinstance(rtol, bool) or not isinstance(rtol, (float, int)) or not 0 < rtol < 1:
         raise InputError(f"rtol must be a number in (0, 1), got {rtol!r}")
@@ -645,11 +672,18 @@ def _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol) -> AlsR
     Q, R = _assemble(parameters, unknowns)
     residual = float(np.linalg.norm(design @ parameters - target))
     target_norm = float(np.linalg.norm(target))
+    batches = _batch_count(record, blocks.shape[0])
+    if batches:
+        std_errors = _batch_std_errors(design, record, batches, blocks.shape[0], geometry)
+        method = "batch"
+    else:
+        std_errors, method = geometry.std_errors(residual), "residual"
+    n_samples = record.shape[0] if isinstance(record, np.ndarray) else record
     return AlsResult(
         Q=Q,
         R=R,
         parameters=parameters,
-        std_errors=geometry.std_errors(residual),
+        std_errors=std_errors,
         identifiable=geometry.identifiable,
         unique=unique,
         residual_norm=residual,
@@ -659,7 +693,38 @@ def _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol) -> AlsR
         status=status,
         names=unknowns.names,
         relative_residual=residual / target_norm if target_norm > 0 else 0.0,
+        std_error_method=method,
     )
+
+
+def _batch_count(record, lags: int) -> int:
+    """Blocks for the batch standard errors: up to MAX_BATCHES, each of >= 4 lags samples;
+    0 (residual standard errors) without a record or below MIN_BATCHES blocks."""
+    if not isinstance(record, np.ndarray):
+        return 0
+    count = min(MAX_BATCHES, record.shape[0] // (4 * lags))
+    return count if count >= MIN_BATCHES else 0
+
+
+def _batch_std_errors(
+    design: np.ndarray, record: np.ndarray, batches: int, lags: int, geometry: _Geometry
+) -> np.ndarray:
+    """Standard errors from the spread of the unconstrained estimates of consecutive blocks.
+
+    ``θ_b = D⁺ b̂_b`` for each of ``batches`` blocks; the record's estimate is about their
+    mean, so ``se = std_b(θ_b) / sqrt(batches)``. Assumes blocks much longer than the
+    correlation time of the innovations (then nearly independent) and a stationary
+    record; NaN where not identifiable.
+    """
+    inverse = scipy.linalg.pinv(design, rtol=geometry.rtol)
+    estimates = np.array(
+        [
+            inverse @ _stack(innovation_autocovariance(block, lags))
+            for block in np.array_split(record, batches)
+        ]
+    )
+    std = estimates.std(axis=0, ddof=1) / np.sqrt(batches)
+    return np.where(geometry.identifiable, std, np.nan)
 
 
 def _assemble(parameters: np.ndarray, unknowns: _Unknowns) -> tuple[np.ndarray, np.ndarray]:
@@ -686,6 +751,7 @@ class _Geometry:
         )
         self.identifiable = (self.column_norms > 0) & (self.distance > threshold)
         self.n_equations = design.shape[0]
+        self.rtol = rtol
 
     def std_errors(self, residual_norm: float) -> np.ndarray:
         """``s / (|D_i| dist_i)``, ``s² = |r|² / (M - rank)``; NaN where not identifiable."""
