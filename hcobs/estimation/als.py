@@ -568,7 +568,8 @@ def als(
         transient (:func:`predictor_innovations`).
     lags : int, keyword-only
         ``N``: autocovariances at lags ``0 .. N-1`` (1 .. n_samples // 4). The papers'
-        example uses 15; a slow error system needs ``N`` beyond its time constants.
+        example uses 15; choose ``N`` so that ``(A - L C)^N`` is small (a few of the
+        error system's slowest time constants): later lags carry no information.
     G : array_like of shape (n, g), optional
         Noise input matrix (default the identity).
     Q_basis, R_basis : sequence of array_like, optional
@@ -581,6 +582,14 @@ def als(
     Returns
     -------
     AlsResult
+
+    Raises
+    ------
+    InputError
+        One line naming the argument: malformed or non-finite matrices or
+        innovations, ``A - L C`` not Schur stable, ``lags`` out of range, a basis
+        matrix not symmetric positive semidefinite, or an SDP solver status other
+        than 'optimal'.
 
     Examples
     --------
