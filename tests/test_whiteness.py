@@ -16,6 +16,7 @@ import pytest
 import scipy.signal
 import scipy.stats
 
+from hcobs.estimation.kalman import kalman_filter
 from hcobs.estimation.whiteness import nis_test, portmanteau_test
 from tests._errors import one_line_error
 
@@ -104,6 +105,19 @@ def test_coloured_innovations_fail_the_portmanteau_but_not_nis():
     assert not portmanteau_test(x).passed
     assert portmanteau_test(x).p_value < 1e-10
     assert nis_test(x[100:], np.eye(2)).passed
+
+
+def test_a_kalman_filter_on_its_own_model_passes_both_tests():
+    # hcobs's filter reports the prior innovation covariance per step (a CovarianceSequence)
+    A, C, Q, R = [[0.95, 0.1], [0.0, 0.9]], [[1.0, 0.0]], np.diag([0.01, 0.04]), [[0.25]]
+    rng = np.random.default_rng(13)
+    x, y = np.zeros(2), []
+    for w, v in zip(rng.multivariate_normal([0.0, 0.0], Q, size=3000), rng.normal(0, 0.5, 3000)):
+        y.append(np.array(C) @ x + v)
+        x = np.array(A) @ x + w
+    filtered = kalman_filter(A, C, Q, R, np.array(y), P0=np.eye(2))
+    assert nis_test(filtered.innovation, filtered.innovation_covariance).passed
+    assert portmanteau_test(filtered.innovation).passed
 
 
 def test_nis_fails_when_the_covariance_is_wrong():
