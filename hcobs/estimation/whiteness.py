@@ -35,7 +35,7 @@ import numpy as np
 import scipy.stats
 
 from hcobs._validation import InputError, as_finite_array, check_int
-from hcobs.estimation.als import innovation_autocovariance
+from hcobs.estimation.als import _check_innovations, innovation_autocovariance
 
 __all__ = ["NisResult", "PortmanteauResult", "nis_test", "portmanteau_test"]
 
@@ -131,15 +131,6 @@ def _check_alpha(alpha) -> float:
     if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not 0 < alpha < 1:
         raise InputError(f"alpha must be a number in (0, 1), got {alpha!r}")
     return float(alpha)
-
-
-def _check_innovations(innovations) -> np.ndarray:
-    e = as_finite_array("innovations", innovations, ndim=2)
-    if e.shape[0] < 4 or e.shape[1] == 0:
-        raise InputError(
-            f"innovations must have shape (n_samples >= 4, p >= 1), got shape {e.shape}"
-        )
-    return e
 
 
 def _quadratic_forms(e: np.ndarray, S: np.ndarray) -> np.ndarray:
