@@ -349,6 +349,25 @@ def test_a_tiny_noise_is_identifiable_but_not_determined_by_the_record(seed):
     assert result.to_dict()["parameters"]["R_basis[1]"]["determined"] is False
 
 
+def test_channel_weighting_makes_the_estimate_independent_of_units():
+    # output 2 in other units (x 1000): C, L, the innovations and R's basis change
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    e = small_record(np.diag([2.0, 1.0]), np.diag([0.3, 0.05]), 8000, seed=3)
+    units = np.diag([1.0, 1000.0])
+    Q_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    R_scaled = [units @ R @ units for R in R_basis]
+    L_scaled = L @ np.linalg.inv(units)
+    for weighting, same in (("channels", True), ("none", False)):
+        kw = dict(G=G, Q_basis=Q_basis, weighting=weighting)
+        plain = als(A, C, L, e, R_basis=R_basis, **kw)
+        scaled = als(A, units @ C, L_scaled, e @ units, R_basis=R_scaled, **kw)
+        agree = np.allclose(plain.parameters, scaled.parameters, rtol=1e-8, atol=0)
+        assert agree == same, (weighting, plain.parameters, scaled.parameters)
+        if same:
+            assert np.allclose(plain.std_errors, scaled.std_errors, rtol=1e-6, atol=0)
+
+
 # ------------------------------------------------------------------ bad input
 
 
@@ -368,6 +387,7 @@ def test_bad_inputs_give_one_line_errors():
     one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, G=PAPER_G, Q_basis=[-np.eye(1)],
                                R_basis=[np.eye(1)]), "Q_basis[0]", "semidefinite")  # fmt: skip
     one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, solver="nope"), "solver")
+    one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, weighting="optimal"), "weighting")
     one_line_error(lambda: als_design(PAPER_A, PAPER_C, L, 0), "lags")
 
 

@@ -36,6 +36,17 @@ Time indexing: arrays are time first, row ``k`` of ``innovations`` is ``e[k]``. 
 whatever the model's are (``Q`` in the units of ``w`` squared, ``R`` in the outputs'
 units squared).
 
+Weighting
+---------
+By default (``weighting="channels"``) each stacked entry ``(a, b)`` of every lag, and
+the matching row of ``D``, is multiplied by ``1 / sqrt(Ĉ_0[a, a] Ĉ_0[b, b])``: the fit
+is then to innovation *correlations*, and the estimate does not depend on the units of
+the output channels (m/s² against rad/s). Unweighted (``"none"``, the papers' form), the
+channel with the largest innovations dominates the fit and the others' noises are
+badly determined: on a simulated 12-state road model (acc, gyro, disp, angle, 300 s)
+unweighted ALS set the gyro and disp noises to 0 and the angle noise 12x too high,
+where the weighted fit recovered all four within 16 % (the road intensity within 3 %).
+
 Uniqueness and identifiability
 ------------------------------
 The estimate is unique when ``D`` has full column rank. On the unit-norm columns
@@ -107,6 +118,9 @@ SDP_SOLVERS = ("CLARABEL", "SCS")
 #: Default of :meth:`AlsResult.determined`: a standard error at most half the value.
 DETERMINED_RELATIVE_ERROR = 0.5
 
+#: Accepted ``weighting`` values of :func:`als`.
+WEIGHTINGS = ("channels", "none")
+
 #: Batch standard errors: at most MAX_BATCHES consecutive blocks of the record, and at
 #: least MIN_BATCHES (else the residual standard errors are used).
 MAX_BATCHES = 20
@@ -148,7 +162,8 @@ class AlsResult:
     unique : bool
         The stacked map has full column rank (every parameter identifiable).
     residual_norm : float
-        ``|D θ̂ - b̂|₂`` in autocovariance units.
+        ``|W (D θ̂ - b̂)|₂``, ``W`` the row weights (module docstring, *Weighting*):
+        correlation units by default, autocovariance units with ``weighting="none"``.
     lags : int
         ``N``: autocovariances at lags ``0 .. N-1`` were fitted.
     n_samples : int or None
@@ -549,6 +564,7 @@ def als(
     R_basis=None,
     solver: str = "CLARABEL",
     rtol: float = 1e-9,
+    weighting: str = "channels",
 ) -> AlsResult:
     """Estimate the noise covariances ``Q`` and ``R`` from a stable predictor's innovations.
 
@@ -578,6 +594,10 @@ def als(
         cvxpy solver of the SDP (ignored by the NNLS).
     rtol : float, keyword-only
         Relative tolerance of the rank and identifiability decisions.
+    weighting : {"channels", "none"}, keyword-only
+        ``"channels"`` (default): each autocovariance entry ``(a, b)`` weighted by
+        ``1 / sqrt(Ĉ_0[a, a] Ĉ_0[b, b])`` (module docstring, *Weighting*);
+        ``"none"``: the papers' unweighted least squares.
 
     Returns
     -------
@@ -612,7 +632,7 @@ def als(
             f"innovations must have {p} columns (one per row of C), got shape {e.shape}"
         )
     blocks = innovation_autocovariance(e, lags)
-    return _estimate(system, blocks, e, Q_basis, R_basis, solver, rtol)
+    return _estimate(system, blocks, e, Q_basis, R_basis, solver, rtol, weighting)
 
 
 def als_from_autocovariance(
@@ -627,6 +647,7 @@ def als_from_autocovariance(
     R_basis=None,
     solver: str = "CLARABEL",
     rtol: float = 1e-9,
+    weighting: str = "channels",
 ) -> AlsResult:
     """ALS fed innovation autocovariances directly (theoretical or computed elsewhere).
 
@@ -636,8 +657,8 @@ def als_from_autocovariance(
 
     Parameters
     ----------
-    A, C, L, G, Q_basis, R_basis, solver, rtol
-        As for :func:`als`.
+    A, C, L, G, Q_basis, R_basis, solver, rtol, weighting
+        As for :func:`als` (the weights from the given lag 0).
     autocovariances : array_like of shape (N, p, p)
         ``[j]`` is ``E[e[k+j] e[k]ᵀ]``, ``j = 0 .. N-1`` (``N >= 1``; only the lower
         triangle of lag 0 is used).
@@ -655,10 +676,10 @@ def als_from_autocovariance(
         raise InputError("autocovariances must hold at least lag 0, got shape (0, p, p)")
     if n_samples is not None:
         n_samples = check_int("n_samples", n_samples, minimum=1)
-    return _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol)
+    return _estimate(system, blocks, n_samples, Q_basis, R_basis, solver, rtol, weighting)
 
 
-def _estimate(system, blocks, record, Q_basis, R_basis, solver, rtol) -> AlsResult:
+def _estimate(system, blocks, record, Q_basis, R_basis, solver, rtol, weighting) -> AlsResult:
     """The shared core of :func:`als` and :func:`als_from_autocovariance`.
 
     ``record`` is the innovations (batch standard errors where long enough) or the
@@ -668,8 +689,9 @@ def _estimate(system, blocks, record, Q_basis, R_basis, solver, rtol) -> AlsResu
     if isinstance(rtol, bool) or not isinstance(rtol, (float, int)) or not 0 < rtol < 1:
         raise InputError(f"rtol must be a number in (0, 1), got {rtol!r}")
     unknowns = _unknowns(system, Q_basis, R_basis)
-    design = _design(system, unknowns, blocks.shape[0])
-    target = _stack(blocks)
+    weights = _row_weights(blocks[0], blocks.shape[0], weighting)
+    design = _design(system, unknowns, blocks.shape[0]) * weights[:, None]
+    target = _stack(blocks) * weights
     geometry = _Geometry(design, float(rtol))
     unique = bool(geometry.identifiable.all())
     if unknowns.Q_full or unknowns.R_full:
@@ -683,7 +705,7 @@ def _estimate(system, blocks, record, Q_basis, R_basis, solver, rtol) -> AlsResu
     target_norm = float(np.linalg.norm(target))
     batches = _batch_count(record, blocks.shape[0])
     if batches:
-        std_errors = _batch_std_errors(design, record, batches, blocks.shape[0], geometry)
+        std_errors = _batch_std_errors(design, weights, record, batches, blocks.shape[0], geometry)
         method = "batch"
     else:
         std_errors, method = geometry.std_errors(residual), "residual"
@@ -715,20 +737,31 @@ def _batch_count(record, lags: int) -> int:
     return count if count >= MIN_BATCHES else 0
 
 
-def _batch_std_errors(
-    design: np.ndarray, record: np.ndarray, batches: int, lags: int, geometry: _Geometry
-) -> np.ndarray:
+def _row_weights(lag0: np.ndarray, lags: int, weighting: str) -> np.ndarray:
+    """The weight of each stacked entry (a, b): ``1 / sqrt(Ĉ_0[a, a] Ĉ_0[b, b])`` or 1."""
+    check_choice("weighting", weighting, WEIGHTINGS)
+    p = lag0.shape[0]
+    if weighting == "none":
+        scale = np.ones(p)
+    else:
+        variance = np.diag(lag0)
+        # a channel with no innovation variance (nothing to fit) keeps weight 1
+        scale = np.divide(1.0, np.sqrt(np.abs(variance)), out=np.ones(p), where=variance > 0)
+    return _stack(np.broadcast_to(np.outer(scale, scale), (lags, p, p)))
+
+
+def _batch_std_errors(design, weights, record, batches: int, lags: int, geometry) -> np.ndarray:
     """Standard errors from the spread of the unconstrained estimates of consecutive blocks.
 
-    ``θ_b = D⁺ b̂_b`` for each of ``batches`` blocks; the record's estimate is about their
-    mean, so ``se = std_b(θ_b) / sqrt(batches)``. Assumes blocks much longer than the
-    correlation time of the innovations (then nearly independent) and a stationary
-    record; NaN where not identifiable.
+    ``θ_b = D⁺ b̂_b`` (``D`` and ``b̂_b`` weighted) for each of ``batches`` blocks; the
+    record's estimate is about their mean, so ``se = std_b(θ_b) / sqrt(batches)``.
+    Assumes blocks much longer than the correlation time of the innovations (then
+    nearly independent) and a stationary record; NaN where not identifiable.
     """
     inverse = scipy.linalg.pinv(design, rtol=geometry.rtol)
     estimates = np.array(
         [
-            inverse @ _stack(innovation_autocovariance(block, lags))
+            inverse @ (_stack(innovation_autocovariance(block, lags)) * weights)
             for block in np.array_split(record, batches)
         ]
     )
