@@ -368,6 +368,22 @@ def test_channel_weighting_makes_the_estimate_independent_of_units():
             assert np.allclose(plain.std_errors, scaled.std_errors, rtol=1e-6, atol=0)
 
 
+def test_scaling_a_basis_matrix_scales_its_weight_and_standard_error_only():
+    # parameters spanning decades (the road model's 4e-4 ... 2.5e-7): nothing may depend
+    # on how the basis matrices are scaled, the batch standard errors included
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    e = small_record(np.diag([2.0, 1.0]), np.diag([0.3, 0.05]), 8000, seed=4)
+    Q_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    factors = np.array([1e-6, 1e3, 1e7, 1e-4])
+    plain = als(A, C, L, e, G=G, Q_basis=Q_basis, R_basis=R_basis)
+    scaled = als(A, C, L, e, G=G, Q_basis=[f * M for f, M in zip(factors[:2], Q_basis)],
+                 R_basis=[f * M for f, M in zip(factors[2:], R_basis)])  # fmt: skip
+    assert plain.std_error_method == scaled.std_error_method == "batch"
+    assert np.allclose(scaled.parameters * factors, plain.parameters, rtol=1e-8, atol=0)
+    assert np.allclose(scaled.std_errors * factors, plain.std_errors, rtol=1e-6, atol=0)
+
+
 # ------------------------------------------------------------------ bad input
 
 

@@ -758,7 +758,10 @@ def _batch_std_errors(design, weights, record, batches: int, lags: int, geometry
     Assumes blocks much longer than the correlation time of the innovations (then
     nearly independent) and a stationary record; NaN where not identifiable.
     """
-    inverse = scipy.linalg.pinv(design, rtol=geometry.rtol)
+    # on unit-norm columns (the parameters span decades: an unscaled pseudo-inverse
+    # would cut the directions of the large ones as numerically null)
+    norms = np.where(geometry.column_norms > 0, geometry.column_norms, 1.0)
+    inverse = scipy.linalg.pinv(design / norms, rtol=geometry.rtol) / norms[:, None]
     estimates = np.array(
         [
             inverse @ (_stack(innovation_autocovariance(block, lags)) * weights)
