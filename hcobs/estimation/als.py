@@ -45,7 +45,8 @@ the output channels (m/s² against rad/s). Unweighted (``"none"``, the papers' f
 channel with the largest innovations dominates the fit and the others' noises are
 badly determined: on a simulated 12-state road model (acc, gyro, disp, angle, 300 s)
 unweighted ALS set the gyro and disp noises to 0 and the angle noise 12x too high,
-where the weighted fit recovered all four within 16 % (the road intensity within 3 %).
+where the weighted fit recovered the road intensity and all four noises within 3 %
+on average over 6 records (spread 1–3 %; ``docs/method.md §14``).
 
 Uniqueness and identifiability
 ------------------------------
@@ -70,10 +71,10 @@ For the linearised (unconstrained) estimator ``θ = D⁺ b̂``, two ways:
     The record is cut into ``B = min(MAX_BATCHES, n_samples // 4N)`` consecutive
     blocks; each gives ``θ_b = D⁺ b̂_b`` and ``se = std_b(θ_b) / √B``. Assumes a
     stationary record and blocks much longer than the innovations' correlation time
-    (nearly independent blocks). It follows the spread over repeated records on the
-    papers' example (within 10 %) and on a 12-state road model, where the residual
-    formula below was 4–10x too small (the sample autocovariances at 200 lags are
-    strongly correlated).
+    (nearly independent blocks). On the papers' example it follows the spread over
+    repeated records within 10 %; on a simulated 12-state road model (200 lags) it
+    was 1–2x the spread, while the residual formula below was 0.6–1.7x it (and 4–10x
+    too small without the channel weighting).
 ``"residual"`` (fed autocovariances, or a shorter record)
     Ordinary least squares: the entries of ``b̂ - b`` treated as uncorrelated with a
     common variance ``s² = |D θ̂ - b̂|² / (M - rank D)``, so
