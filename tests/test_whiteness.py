@@ -80,6 +80,7 @@ def test_nis_matches_the_direct_sum_and_chi_square_band():
     assert result.to_dict()["band"] == [result.lower, result.upper]
 
 
+@pytest.mark.slow
 def test_white_gaussian_innovations_pass_at_the_nominal_rate():
     # 300 records: the false-alarm rate of each test near alpha = 0.05 (3 sigma of a
     # binomial proportion: 0.013 .. 0.087), and the statistics chi-square distributed
