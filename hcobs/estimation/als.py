@@ -408,7 +408,9 @@ def als_design(
 ) -> tuple[np.ndarray, tuple[str, ...]]:
     """The stacked linear map of ALS: innovation autocovariances from the noise parameters.
 
-    See ``docs/method.md §14`` and the module docstring for the equations.
+    See ``docs/method.md §14`` and the module docstring for the equations. The map is
+    returned unweighted: :func:`als` multiplies its rows by the record's weights
+    (*Weighting*), which changes no rank, so uniqueness can be judged from it.
 
     Parameters
     ----------
