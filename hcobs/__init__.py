@@ -12,4 +12,14 @@ so that ``import hcobs`` stays cheap.
 from hcobs._validation import InputError
 
 __version__ = "0.1.0.dev0"
-__all__ = ["InputError", "__version__"]
+__all__ = ["InputError", "__version__", "als"]
+
+
+def __getattr__(name: str):
+    # PEP 562: ``hcobs.als`` (autocovariance least squares, docs/method.md §14) on first
+    # use, so that ``import hcobs`` stays cheap.
+    if name == "als":
+        from hcobs.estimation.als import als
+
+        return als
+    raise AttributeError(f"module 'hcobs' has no attribute {name!r}")

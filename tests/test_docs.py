@@ -116,8 +116,9 @@ def test_site_builds_without_warnings(tmp_path):
 # -- structure of the site (no docs extra needed) ----------------------------------------------
 
 
-def test_there_are_seven_tutorials_each_ending_in_exercises():
-    assert [p.stem[:2] for p in TUTORIALS] == ["01", "02", "03", "04", "05", "06", "07"]
+def test_the_tutorials_are_numbered_in_order_each_ending_in_exercises():
+    numbers = [int(p.stem[:2]) for p in TUTORIALS]
+    assert numbers == list(range(1, len(numbers) + 1)) and len(numbers) >= 7
     for path in TUTORIALS:
         text = path.read_text(encoding="utf-8")
         assert text.startswith("---\njupytext:"), f"{path.name}: not a MyST notebook"

@@ -2,6 +2,16 @@
 
 from __future__ import annotations
 
+# ``als`` itself is not re-exported here: the name would hide the module
+# ``hcobs.estimation.als``; it is ``hcobs.als`` (the package top level) and
+# ``hcobs.estimation.als.als``.
+from hcobs.estimation.als import (
+    AlsResult,
+    als_design,
+    als_from_autocovariance,
+    innovation_autocovariance,
+    predictor_innovations,
+)
 from hcobs.estimation.kalman import (
     DEFAULT_CONVERGENCE_TOLERANCE,
     CovarianceSequence,
@@ -12,6 +22,7 @@ from hcobs.estimation.kalman import (
     estimate_states,
     kalman_filter,
     model_matrices,
+    posterior_samples,
     rts_smoother,
     steady_state,
     steady_state_filter,
@@ -33,26 +44,42 @@ from hcobs.estimation.noise import (
     van_loan,
     vehicle_state_labels,
 )
+from hcobs.estimation.whiteness import (
+    NisResult,
+    PortmanteauResult,
+    nis_test,
+    portmanteau_test,
+)
 
 __all__ = [
-    "DEFAULT_CONVERGENCE_TOLERANCE",
+    "AlsResult",
     "CovarianceSequence",
+    "DEFAULT_CONVERGENCE_TOLERANCE",
     "DiscreteNoise",
     "FilterResult",
+    "NisResult",
+    "PortmanteauResult",
     "ProfileNoise",
     "SmootherResult",
     "StateEstimate",
     "SteadyStateSolution",
+    "als_design",
+    "als_from_autocovariance",
     "augmented_process_covariance",
     "default_process_noise",
     "estimate_states",
+    "innovation_autocovariance",
     "iso8608_rate_intensity",
     "kalman_filter",
     "measurement_covariance",
     "measurement_covariance_from_percent",
     "measurement_noise",
     "model_matrices",
+    "nis_test",
     "noise_variances",
+    "portmanteau_test",
+    "posterior_samples",
+    "predictor_innovations",
     "preparation_gain",
     "process_covariance",
     "profile_noise",
