@@ -52,9 +52,9 @@ from hcobs.estimation.whiteness import (
 )
 
 __all__ = [
+    "DEFAULT_CONVERGENCE_TOLERANCE",
     "AlsResult",
     "CovarianceSequence",
-    "DEFAULT_CONVERGENCE_TOLERANCE",
     "DiscreteNoise",
     "FilterResult",
     "NisResult",
