@@ -1,0 +1,618 @@
+"""The road model's noise from the drive: sensor noise and road roughness by structured ALS.
+
+:func:`tune_noise` estimates, from one recording, the three intensities the pipeline
+otherwise assumes (:mod:`hcobs.estimation.noise`): the white noise of the acc and the
+gyro sensor per sample (``acc_noise_mps2``, ``gyro_noise_radps``) and the road's
+roughness, reported as the ISO 8608 ``Gd(n0)`` (m³) and its class. It runs a stable
+one-step predictor on the prepared channels and fits the autocovariances of its
+innovations by the generic autocovariance least squares of
+:func:`hcobs.estimation.als.als` (Odelson, Rajamani & Rawlings 2006), with ``Q`` and
+``R`` given by three basis matrices (``docs/method.md`` §14).
+
+The ALS model (:func:`road_noise_model`)
+----------------------------------------
+The filter's augmented model (§3) treats the front and rear profiles as independent.
+On a real drive the rear tyre runs the front tyre's road a wheelbase later, and the
+innovations of any predictor show it: fitted with independent roads, the ALS puts the
+unexplained correlation into the wrong intensities (on a simulated drive it made the
+acc noise 8 times too small and the gyro noise 0). The ALS model therefore carries the
+delay, in discrete time at the recording's interval ``dt``:
+
+* the vehicle's plant (:func:`hcobs.models.statespace.plant`, 8 states for the
+  half-car) and the front road ``y_f``, an ISO 8608 road in time: a random walk
+  ``y_f' = w`` of intensity ``q_w = 2π² n0² Gd(n0) V`` (:func:`iso8608_rate_intensity`),
+  the pair discretised exactly (Van Loan) so the vehicle's response to the front road
+  within a step is exact;
+* a delay line of the front road's past samples ``y_f[k−1] … y_f[k−M]``; each other
+  tyre, ``p`` metres behind the front one, reads ``y_f(t − p / V)``, linear between
+  the taps ``D = floor(p / (V dt))`` and ``D + 1`` (``M = D + 1``), and drives the plant
+  as a first-order hold (linear in time between samples);
+* the channels ``C`` of the plant (no direct term from the road).
+
+``V`` is the segment's mean GPS speed. At 100 Hz the table3 car at 30 km/h needs
+``M = 35`` taps (44 states), at 10 km/h 104 taps (113 states): a few Lyapunov
+solves of that size, so the rate is never reduced.
+
+Parameters, all linear in the innovation autocovariances:
+
+``Q = Gd(n0) · Q_road``
+    ``Q_road`` the Van Loan covariance of ``[plant; y_f]`` for ``Gd(n0) = 1`` m³
+    (:attr:`RoadNoiseModel.Q_road`, noise input ``G`` those states);
+``R = σ²_acc · R_acc + σ²_gyro · R_gyro``
+    each sensor's white noise carried through each prepared channel's chain
+    (high-pass; integrations) as :func:`hcobs.estimation.noise.measurement_noise`
+    does: ``R_acc`` has :func:`noise_variances` for 1 m/s² on ``acc`` and ``disp``,
+    ``R_gyro`` for 1 rad/s on ``gyro`` and ``angle``.
+
+The vehicle's own process noise is left at 0, as the pipeline sets it by default (the
+model is trusted).
+
+The procedure
+-------------
+1. The pipeline's preparation (:func:`hcobs.pipeline.estimate.estimate_profile`): the
+   sample rate checked, the drive split into moving segments, each prepared
+   (resampled, high-passed, integrated). The **longest usable segment** is fitted:
+   the sensor noise is the phone's, the same in every segment, so the longest gives it
+   with the smallest spread; the road and the speed (hence the model) change from one
+   segment to the next.
+2. A predictor with the Kalman gain of the *nominal* noise (``noise_percent`` of the
+   signals or the given levels, the ``road_class``) on that model, its innovations
+   cut by ``1 / highpass_hz`` (≈ 7 s) at each end, where the preparation settles
+   (§9), fitted at ``lags`` lags (the ``before`` whiteness).
+3. :data:`PASSES` − 1 more passes, each with the gain of the previous estimate: the
+   ALS is unbiased for any stable gain, but its spread is smallest near the optimal
+   one (Rajamani & Rawlings 2009). The ``after`` whiteness is that of the predictor
+   with the final estimate.
+
+A parameter is *identifiable* when the stacked map determines it
+(:attr:`hcobs.estimation.als.AlsResult.identifiable`) and its estimate lies more than
+two standard errors above zero; otherwise it is reported as not identifiable (None).
+
+What it cannot see: noise that is not white per sample (a phone's low-pass, vibration
+of a cradle), a model error of the car (it shows up as sensor noise), the road below
+the high-pass (0.15 Hz, i.e. waves longer than ``V / 0.15 Hz``), and a speed that
+varies much within the segment (the delay then varies).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hcobs._validation import InputError, check_int
+
+if TYPE_CHECKING:
+    from hcobs.models.sensors import SensorSet
+    from hcobs.pipeline.options import EstimateOptions
+    from hcobs.recordings.recording import Recording
+    from hcobs.vehicles.base import VehicleModel
+
+__all__ = [
+    "DEFAULT_LAGS",
+    "PASSES",
+    "RESULT_KEYS",
+    "RoadNoise",
+    "RoadNoiseModel",
+    "road_noise_model",
+    "tune_noise",
+]
+
+#: Lags of the innovation autocovariances fitted (0.3 s at 100 Hz; measured on
+#: simulated drives: 15 to 30 lags give the same estimates, 50 and more a larger bias
+#: from the preparation's coloured noise in the integrated channels).
+DEFAULT_LAGS = 30
+
+#: ALS passes: the first with the nominal noise's gain, each next with the previous
+#: estimate's.
+PASSES = 2
+
+#: The estimated quantities, as the JSON names them.
+RESULT_KEYS = ("acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3", "road_class")
+
+
+@dataclass(frozen=True)
+class RoadNoiseModel:
+    """The discrete model the road's ALS fits (:func:`road_noise_model`).
+
+    Attributes
+    ----------
+    A : ndarray of shape (n, n)
+        Transition: plant, front road, delay line.
+    C : ndarray of shape (p, n)
+        The channels.
+    G : ndarray of shape (n, g)
+        Noise input: the plant and the front road (``g = n_plant + 1``).
+    Q_road : ndarray of shape (g, g)
+        Process covariance for ``Gd(n0) = 1`` m³ (m² and SI units per m³).
+    R_sensor : dict of str to ndarray of shape (p, p)
+        ``"acc"`` and/or ``"gyro"``: the prepared channels' noise covariance for a
+        sensor noise of 1 (m/s² or rad/s) per sample.
+    channels : tuple of str
+    speed_mps, dt_s : float
+    delays_samples : tuple of float
+        Each tyre's delay behind the front one, in samples (0 for the front tyre).
+    """
+
+    A: np.ndarray = field(repr=False)
+    C: np.ndarray = field(repr=False)
+    G: np.ndarray = field(repr=False)
+    Q_road: np.ndarray = field(repr=False)
+    R_sensor: dict[str, np.ndarray] = field(repr=False)
+    channels: tuple[str, ...]
+    speed_mps: float
+    dt_s: float
+    delays_samples: tuple[float, ...]
+
+    @property
+    def n_states(self) -> int:
+        return int(self.A.shape[0])
+
+    def process_covariance(self, gd_n0_m3: float) -> np.ndarray:
+        """``G Q Gᵀ`` of a road ``Gd(n0)`` (m³), the full (n, n) covariance."""
+        return self.G @ (gd_n0_m3 * self.Q_road) @ self.G.T
+
+    def measurement_covariance(self, sigma: dict[str, float]) -> np.ndarray:
+        """``R = Σ σ² R_sensor`` for the sensor noise levels ``sigma`` (per sensor)."""
+        return sum(
+            (sigma[name] ** 2 * basis for name, basis in self.R_sensor.items()),
+            start=np.zeros((len(self.channels),) * 2),
+        )
+
+
+def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
+    """``(Φ, Γ0, Γ1)``: ``z[k+1] = Φ z[k] + Γ0 u[k] + Γ1 u[k+1]`` for ``u`` linear in time."""
+    import scipy.linalg
+
+    n, m = Bu.shape
+    M = np.zeros((n + 2 * m, n + 2 * m))
+    M[:n, :n], M[:n, n : n + m] = Az, Bu
+    M[n : n + m, n + m :] = np.eye(m)
+    E = scipy.linalg.expm(M * dt)
+    Phi, Gamma1, Gamma2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :] / dt
+    return Phi, Gamma1 - Gamma2, Gamma2
+
+
+def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str, np.ndarray]:
+    """Each sensor's noise through each channel's chain, for a level of 1 (as ``R``)."""
+    from hcobs.estimation.noise import noise_variances
+    from hcobs.signals.channels import CHANNEL_SOURCES
+
+    unit = noise_variances(
+        kinds,
+        acc_noise_mps2=1.0,
+        gyro_noise_radps=1.0,
+        sample_rate_hz=sample_rate_hz,
+        highpass_hz=highpass_hz,
+    )
+    sources = [CHANNEL_SOURCES[kind][0] for kind in kinds]
+    return {
+        sensor: np.diag([v if s == sensor else 0.0 for v, s in zip(unit, sources)])
+        for sensor in ("acc", "gyro")
+        if sensor in sources
+    }
+
+
+def _delay_taps(delay: float) -> dict[int, tuple[float, float]]:
+    """The rear input at ``k`` and ``k+1`` as weights on the front road's samples ``k − j``."""
+    taps = int(np.floor(delay))
+    frac = delay - taps
+    return {taps: (1.0 - frac, frac), taps + 1: (frac, 0.0), taps - 1: (0.0, 1.0 - frac)}
+
+
+def road_noise_model(
+    vehicle: VehicleModel,
+    sensor_set: SensorSet,
+    *,
+    speed_mps: float,
+    dt_s: float,
+    highpass_hz: float,
+) -> RoadNoiseModel:
+    """The discrete ALS model of a drive: plant, front road, the other tyres delayed.
+
+    See the module docstring for the equations.
+
+    Parameters
+    ----------
+    vehicle : VehicleModel
+    sensor_set : SensorSet
+        The channels (at the phone), e.g. from :func:`hcobs.pipeline.estimate.phone_sensors`.
+    speed_mps, dt_s, highpass_hz : float, keyword-only
+        Mean speed, m/s; sampling interval, s; the preparation's high-pass, Hz.
+
+    Returns
+    -------
+    RoadNoiseModel
+
+    Raises
+    ------
+    InputError
+        A tyre less than one sample behind the front one (too fast for the rate).
+
+    Examples
+    --------
+    >>> from hcobs.models.sensors import parse_sensors
+    >>> from hcobs.vehicles import preset
+    >>> car = preset("table3")
+    >>> m = road_noise_model(car, parse_sensors("acc,gyro,disp,angle", location_m=1.8,
+    ...     vehicle=car), speed_mps=30 / 3.6, dt_s=0.01, highpass_hz=0.15)
+    >>> m.n_states, round(m.delays_samples[1], 2)
+    (44, 34.44)
+    """
+    from hcobs.estimation.noise import iso8608_rate_intensity, van_loan
+    from hcobs.models.statespace import plant
+
+    sys = plant(vehicle, sensor_set)
+    Ac, B, C1 = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C))
+    inputs = [sys.find_input(name) for name in vehicle.road_inputs]
+    delays = [p / (speed_mps * dt_s) for p in vehicle.tyre_positions_m]
+    front = int(np.argmin(delays))
+    behind = [i for i in range(len(inputs)) if i != front]
+    if any(delays[i] < 1.0 for i in behind):
+        raise InputError(
+            f"speed {speed_mps * 3.6:.4g} km/h is too fast for the ALS model at {1 / dt_s:g} Hz: "
+            "the rear tyre must be at least one sample behind the front one"
+        )
+    nv = Ac.shape[0]
+    Az = np.zeros((nv + 1, nv + 1))
+    Az[:nv, :nv], Az[:nv, nv] = Ac, B[:, inputs[front]]
+    rear_inputs = np.zeros((nv + 1, len(behind)))
+    rear_inputs[:nv] = B[:, [inputs[i] for i in behind]]
+    Phi, Gamma0, Gamma1 = _foh_terms(Az, rear_inputs, dt_s)
+    n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
+    n = nv + 1 + n_taps
+    A = np.zeros((n, n))
+    A[: nv + 1, : nv + 1] = Phi
+    for column, i in enumerate(behind):
+        for lag, (now, next_) in _delay_taps(delays[i]).items():
+            A[: nv + 1, nv + lag] += now * Gamma0[:, column] + next_ * Gamma1[:, column]
+    for lag in range(1, n_taps + 1):
+        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
+    G = np.zeros((n, nv + 1))
+    G[: nv + 1] = np.eye(nv + 1)
+    road_input = np.zeros((nv + 1, 1))
+    road_input[nv] = 1.0
+    q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
+    Q_road = van_loan(Az, [[q_w]], dt_s, noise_input=road_input).process_covariance
+    C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
+    return RoadNoiseModel(
+        A=A,
+        C=C,
+        G=G,
+        Q_road=Q_road,
+        R_sensor=_sensor_bases(sensor_set.kinds, 1.0 / dt_s, highpass_hz),
+        channels=tuple(sensor_set.kinds),
+        speed_mps=float(speed_mps),
+        dt_s=float(dt_s),
+        delays_samples=tuple(float(d) for d in delays),
+    )
+
+
+@dataclass(frozen=True)
+class RoadNoise:
+    """What :func:`tune_noise` found; :meth:`to_dict` is ``hcobs tune-noise``'s JSON.
+
+    Attributes
+    ----------
+    acc_noise_mps2, gyro_noise_radps : float or None
+        Standard deviation of each sensor's white noise per sample (m/s², rad/s); None
+        where the sensor is not used or the record does not determine it.
+    road_gd_n0_m3 : float or None
+        The front road's ISO 8608 ``Gd(n0)``, m³ (n0 = 0.1 cycle/m).
+    road_class : str or None
+        Its ISO 8608 class (:func:`hcobs.roads.iso8608.classify`).
+    identifiable : dict of str to bool
+        For each of :data:`RESULT_KEYS`.
+    std_errors : dict of str to float or None
+        1σ of the three estimates, same units (from the ALS's standard errors).
+    whiteness : dict
+        ``{"before": {"nis": ..., "portmanteau": ...}, "after": {...}}``, each test's
+        ``to_dict()``: the nominal predictor's innovations and the final estimate's.
+    solver : str
+        The ALS's solver (``"nnls"`` for these structured intensities).
+    status : str
+    lags, passes, n_samples : int
+        Lags fitted, ALS passes, innovation samples used.
+    residual_norm : float
+        Of the last pass's autocovariance fit.
+    segment : dict
+        The fitted segment (:meth:`hcobs.recordings.segments.MovingSegment.as_dict`).
+    model : RoadNoiseModel
+    """
+
+    acc_noise_mps2: float | None
+    gyro_noise_radps: float | None
+    road_gd_n0_m3: float | None
+    road_class: str | None
+    identifiable: dict[str, bool]
+    std_errors: dict[str, float | None]
+    whiteness: dict
+    solver: str
+    status: str
+    lags: int
+    passes: int
+    n_samples: int
+    residual_norm: float
+    segment: dict
+    model: RoadNoiseModel = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: :data:`RESULT_KEYS`, ``identifiable``, ``whiteness``, ``solver``.
+
+        ``solver`` holds the solver's name and what the fit used and gave: status, lags,
+        passes, samples, residual norm, the standard errors, the segment and the model's
+        speed and delay.
+        """
+        return {
+            "acc_noise_mps2": self.acc_noise_mps2,
+            "gyro_noise_radps": self.gyro_noise_radps,
+            "road_gd_n0_m3": self.road_gd_n0_m3,
+            "road_class": self.road_class,
+            "identifiable": dict(self.identifiable),
+            "whiteness": self.whiteness,
+            "solver": {
+                "name": self.solver,
+                "status": self.status,
+                "lags": self.lags,
+                "passes": self.passes,
+                "n_samples": self.n_samples,
+                "residual_norm": self.residual_norm,
+                "std_errors": dict(self.std_errors),
+                "segment": self.segment,
+                "speed_kmh": self.model.speed_mps * 3.6,
+                "rear_delay_samples": max(self.model.delays_samples),
+                "n_states": self.model.n_states,
+            },
+        }
+
+
+@dataclass(frozen=True)
+class _Pass:
+    """One predictor run and its ALS fit: the parameters ``[Gd, σ²_acc, σ²_gyro …]``."""
+
+    innovations: np.ndarray
+    innovation_covariance: np.ndarray
+    fit: Any
+    sensors: tuple[str, ...]
+
+    def levels(self) -> tuple[float, dict[str, float]]:
+        """``(Gd(n0), {sensor: σ})`` of the fit."""
+        theta = np.asarray(self.fit.parameters, dtype=float)
+        return float(theta[0]), {s: float(np.sqrt(t)) for s, t in zip(self.sensors, theta[1:])}
+
+
+def _predict(model: RoadNoiseModel, Y, gd_n0_m3: float, R: np.ndarray, ends: int):
+    """Gain, innovations (ends cut) and prior innovation covariance of the Kalman predictor."""
+    from hcobs.estimation.als import predictor_innovations
+    from hcobs.estimation.kalman import steady_state
+
+    solution = steady_state(model.A, model.C, model.process_covariance(gd_n0_m3), R)
+    L = solution.predictor_gain
+    e = predictor_innovations(model.A, model.C, L, Y)
+    return L, e[ends : e.shape[0] - ends], solution.innovation_covariance
+
+
+def _als_pass(model: RoadNoiseModel, Y, gd_n0_m3, R, ends: int, lags: int, solver) -> _Pass:
+    """The predictor of ``(Gd(n0), R)`` on ``Y`` and the ALS fit of its innovations."""
+    from hcobs.estimation.als import als
+
+    L, e, S = _predict(model, Y, gd_n0_m3, R, ends)
+    sensors = tuple(model.R_sensor)
+    fit = als(
+        model.A,
+        model.C,
+        L,
+        e,
+        lags=lags,
+        G=model.G,
+        Q_basis=[model.Q_road],
+        R_basis=[model.R_sensor[s] for s in sensors],
+        solver=solver,
+    )
+    return _Pass(innovations=e, innovation_covariance=S, fit=fit, sensors=sensors)
+
+
+def _whiteness(e: np.ndarray, S: np.ndarray, lags: int) -> dict:
+    from hcobs.estimation.whiteness import nis_test, portmanteau_test
+
+    return {
+        "nis": nis_test(e, S).to_dict(),
+        "portmanteau": portmanteau_test(e, lags=lags).to_dict(),
+    }
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """The fitted segment: its prepared channels, model and nominal noise."""
+
+    Y: np.ndarray
+    model: RoadNoiseModel
+    R_nominal: np.ndarray
+    gd_nominal_m3: float
+    ends: int
+    segment: dict
+
+
+def _check_options(options: EstimateOptions) -> float:
+    if options.highpass_hz is None or options.integration == "exact":
+        raise InputError(
+            "noise estimation needs the phone's preparation (a high-pass and integration "
+            f"'spectral' or 'trapezoid'); got highpass_hz={options.highpass_hz}, "
+            f"integration={options.integration!r}"
+        )
+    return float(options.highpass_hz)
+
+
+def _prepare(recording, vehicle, options: EstimateOptions, lags: int) -> _Prepared:
+    """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
+    from hcobs.estimation.noise import measurement_noise
+    from hcobs.pipeline.estimate import (
+        _mean_speed_mps,
+        _observable_model,
+        _usable_segments,
+        check_sample_rate,
+        phone_sensors,
+    )
+    from hcobs.recordings.segments import moving_segments, segment_recording
+    from hcobs.roads.iso8608 import iso8608_gd_n0
+    from hcobs.signals.channels import prepare_channels
+    from hcobs.signals.resample import uniform_recording
+
+    highpass_hz = _check_options(options)
+    check_sample_rate(recording, vehicle)
+    segment = max(
+        _usable_segments(moving_segments(recording), recording), key=lambda s: s.n_samples
+    )
+    piece = uniform_recording(segment_recording(recording, segment))
+    dt = float(np.median(np.diff(piece.t_s)))
+    sensor_set = phone_sensors(vehicle, options.sensors, options.location_m)
+    _observable_model(vehicle, sensor_set, dt)
+    kinds = sensor_set.kinds
+    Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
+    ends = int(np.ceil(1.0 / (highpass_hz * dt)))
+    if Y.shape[0] - 2 * ends < 10 * lags:
+        raise InputError(
+            f"recording's longest moving segment is too short for {lags} lags: "
+            f"{segment.duration_s:.3g} s, of which {2 * ends * dt:.3g} s settle the high-pass; "
+            f"need {(10 * lags + 2 * ends) * dt:.3g} s (ALS needs minutes: see docs)"
+        )
+    model = road_noise_model(
+        vehicle, sensor_set, speed_mps=_mean_speed_mps(piece), dt_s=dt, highpass_hz=highpass_hz
+    )
+    R = measurement_noise(
+        piece,
+        kinds,
+        noise_percent=options.noise_percent,
+        acc_noise_mps2=options.acc_noise_mps2,
+        gyro_noise_radps=options.gyro_noise_radps,
+        highpass_hz=highpass_hz,
+        prepared=Y,
+    )
+    return _Prepared(Y, model, R, float(iso8608_gd_n0(options.road_class)), ends, segment.as_dict())
+
+
+def _kept(levels: tuple[float, dict[str, float]], previous: tuple[float, dict[str, float]]):
+    """The levels of a pass, each one driven to 0 by the bound replaced by the previous one
+    (a zero noise has no Kalman gain)."""
+    gd, sigma = levels
+    gd = gd if gd > 0 else previous[0]
+    return gd, {s: v if v > 0 else previous[1][s] for s, v in sigma.items()}
+
+
+def _nominal_levels(prepared: _Prepared) -> tuple[float, dict[str, float]]:
+    """The nominal ``(Gd, σ per sensor)`` behind ``R_nominal`` (its diagonal over the bases)."""
+    sigma = {}
+    for sensor, basis in prepared.model.R_sensor.items():
+        i = int(np.argmax(np.diag(basis)))
+        sigma[sensor] = float(np.sqrt(prepared.R_nominal[i, i] / basis[i, i]))
+    return prepared.gd_nominal_m3, sigma
+
+
+def _reported(fit, sensors: tuple[str, ...]) -> tuple[dict, dict, dict]:
+    """``(values, identifiable, std_errors)`` by :data:`RESULT_KEYS` from an ALS fit.
+
+    A parameter is identifiable when the map determines it and it lies more than two
+    standard errors above zero (where a standard error is known); a variance's standard
+    error becomes the level's by ``δσ = δ(σ²) / (2σ)``.
+    """
+    from hcobs.roads.iso8608 import classify
+
+    names = {"acc": "acc_noise_mps2", "gyro": "gyro_noise_radps"}
+    theta = np.asarray(fit.parameters, dtype=float)
+    se = np.asarray(fit.std_errors, dtype=float)
+    determined = np.asarray(fit.identifiable, dtype=bool) & (theta > 0)
+    determined &= ~(np.isfinite(se) & (theta <= 2.0 * se))
+    values: dict = dict.fromkeys(RESULT_KEYS)
+    ident = dict.fromkeys(RESULT_KEYS, False)
+    errors: dict = dict.fromkeys(RESULT_KEYS[:3])
+    keys = ["road_gd_n0_m3", *(names[s] for s in sensors)]
+    for i, key in enumerate(keys):
+        level = theta[i] if i == 0 else float(np.sqrt(theta[i]))
+        error = se[i] if i == 0 else se[i] / (2.0 * level) if level > 0 else np.inf
+        ident[key] = bool(determined[i])
+        values[key] = float(level) if determined[i] else None
+        errors[key] = float(error) if np.isfinite(error) else None
+    ident["road_class"] = ident["road_gd_n0_m3"]
+    if values["road_gd_n0_m3"] is not None:
+        values["road_class"] = classify(values["road_gd_n0_m3"])
+    return values, ident, errors
+
+
+def tune_noise(
+    recording: Recording,
+    vehicle: VehicleModel,
+    options: EstimateOptions | None = None,
+    /,
+    *,
+    lags: int = DEFAULT_LAGS,
+    passes: int = PASSES,
+    solver: str = "CLARABEL",
+    **changes,
+) -> RoadNoise:
+    """Estimate the acc and gyro sensor noise and the road's ``Gd(n0)`` from a drive.
+
+    The structured ALS of the module docstring on the recording's longest usable moving
+    segment, prepared as :func:`hcobs.pipeline.estimate.estimate_profile` prepares it.
+
+    Parameters
+    ----------
+    recording : Recording
+    vehicle : VehicleModel
+    options : EstimateOptions, optional
+        The estimate's options: ``location_m``, ``sensors``, ``highpass_hz`` and
+        ``integration`` as the estimate uses them; the nominal noise of the first pass
+        (``noise_percent`` or ``acc_noise_mps2``/``gyro_noise_radps``, ``road_class``).
+    lags : int, keyword-only
+        Lags of the fitted autocovariances (default :data:`DEFAULT_LAGS`).
+    passes : int, keyword-only
+        ALS passes (default :data:`PASSES`).
+    solver : str, keyword-only
+        Passed to :func:`hcobs.estimation.als.als`.
+    **changes
+        Options to change from ``options`` by name.
+
+    Returns
+    -------
+    RoadNoise
+
+    Raises
+    ------
+    InputError
+        As :func:`~hcobs.pipeline.estimate.estimate_profile` does; no high-pass or
+        ``integration="exact"``; a longest segment too short for ``lags``.
+    """
+    from hcobs.pipeline.options import EstimateOptions
+
+    options = (options or EstimateOptions()).replace(**changes)
+    lags = check_int("lags", lags, minimum=2)
+    passes = check_int("passes", passes, minimum=1)
+    prepared = _prepare(recording, vehicle, options, lags)
+    model = prepared.model
+    levels = _nominal_levels(prepared)
+    R = prepared.R_nominal
+    runs = []
+    for _ in range(passes):
+        runs.append(_als_pass(model, prepared.Y, levels[0], R, prepared.ends, lags, solver))
+        levels = _kept(runs[-1].levels(), levels)
+        R = model.measurement_covariance(levels[1])
+    _, e_after, S_after = _predict(model, prepared.Y, levels[0], R, prepared.ends)
+    fit = runs[-1].fit
+    values, identifiable, errors = _reported(fit, runs[-1].sensors)
+    return RoadNoise(
+        **values,
+        identifiable=identifiable,
+        std_errors=errors,
+        whiteness={
+            "before": _whiteness(runs[0].innovations, runs[0].innovation_covariance, lags),
+            "after": _whiteness(e_after, S_after, lags),
+        },
+        solver=str(fit.solver),
+        status=str(fit.status),
+        lags=lags,
+        passes=passes,
+        n_samples=int(e_after.shape[0]),
+        residual_norm=float(fit.residual_norm),
+        segment=prepared.segment,
+        model=model,
+    )
