@@ -30,6 +30,7 @@ COMMAND_MODULES = (
     "simulate",
     "import_export",
     "estimate",
+    "tune_noise",
     "calibrate",
 )
 

@@ -1,0 +1,135 @@
+"""``hcobs tune-noise``: the sensor noise and the road's roughness estimated from a drive.
+
+Runs :func:`hcobs.estimation.road_noise.tune_noise` (autocovariance least squares on
+the innovations of a predictor, ``docs/method.md`` §14) on an hcobs recording or any
+phone export that ``hcobs import`` reads (:func:`hcobs.cli.estimate.load_input`), and
+reports the acc and gyro noise (standard deviations per sample), the ISO 8608
+``Gd(n0)`` and class, which of them the record determines, and the whiteness of the
+innovations before and after. ``hcobs estimate --noise als`` runs the same first.
+"""
+
+from __future__ import annotations
+
+
+def _level(value, unit: str, error, digits: int = 3) -> str:
+    if value is None:
+        return "not identifiable"
+    spread = f" ± {error:.2g}" if error is not None else ""
+    return f"{value:.{digits}g}{spread} {unit}"
+
+
+def _whiteness_line(name: str, tests: dict) -> str:
+    nis, port = tests["nis"], tests["portmanteau"]
+    low, high = nis["band"]
+    return (
+        f"  {name:<7} NIS {nis['statistic']:.3g} (95 % band {low:.3g}-{high:.3g}: "
+        f"{'pass' if nis['passed'] else 'fail'}), portmanteau p = {port['p_value']:.2g} "
+        f"({'pass' if port['passed'] else 'fail'})"
+    )
+
+
+def tune_text(report: dict, name: str) -> str:
+    """The short text report of :meth:`hcobs.estimation.road_noise.RoadNoise.to_dict`."""
+    solver, errors = report["solver"], report["solver"]["std_errors"]
+    segment = solver["segment"]
+    road = _level(report["road_gd_n0_m3"], "m³", errors["road_gd_n0_m3"])
+    if report["road_class"] is not None:
+        road += f" (ISO 8608 class {report['road_class']})"
+    lines = [
+        f"hcobs tune-noise: {name}",
+        f"segment {segment['start_s']:.4g}-{segment['end_s']:.4g} s "
+        f"({segment['duration_s']:.4g} s at {solver['speed_kmh']:.4g} km/h), "
+        f"{solver['n_samples']} innovations, {solver['lags']} lags, {solver['passes']} passes, "
+        f"{solver['name']} ({solver['status']})",
+        f"acc noise    {_level(report['acc_noise_mps2'], 'm/s²', errors['acc_noise_mps2'])}",
+        f"gyro noise   {_level(report['gyro_noise_radps'], 'rad/s', errors['gyro_noise_radps'])}",
+        f"road Gd(n0)  {road}",
+        "whiteness of the innovations:",
+        _whiteness_line("before", report["whiteness"]["before"]),
+        _whiteness_line("after", report["whiteness"]["after"]),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def run_tune(args, recording, vehicle):
+    """The :class:`~hcobs.estimation.road_noise.RoadNoise` of ``args`` (estimate's options)."""
+    from hcobs.estimation.road_noise import tune_noise
+    from hcobs.pipeline.options import EstimateOptions
+
+    options = EstimateOptions(location_m=args.location, sensors=args.sensors)
+    return tune_noise(recording, vehicle, options, lags=args.lags)
+
+
+def _tune(args) -> int:
+    import time
+
+    from hcobs.cli._common import emit, stage_progress, to_json
+    from hcobs.cli.estimate import load_input
+    from hcobs.vehicles import load_vehicle
+
+    started_s = time.monotonic()
+    vehicle = load_vehicle(args.vehicle)
+    recording, _ = load_input(args.recording, args, allow_missing=True)
+    names = ["read", f"ALS ({recording.n_samples} samples)", "report"]
+    stages = stage_progress(
+        "tune-noise", names, samples=recording.n_samples, quiet=args.quiet, started_s=started_s
+    )
+    stages.start(names[1])
+    result = run_tune(args, recording, vehicle)
+    stages.start("report")
+    report = result.to_dict()
+    stages.close()
+    emit(to_json(report) if args.format == "json" else tune_text(report, args.recording), None)
+    return 0
+
+
+def add_lags_option(p) -> None:
+    """``--lags``: the one home of the option (``tune-noise`` and ``estimate --noise als``)."""
+    from hcobs.estimation.road_noise import DEFAULT_LAGS
+
+    p.add_argument(
+        "--lags",
+        type=int,
+        default=DEFAULT_LAGS,
+        help=f"lags of the innovation autocovariances fitted by the ALS ({DEFAULT_LAGS})",
+    )
+
+
+def register(subparsers) -> None:
+    from hcobs.cli.import_export import add_export_options
+    from hcobs.constants import DEFAULT_LOCATION_M
+
+    p = subparsers.add_parser(
+        "tune-noise",
+        help="estimate the acc and gyro noise and the road's ISO 8608 level from a drive",
+        description="Autocovariance least squares on the innovations of the road model (the "
+        "rear tyre on the front tyre's road, a wheelbase later): the white noise of the acc "
+        "and gyro sensors per sample, and the road's Gd(n0) and ISO 8608 class, each "
+        "flagged where the record does not determine it.",
+    )
+    p.add_argument(
+        "recording",
+        help="recording CSV (t_s,acc_mps2,gyro_radps,speed_mps) or a phone export (zip, "
+        "folder or file)",
+    )
+    add_export_options(p)
+    p.add_argument(
+        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
+    )
+    p.add_argument(
+        "--location",
+        type=float,
+        default=DEFAULT_LOCATION_M,
+        help=f"phone location, m behind the front axle ({DEFAULT_LOCATION_M:g})",
+    )
+    p.add_argument(
+        "--sensors",
+        default=None,
+        help="channels (default: the paper's acc,gyro,disp,angle that the vehicle has)",
+    )
+    add_lags_option(p)
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress on stderr (100 000 samples or more)"
+    )
+    p.set_defaults(func=_tune)
