@@ -17,8 +17,10 @@ import sys
 from pathlib import Path
 
 
-def _run_estimate(args, recording, vehicle):
-    """The estimate, with the signal repairs (SignalWarning) printed as warnings."""
+def _run_estimate(args, recording, vehicle, stages):
+    """``(estimate, RoadNoise or None)``: with ``--noise als`` the drive's noise is estimated
+    first (:func:`hcobs.estimation.road_noise.tune_noise`) and filtered with; the signal
+    repairs (SignalWarning) are printed as warnings."""
     import warnings
 
     from hcobs.pipeline.estimate import estimate_profile
@@ -38,8 +40,16 @@ def _run_estimate(args, recording, vehicle):
         road_class=args.road_class,
         model_error_percent=args.model_error_percent,
     )
+    tuned = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SignalWarning)
+        if args.noise == "als":
+            from hcobs.estimation.road_noise import tune_noise
+
+            stages.start("noise (ALS)")
+            tuned = tune_noise(recording, vehicle, options, lags=args.lags)
+            options = options.replace(**tuned.estimate_options())
+        stages.start(stages.names[2 if args.noise == "als" else 1])
         estimate = estimate_profile(recording, vehicle, options)
     for warning in caught:
         if issubclass(warning.category, SignalWarning):
@@ -48,7 +58,20 @@ def _run_estimate(args, recording, vehicle):
             warnings.showwarning(
                 warning.message, warning.category, warning.filename, warning.lineno
             )
-    return estimate
+    return estimate, tuned
+
+
+def _noise_block(args, tuned) -> dict:
+    """The estimate JSON's ``noise``: which noise filtered, and the ALS's result."""
+    return {"source": args.noise, "als": None if tuned is None else tuned.to_dict()}
+
+
+def _noise_line(tuned) -> str:
+    """The text report's line of the ALS noise used."""
+    found = tuned.estimate_options()
+    units = {"acc_noise_mps2": "m/s²", "gyro_noise_radps": "rad/s", "road_gd_n0_m3": "m³"}
+    used = ", ".join(f"{name} {value:.3g} {units[name]}" for name, value in found.items())
+    return f"noise from the drive (ALS, hcobs tune-noise): {used or 'none identifiable'}\n"
 
 
 def load_input(path: str, args, *, allow_missing: bool = False):
@@ -142,6 +165,8 @@ def _stages(args, recording, started_s: float):
     from hcobs.cli._common import stage_progress
 
     names = ["read", f"filter and smoother ({recording.n_samples} samples)", "IRI and report"]
+    if args.noise == "als":
+        names.insert(1, "noise (ALS)")
     if args.output is not None or args.geojson is not None:
         names.append("write")
     return stage_progress(
@@ -173,8 +198,7 @@ def _estimate(args) -> int:
         truth = read_profile(
             args.truth, distance_unit=args.distance_unit, elevation_unit=args.elevation_unit
         )
-    stages.start(stages.names[1])
-    estimate = _run_estimate(args, recording, vehicle)
+    estimate, tuned = _run_estimate(args, recording, vehicle, stages)
     stages.start("IRI and report")
     check_warnings, checks = quality_checks(estimate, recording, vehicle)
     report = estimate_report(
@@ -189,11 +213,13 @@ def _estimate(args) -> int:
         extra_warnings=(*(() if conversion is None else conversion.quality), *check_warnings),
         checks=checks,
     )
+    report["noise"] = _noise_block(args, tuned)
     if "write" in stages.names:
         stages.start("write")
     _write_outputs(args, estimate, report)
     stages.close()
-    emit(to_json(report) if args.format == "json" else estimate_text(report), None)
+    text = estimate_text(report) if tuned is None else estimate_text(report) + _noise_line(tuned)
+    emit(to_json(report) if args.format == "json" else text, None)
     if args.format == "text" and not args.quiet:
         for written in (args.output, args.geojson):
             if written is not None:
@@ -203,6 +229,7 @@ def _estimate(args) -> int:
 
 def _add_estimate_options(p, defaults) -> None:
     """The options of :class:`hcobs.pipeline.options.EstimateOptions`, defaults from it."""
+    from hcobs.cli.tune_noise import add_lags_option
     from hcobs.pipeline.options import FILTERS
     from hcobs.signals.channels import INTEGRATIONS
 
@@ -245,6 +272,14 @@ def _add_estimate_options(p, defaults) -> None:
         default=defaults.road_class,
         help=f"ISO 8608 class for the profile noise ({defaults.road_class})",
     )
+    p.add_argument(
+        "--noise",
+        choices=("assumed", "als"),
+        default="assumed",
+        help="assumed: the noise options above; als: acc, gyro noise and the road's Gd(n0) "
+        "estimated from the drive first (hcobs tune-noise), each where identifiable",
+    )
+    add_lags_option(p)
     p.add_argument(
         "--model-error-percent",
         type=float,

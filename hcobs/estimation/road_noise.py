@@ -337,6 +337,14 @@ class RoadNoise:
     segment: dict
     model: RoadNoiseModel = field(repr=False)
 
+    def estimate_options(self) -> dict[str, float]:
+        """The :class:`~hcobs.pipeline.options.EstimateOptions` changes that filter with
+        this noise: ``acc_noise_mps2``, ``gyro_noise_radps``, ``road_gd_n0_m3``, each
+        only where identifiable (the others keep the assumed noise)."""
+        names = ("acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3")
+        values = {name: getattr(self, name) for name in names}
+        return {name: value for name, value in values.items() if value is not None}
+
     def to_dict(self) -> dict:
         """JSON-ready: :data:`RESULT_KEYS`, ``identifiable``, ``whiteness``, ``solver``.
 

@@ -29,8 +29,8 @@ Steps of :func:`estimate_profile` (options: :class:`hcobs.pipeline.options.Estim
 3. **Noise** (:mod:`hcobs.estimation.noise`): ``R`` from the sensor noise of acc and
    gyro (physical, or ``noise_percent`` of their standard deviation, Eq. 55),
    carried through each channel's preparation chain; ``S`` from the ISO 8608 class
-   and the mean speed, one block per tyre; ``Q`` on the vehicle velocities as an
-   unmodelled force of ``model_error_percent`` of each coordinate's acceleration
+   (or a given ``Gd(n0)``) and the mean speed, one block per tyre; ``Q`` on the
+   vehicle velocities as an unmodelled force of ``model_error_percent`` of each coordinate's acceleration
    (0 by default: the model is trusted; a calibrated car's error is a bias of its
    parameters, not white force noise).
 4. **Filter and smoother** (:mod:`hcobs.estimation.kalman`): time-varying (default,
@@ -305,10 +305,12 @@ def _covariances(recording, vehicle, state_labels, kinds, Y, dt, options: Estima
         prepared=Y,
     )
     speed = _mean_speed_mps(recording)
+    given_gd = options.road_gd_n0_m3
     profile = profile_noise(
         speed,
         dt,
-        road_class=options.road_class,
+        road_class=options.road_class if given_gd is None else None,
+        gd_n0_m3=given_gd,
         model=options.profile_model,
         n_tyres=len(vehicle.road_inputs),
     )

@@ -59,6 +59,9 @@ class EstimateOptions:
         The sensor noise in physical units instead (white, per sample).
     road_class : str
         ISO 8608 class for the profile noise ``S`` (default C).
+    road_gd_n0_m3 : float or None
+        The ISO 8608 ``Gd(n0)`` for ``S``, m³, instead of ``road_class``'s (e.g. the
+        drive's own, :func:`hcobs.estimation.road_noise.tune_noise`); default None.
     profile_model : {"mixed", "double-integrator", "random-walk"}
         How ``S`` matches the ISO road.
     model_error_percent : float
@@ -87,6 +90,7 @@ class EstimateOptions:
     acc_noise_mps2: float | None = None
     gyro_noise_radps: float | None = None
     road_class: str = "C"
+    road_gd_n0_m3: float | None = None
     profile_model: str = "mixed"
     model_error_percent: float = 0.0
     dx_m: float = 0.05
@@ -106,7 +110,7 @@ class EstimateOptions:
             ),
         }
         checked["location_m"] = check_finite("location_m", self.location_m)
-        for name in ("highpass_hz", "acc_noise_mps2", "gyro_noise_radps"):
+        for name in ("highpass_hz", "acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3"):
             value = getattr(self, name)
             if value is not None:
                 checked[name] = check_positive(name, value)
