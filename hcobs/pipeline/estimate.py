@@ -30,9 +30,9 @@ Steps of :func:`estimate_profile` (options: :class:`hcobs.pipeline.options.Estim
    gyro (physical, or ``noise_percent`` of their standard deviation, Eq. 55),
    carried through each channel's preparation chain; ``S`` from the ISO 8608 class
    (or a given ``Gd(n0)``) and the mean speed, one block per tyre; ``Q`` on the
-   vehicle velocities as an unmodelled force of ``model_error_percent`` of each coordinate's acceleration
-   (0 by default: the model is trusted; a calibrated car's error is a bias of its
-   parameters, not white force noise).
+   vehicle velocities as an unmodelled force of ``model_error_percent`` of each
+   coordinate's acceleration (0 by default: the model is trusted; a calibrated car's
+   error is a bias of its parameters, not white force noise).
 4. **Filter and smoother** (:mod:`hcobs.estimation.kalman`): time-varying (default,
    with its converged fast path) or steady-state; RTS smoothing unless turned off.
 5. **Distance and track** (:mod:`hcobs.pipeline.tyres`): each tyre's estimate (the
