@@ -106,7 +106,7 @@ DEFAULT_LAGS = 30
 
 #: ALS passes: the first with the nominal noise's gain, each next with the previous
 #: estimate's.
-PASSES = 2
+PASSES = 3
 
 #: The estimated quantities, as the JSON names them.
 RESULT_KEYS = ("acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3", "road_class")
