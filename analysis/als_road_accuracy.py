@@ -1,0 +1,127 @@
+"""Accuracy of the road model's ALS (``hcobs tune-noise``) against the drive length.
+
+Simulated drives (:func:`hcobs.simulation.drive.simulate_drive`) of the table3 car at
+30 km/h on ISO 8608 class C roads, with white sensor noise of 0.06 m/s² (acc) and
+0.003 rad/s (gyro) per sample; for each length (60 s, 300 s, 1200 s) and seed the
+relative error of the estimated acc noise, gyro noise and ``Gd(n0)`` (the generated
+road's level is exact: its harmonics have the ISO amplitudes), then the mean and the
+spread over the seeds. Then, on 300 s drives, the track IRI error (Eq. 60) with the
+assumed noise right, 5 times too small and 5 times too large, against the same with
+the ALS noise (``hcobs estimate --noise als``), and the whiteness of the innovations.
+
+Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``
+(a few minutes on one core).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+TRUE_ACC_MPS2 = 0.06
+TRUE_GYRO_RADPS = 0.003
+ROAD_CLASS = "C"
+SPEED_MPS = 30 / 3.6
+
+
+def drive(duration_s: float, seed: int):
+    """``(recording, road, vehicle)`` of a simulated drive of ``duration_s`` seconds."""
+    from hcobs.roads import generate_iso8608
+    from hcobs.simulation.drive import simulate_drive
+    from hcobs.vehicles import preset
+
+    car = preset("table3")
+    road = generate_iso8608(
+        length_m=round(SPEED_MPS * duration_s + car.wheelbase_m + 5), road_class=ROAD_CLASS,
+        seed=seed,
+    ).profile  # fmt: skip
+    recording = simulate_drive(
+        car, road, speed_mps=SPEED_MPS, acc_noise_mps2=TRUE_ACC_MPS2,
+        gyro_noise_radps=TRUE_GYRO_RADPS, seed=seed,
+    ).recording  # fmt: skip
+    return recording, road, car
+
+
+def _relative(value, truth) -> float:
+    return float("nan") if value is None else value / truth - 1.0
+
+
+def length_table(lengths, seeds) -> list[str]:
+    """Mean ± spread (std over seeds) of the relative errors, one row per length."""
+    from hcobs.estimation.road_noise import tune_noise
+    from hcobs.roads.iso8608 import iso8608_gd_n0
+
+    gd_true = iso8608_gd_n0(ROAD_CLASS)
+    rows = ["length_s  acc_error        gyro_error       gd_n0_error      gyro_identified"]
+    for length in lengths:
+        errors = []
+        for seed in seeds:
+            recording, _, car = drive(length, seed)
+            result = tune_noise(recording, car)
+            errors.append([
+                _relative(result.acc_noise_mps2, TRUE_ACC_MPS2),
+                _relative(result.gyro_noise_radps, TRUE_GYRO_RADPS),
+                _relative(result.road_gd_n0_m3, gd_true),
+            ])  # fmt: skip
+        e = np.array(errors)
+        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in e.T]
+        rows.append(
+            f"{length:8g}  " + "  ".join(cells) + f"  {np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
+        )
+    return rows
+
+
+def _iri_error(recording, road, car, options) -> float:
+    from hcobs.pipeline.estimate import estimate_profile
+    from hcobs.roads.accuracy import compare_profiles
+
+    estimate = estimate_profile(recording, car, options)
+    comparison = compare_profiles(estimate.profile("track"), road, speed_mps=SPEED_MPS)
+    return float(comparison.iri_error_percent)
+
+
+def iri_table(seeds, length_s: float = 300.0) -> list[str]:
+    """Track IRI error with the assumed noise (×1, ×0.2, ×5 the truth) and with the ALS's."""
+    from hcobs.estimation.road_noise import tune_noise
+    from hcobs.pipeline.options import EstimateOptions
+
+    rows = [
+        "seed  factor  iri_error_assumed_%  iri_error_als_%  whiteness before -> after (NIS; p)"
+    ]
+    for seed in seeds:
+        recording, road, car = drive(length_s, seed)
+        for factor in (1.0, 0.2, 5.0):
+            assumed = EstimateOptions(
+                acc_noise_mps2=TRUE_ACC_MPS2 * factor,
+                gyro_noise_radps=TRUE_GYRO_RADPS * factor,
+                road_class=ROAD_CLASS,
+            )
+            tuned = tune_noise(recording, car, assumed)
+            als = assumed.replace(**tuned.estimate_options())
+            w = tuned.whiteness
+            white = "; ".join(
+                f"{w[k]['nis']['statistic']:.3g} {w[k]['portmanteau']['p_value']:.2g}"
+                for k in ("before", "after")
+            )
+            rows.append(
+                f"{seed:4d}  {factor:6g}  {_iri_error(recording, road, car, assumed):19.3f}  "
+                f"{_iri_error(recording, road, car, als):15.3f}  {white}"
+            )
+    return rows
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--lengths", type=float, nargs="+", default=[60.0, 300.0, 1200.0])
+    args = parser.parse_args(argv)
+    print(f"table3, {SPEED_MPS * 3.6:g} km/h, class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², "
+          f"gyro {TRUE_GYRO_RADPS} rad/s; seeds {args.seeds}")  # fmt: skip
+    print("\n".join(length_table(args.lengths, args.seeds)))
+    print()
+    print("\n".join(iri_table(args.seeds)))
+
+
+if __name__ == "__main__":
+    main()

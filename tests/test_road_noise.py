@@ -1,0 +1,158 @@
+"""Tests of the road model's structured ALS (:mod:`hcobs.estimation.road_noise`).
+
+References: the ISO 8608 random walk's intensity in closed form
+(``q_w = 2π² n0² Gd(n0) V``, ``docs/method.md`` §3); the pipeline's own R
+(:func:`hcobs.estimation.noise.measurement_noise`); and simulated drives
+(:func:`hcobs.simulation.drive.simulate_drive`) whose sensor noise and road level are
+known exactly (the generated road's harmonics have the ISO amplitudes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hcobs._validation import InputError
+from hcobs.estimation.road_noise import RESULT_KEYS, road_noise_model, tune_noise
+from hcobs.models.sensors import parse_sensors
+from hcobs.pipeline.options import EstimateOptions
+from hcobs.vehicles import preset
+
+ACC_MPS2, GYRO_RADPS, GD_C_M3 = 0.06, 0.003, 256e-6
+SPEED_MPS = 30 / 3.6
+
+
+def _drive(duration_s: float, seed: int):
+    from hcobs.roads import generate_iso8608
+    from hcobs.simulation.drive import simulate_drive
+
+    car = preset("table3")
+    road = generate_iso8608(
+        length_m=round(SPEED_MPS * duration_s + 8), road_class="C", seed=seed
+    ).profile
+    drive = simulate_drive(
+        car,
+        road,
+        speed_mps=SPEED_MPS,
+        acc_noise_mps2=ACC_MPS2,
+        gyro_noise_radps=GYRO_RADPS,
+        seed=seed,
+    )
+    return drive.recording, road, car
+
+
+@pytest.fixture(scope="module")
+def five_minutes():
+    return _drive(300.0, 1)
+
+
+def _model(speed_mps=SPEED_MPS, dt_s=0.01):
+    car = preset("table3")
+    sensors = parse_sensors("acc,gyro,disp,angle", location_m=1.8, vehicle=car)
+    return car, road_noise_model(car, sensors, speed_mps=speed_mps, dt_s=dt_s, highpass_hz=0.15)
+
+
+def test_model_size_and_delay_line():
+    car, model = _model()
+    delay = car.wheelbase_m / SPEED_MPS / 0.01  # 34.44 samples
+    assert model.delays_samples[1] == pytest.approx(delay)
+    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1
+    # the delay line shifts the front road (state 8) one tap per step
+    x = np.zeros(model.n_states)
+    x[8] = 1.0
+    for _ in range(5):
+        x = model.A @ x
+    assert x[8 + 5] == pytest.approx(1.0)  # y_f[k-5] after 5 steps
+    assert model.A[8, 8] == pytest.approx(1.0)  # the front road a random walk
+
+
+def test_rear_road_enters_only_through_its_taps():
+    _, model = _model()
+    delay = model.delays_samples[1]
+    used = np.flatnonzero(np.any(model.A[:8, 9:] != 0.0, axis=0)) + 9
+    taps = int(np.floor(delay))
+    assert set(used - 8) == {taps - 1, taps, taps + 1}
+
+
+def test_road_basis_is_the_iso_random_walk():
+    # the front road's variance per step per m³: q_w dt with q_w = 2π² n0² V (closed form)
+    _, model = _model()
+    assert model.Q_road[8, 8] == pytest.approx(2 * np.pi**2 * 0.1**2 * SPEED_MPS * 0.01, rel=1e-9)
+
+
+def test_sensor_bases_match_the_pipelines_measurement_noise(five_minutes):
+    from hcobs.estimation.noise import measurement_noise
+
+    recording, _, _ = five_minutes
+    _, model = _model()
+    kinds = list(model.channels)
+    R = measurement_noise(recording, kinds, acc_noise_mps2=0.07, gyro_noise_radps=0.004)
+    assert np.allclose(model.measurement_covariance({"acc": 0.07, "gyro": 0.004}), R, rtol=1e-12)
+
+
+def test_a_tyre_less_than_a_sample_behind_is_refused():
+    with pytest.raises(InputError, match="too fast"):
+        _model(speed_mps=40.0, dt_s=0.1)
+
+
+@pytest.mark.slow
+def test_five_minute_drive_recovers_acc_noise_and_road(five_minutes):
+    recording, _, car = five_minutes
+    result = tune_noise(recording, car)
+    assert result.identifiable["acc_noise_mps2"] and result.identifiable["road_gd_n0_m3"]
+    assert result.acc_noise_mps2 == pytest.approx(ACC_MPS2, rel=0.25)
+    assert result.road_gd_n0_m3 == pytest.approx(GD_C_M3, rel=0.30)
+    assert result.road_class == "C"
+    # the gyro noise: within 35 % or flagged (its ALS standard error understates the
+    # model-error bias: measured 0.0038 ± 0.0003 here)
+    assert result.gyro_noise_radps is None or abs(result.gyro_noise_radps / GYRO_RADPS - 1) < 0.35
+    data = result.to_dict()
+    assert list(data) == [*RESULT_KEYS, "identifiable", "whiteness", "solver"]
+    assert set(data["identifiable"]) == set(RESULT_KEYS)
+    assert data["solver"]["name"] == "nnls" and data["solver"]["status"] == "optimal"
+
+
+@pytest.mark.slow
+def test_als_noise_lowers_the_iri_error_of_a_wrong_assumption(five_minutes):
+    from hcobs.pipeline.estimate import estimate_profile
+    from hcobs.roads.accuracy import compare_profiles
+
+    recording, road, car = five_minutes
+
+    def iri_error(options):
+        estimate = estimate_profile(recording, car, options)
+        return compare_profiles(estimate.profile("track"), road, speed_mps=SPEED_MPS)
+
+    for factor in (0.2, 5.0, 1.0):
+        assumed = EstimateOptions(
+            acc_noise_mps2=ACC_MPS2 * factor, gyro_noise_radps=GYRO_RADPS * factor
+        )
+        tuned = assumed.replace(**tune_noise(recording, car, assumed).estimate_options())
+        before = iri_error(assumed).iri_error_percent
+        after = iri_error(tuned).iri_error_percent
+        if factor == 1.0:
+            assert after < before + 0.1  # percentage points: not raised beyond the seed spread
+        else:
+            assert after < before
+
+
+def test_options_the_als_cannot_use_are_refused(five_minutes):
+    recording, _, car = five_minutes
+    with pytest.raises(InputError, match="integration"):
+        tune_noise(recording, car, integration="exact")
+
+
+def test_a_short_drive_is_refused_for_many_lags():
+    recording, _, car = _drive(20.0, 2)
+    with pytest.raises(InputError, match="too short for 200 lags"):
+        tune_noise(recording, car, lags=200)
+
+
+def test_estimate_options_carry_only_identified_levels(five_minutes):
+    import dataclasses
+
+    recording, _, car = _drive(60.0, 3)
+    result = tune_noise(recording, car)
+    hidden = dataclasses.replace(result, gyro_noise_radps=None)
+    assert "gyro_noise_radps" not in hidden.estimate_options()
+    assert set(result.estimate_options()) <= {"acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3"}
