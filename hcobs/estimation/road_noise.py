@@ -162,16 +162,67 @@ class RoadNoiseModel:
 
 
 def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
-    """``(Φ, Γ0, Γ1)``: ``z[k+1] = Φ z[k] + Γ0 u[k] + Γ1 u[k+1]`` for ``u`` linear in time."""
+    """``(Φ, Γ0, Γ1)``: ``z(dt) = Φ z(0) + Γ0 u(0) + Γ1 u(dt)`` for ``u`` linear in time."""
     import scipy.linalg
 
     n, m = Bu.shape
+    if dt <= 0.0:
+        return np.eye(n), np.zeros((n, m)), np.zeros((n, m))
     M = np.zeros((n + 2 * m, n + 2 * m))
     M[:n, :n], M[:n, n : n + m] = Az, Bu
     M[n : n + m, n + m :] = np.eye(m)
     E = scipy.linalg.expm(M * dt)
     Phi, Gamma1, Gamma2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :] / dt
     return Phi, Gamma1 - Gamma2, Gamma2
+
+
+def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dict[int, np.ndarray]:
+    """A tyre ``delay`` samples behind the front one: its effect on ``z[k+1]`` per tap ``j``
+    (the front road's sample ``y_f[k − j]``).
+
+    Over the step the tyre runs the front road between the times ``k − delay`` and
+    ``k + 1 − delay``, which hold the sample ``k − D`` (``D = floor(delay)``) at the
+    fraction ``1 − frac`` of the step: its road is taken piecewise linear through the
+    front road's samples ``k − D − 1``, ``k − D``, ``k − D + 1`` (the conditional mean of
+    a random walk given them), each piece a first-order hold.
+    """
+    taps = int(np.floor(delay))
+    frac = delay - taps
+    _, start_a, end_a = _foh_terms(Az, b, frac * dt)
+    Phi_b, start_b, end_b = _foh_terms(Az, b, (1.0 - frac) * dt)
+    start, kink, end = Phi_b @ start_a, Phi_b @ end_a + start_b, end_b
+    return {
+        taps + 1: frac * start[:, 0],
+        taps: ((1.0 - frac) * start + kink + frac * end)[:, 0],
+        taps - 1: (1.0 - frac) * end[:, 0],
+    }
+
+
+def _bridge_covariance(Az: np.ndarray, b: np.ndarray, delay: float, dt: float, q: float):
+    """Covariance of ``z[k+1]`` from a delayed tyre's road between its piecewise-linear path
+    (:func:`_rear_columns`) and the random walk's: two pieces of Brownian bridges of
+    intensity ``q`` (``E[β(τ) β(τ')] = q (min(τ, τ') − τ τ' / dt)`` on each step of the
+    front road), by Gauss–Legendre quadrature of ``∫ e^{Az (dt − s)} b β(s) ds``.
+
+    The bridges are the front road's own within-step path ``D`` steps earlier; that
+    correlation, at lags of about ``D``, is left out (the fitted lags stay below it at
+    the usual speeds and rates).
+    """
+    import scipy.linalg
+
+    frac = delay - np.floor(delay)
+    nodes, weights = np.polynomial.legendre.leggauss(24)
+    out = np.zeros((Az.shape[0],) * 2)
+    for low, high, offset in ((0.0, frac * dt, (1 - frac) * dt), (frac * dt, dt, -frac * dt)):
+        if high <= low:
+            continue
+        s = low + (high - low) * (nodes + 1.0) / 2.0
+        tau = s + offset  # where in its step of the front road
+        bridge = q * (np.minimum.outer(tau, tau) - np.outer(tau, tau) / dt)
+        K = np.column_stack([scipy.linalg.expm(Az * (dt - t)) @ b[:, 0] for t in s])
+        K = K * (weights * (high - low) / 2.0)
+        out += K @ bridge @ K.T
+    return 0.5 * (out + out.T)
 
 
 def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str, np.ndarray]:
@@ -192,13 +243,6 @@ def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str,
         for sensor in ("acc", "gyro")
         if sensor in sources
     }
-
-
-def _delay_taps(delay: float) -> dict[int, tuple[float, float]]:
-    """The rear input at ``k`` and ``k+1`` as weights on the front road's samples ``k − j``."""
-    taps = int(np.floor(delay))
-    frac = delay - taps
-    return {taps: (1.0 - frac, frac), taps + 1: (frac, 0.0), taps - 1: (0.0, 1.0 - frac)}
 
 
 def road_noise_model(
@@ -257,24 +301,24 @@ def road_noise_model(
     nv = Ac.shape[0]
     Az = np.zeros((nv + 1, nv + 1))
     Az[:nv, :nv], Az[:nv, nv] = Ac, B[:, inputs[front]]
-    rear_inputs = np.zeros((nv + 1, len(behind)))
-    rear_inputs[:nv] = B[:, [inputs[i] for i in behind]]
-    Phi, Gamma0, Gamma1 = _foh_terms(Az, rear_inputs, dt_s)
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
     n = nv + 1 + n_taps
     A = np.zeros((n, n))
-    A[: nv + 1, : nv + 1] = Phi
-    for column, i in enumerate(behind):
-        for lag, (now, next_) in _delay_taps(delays[i]).items():
-            A[: nv + 1, nv + lag] += now * Gamma0[:, column] + next_ * Gamma1[:, column]
-    for lag in range(1, n_taps + 1):
-        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
-    G = np.zeros((n, nv + 1))
-    G[: nv + 1] = np.eye(nv + 1)
+    A[: nv + 1, : nv + 1] = _foh_terms(Az, np.zeros((nv + 1, 1)), dt_s)[0]
     road_input = np.zeros((nv + 1, 1))
     road_input[nv] = 1.0
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
     Q_road = van_loan(Az, [[q_w]], dt_s, noise_input=road_input).process_covariance
+    for i in behind:
+        b = np.zeros((nv + 1, 1))
+        b[:nv, 0] = B[:, inputs[i]]
+        for lag, column in _rear_columns(Az, b, delays[i], dt_s).items():
+            A[: nv + 1, nv + lag] += column
+        Q_road = Q_road + _bridge_covariance(Az, b, delays[i], dt_s, q_w)
+    for lag in range(1, n_taps + 1):
+        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
+    G = np.zeros((n, nv + 1))
+    G[: nv + 1] = np.eye(nv + 1)
     C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
     return RoadNoiseModel(
         A=A,
