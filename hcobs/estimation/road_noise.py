@@ -16,33 +16,48 @@ On a real drive the rear tyre runs the front tyre's road a wheelbase later, and 
 innovations of any predictor show it: fitted with independent roads, the ALS puts the
 unexplained correlation into the wrong intensities (on a simulated drive it made the
 acc noise 8 times too small and the gyro noise 0). The ALS model therefore carries the
-delay, in discrete time at the recording's interval ``dt``:
+delay, in discrete time at the recording's interval ``dt`` (``h``), with the road
+linear between the samples, at both tyres alike::
 
-* the vehicle's plant (:func:`hcobs.models.statespace.plant`, 8 states for the
-  half-car) and the front road ``y_f``, an ISO 8608 road in time: a random walk
-  ``y_f' = w`` of intensity ``q_w = 2π² n0² Gd(n0) V`` (:func:`iso8608_rate_intensity`),
-  the pair discretised exactly (Van Loan) so the vehicle's response to the front road
-  within a step is exact;
-* a delay line of the front road's past samples ``y_f[k−1] … y_f[k−M]``; each other
-  tyre, ``p`` metres behind the front one, reads ``y_f(t − p / V)``, linear between
-  the taps ``D = floor(p / (V dt))`` and ``D + 1`` (``M = D + 1``), and drives the plant
-  as a first-order hold (linear in time between samples);
+    y_f[k+1] = y_f[k] + w[k],                E[w²] = q_w h,  q_w = 2π² n0² Gd(n0) V
+    x[k+1]   = Φ x[k] + Γ0 y_f[k] + Γ1 y_f[k+1] + (rear tyre's hold)
+    d_j[k+1] = d_{j−1}[k],   d_0 = y_f,      d_j[k] = y_f[k − j],  j = 1 … D + 1
+
+* ``x`` the vehicle's plant (:func:`hcobs.models.statespace.plant`, 8 states for the
+  half-car), ``Φ = e^{A h}`` and ``Γ0, Γ1`` its first-order hold (input linear over the
+  step) for the front road; ``y_f`` the front road, the ISO 8608 road in time, a random
+  walk of intensity ``q_w`` (:func:`hcobs.estimation.noise.iso8608_rate_intensity`);
+* a tyre ``p`` metres behind the front one runs ``y_f(t − p / V)``: over step ``k`` it
+  crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole, ``0 ≤ α
+  < 1``) at the fraction ``α`` of the step. Its road is piecewise linear through
+  ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D`` (kink at ``α h``),
+  and drives the plant as two first-order holds (:func:`_rear_columns`). The delay line
+  needs ``D ≥ 1`` (the rear tyre at least one sample behind);
 * the channels ``C`` of the plant (no direct term from the road).
 
-``V`` is the segment's mean GPS speed. At 100 Hz the table3 car at 30 km/h needs
-``M = 35`` taps (44 states), at 10 km/h 104 taps (113 states): a few Lyapunov
-solves of that size, so the rate is never reduced.
+Why linear between samples at both tyres: the road the car feels is smooth below a few
+centimetres (a tyre's contact patch averages it; the simulated roads are linear between
+samples 5 cm apart). An exact random walk within the step at the front tyre (Van Loan)
+with a linear rear left a noise floor of 0.027 m/s² on a noise-free drive (acc noise
++15 %, gyro +40 %); random walks within the step at both tyres made the acc noise
+−16 % and ``Gd(n0)`` −15 %; linear at both, the acc noise and ``Gd(n0)`` came out
+within 2 % and the gyro within 8 % (5 min, 30 km/h, ``analysis/als_road_accuracy.py``).
+
+``V`` is the segment's mean GPS speed. At 100 Hz the table3 car needs ``D + 1 = 35``
+taps at 30 km/h (44 states in all) and 104 at 10 km/h (113 states): Lyapunov
+equations of that size take milliseconds, so the rate is never reduced.
 
 Parameters, all linear in the innovation autocovariances:
 
 ``Q = Gd(n0) · Q_road``
-    ``Q_road`` the Van Loan covariance of ``[plant; y_f]`` for ``Gd(n0) = 1`` m³
-    (:attr:`RoadNoiseModel.Q_road`, noise input ``G`` those states);
+    ``Q_road = q_w h g gᵀ`` per m³ with ``g = [Γ1; 1]``: the increment ``w`` enters the
+    front road and, through the hold, the car (:attr:`RoadNoiseModel.Q_road`, noise
+    input ``G`` the plant's and the front road's states);
 ``R = σ²_acc · R_acc + σ²_gyro · R_gyro``
     each sensor's white noise carried through each prepared channel's chain
     (high-pass; integrations) as :func:`hcobs.estimation.noise.measurement_noise`
-    does: ``R_acc`` has :func:`noise_variances` for 1 m/s² on ``acc`` and ``disp``,
-    ``R_gyro`` for 1 rad/s on ``gyro`` and ``angle``.
+    does: ``R_acc`` has :func:`hcobs.estimation.noise.noise_variances` for 1 m/s² on
+    ``acc`` and ``disp``, ``R_gyro`` for 1 rad/s on ``gyro`` and ``angle``.
 
 The vehicle's own process noise is left at 0, as the pipeline sets it by default (the
 model is trusted).
@@ -198,33 +213,6 @@ def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dic
     }
 
 
-def _bridge_covariance(Az: np.ndarray, b: np.ndarray, delay: float, dt: float, q: float):
-    """Covariance of ``z[k+1]`` from a delayed tyre's road between its piecewise-linear path
-    (:func:`_rear_columns`) and the random walk's: two pieces of Brownian bridges of
-    intensity ``q`` (``E[β(τ) β(τ')] = q (min(τ, τ') − τ τ' / dt)`` on each step of the
-    front road), by Gauss–Legendre quadrature of ``∫ e^{Az (dt − s)} b β(s) ds``.
-
-    The bridges are the front road's own within-step path ``D`` steps earlier; that
-    correlation, at lags of about ``D``, is left out (the fitted lags stay below it at
-    the usual speeds and rates).
-    """
-    import scipy.linalg
-
-    frac = delay - np.floor(delay)
-    nodes, weights = np.polynomial.legendre.leggauss(24)
-    out = np.zeros((Az.shape[0],) * 2)
-    for low, high, offset in ((0.0, frac * dt, (1 - frac) * dt), (frac * dt, dt, -frac * dt)):
-        if high <= low:
-            continue
-        s = low + (high - low) * (nodes + 1.0) / 2.0
-        tau = s + offset  # where in its step of the front road
-        bridge = q * (np.minimum.outer(tau, tau) - np.outer(tau, tau) / dt)
-        K = np.column_stack([scipy.linalg.expm(Az * (dt - t)) @ b[:, 0] for t in s])
-        K = K * (weights * (high - low) / 2.0)
-        out += K @ bridge @ K.T
-    return 0.5 * (out + out.T)
-
-
 def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str, np.ndarray]:
     """Each sensor's noise through each channel's chain, for a level of 1 (as ``R``)."""
     from hcobs.estimation.noise import noise_variances
@@ -284,7 +272,7 @@ def road_noise_model(
     >>> m.n_states, round(m.delays_samples[1], 2)
     (44, 34.44)
     """
-    from hcobs.estimation.noise import iso8608_rate_intensity, van_loan
+    from hcobs.estimation.noise import iso8608_rate_intensity
     from hcobs.models.statespace import plant
 
     sys = plant(vehicle, sensor_set)
@@ -299,22 +287,18 @@ def road_noise_model(
             "the rear tyre must be at least one sample behind the front one"
         )
     nv = Ac.shape[0]
-    Az = np.zeros((nv + 1, nv + 1))
-    Az[:nv, :nv], Az[:nv, nv] = Ac, B[:, inputs[front]]
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
     n = nv + 1 + n_taps
     A = np.zeros((n, n))
-    A[: nv + 1, : nv + 1] = _foh_terms(Az, np.zeros((nv + 1, 1)), dt_s)[0]
-    road_input = np.zeros((nv + 1, 1))
-    road_input[nv] = 1.0
+    Phi, start, end = _foh_terms(Ac, B[:, [inputs[front]]], dt_s)
+    A[:nv, :nv], A[:nv, nv], A[nv, nv] = Phi, (start + end)[:, 0], 1.0
+    # y_f[k+1] = y_f[k] + w[k]: w enters the front road and, through the hold, the car
+    noise = np.append(end[:, 0], 1.0)
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
-    Q_road = van_loan(Az, [[q_w]], dt_s, noise_input=road_input).process_covariance
+    Q_road = q_w * dt_s * np.outer(noise, noise)
     for i in behind:
-        b = np.zeros((nv + 1, 1))
-        b[:nv, 0] = B[:, inputs[i]]
-        for lag, column in _rear_columns(Az, b, delays[i], dt_s).items():
-            A[: nv + 1, nv + lag] += column
-        Q_road = Q_road + _bridge_covariance(Az, b, delays[i], dt_s, q_w)
+        for lag, column in _rear_columns(Ac, B[:, [inputs[i]]], delays[i], dt_s).items():
+            A[:nv, nv + lag] += column
     for lag in range(1, n_taps + 1):
         A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
     G = np.zeros((n, nv + 1))
