@@ -12,8 +12,12 @@ C = [0.1, 0.2, 0], Qw = 0.5, Rv = 0.1, the filter from 0.4 Qw and 4 Rv, N = 15.
 
 from __future__ import annotations
 
+import functools
+import json
+
 import numpy as np
 import pytest
+import scipy.signal
 import sympy
 
 from hcobs.estimation.als import (
@@ -23,7 +27,7 @@ from hcobs.estimation.als import (
     innovation_autocovariance,
     predictor_innovations,
 )
-from hcobs.estimation.kalman import steady_state
+from hcobs.estimation.kalman import steady_state, steady_state_filter
 from tests._errors import one_line_error
 
 # ------------------------------------------------------------------ references
@@ -76,10 +80,15 @@ PAPER_C = np.array([[0.1, 0.2, 0.0]])
 PAPER_QW, PAPER_RV = 0.5, 0.1
 
 
-def paper_gain() -> np.ndarray:
-    """The steady-state Kalman predictor gain of the mistuned model (0.4 Qw, 4 Rv)."""
+@functools.cache
+def _paper_gain() -> np.ndarray:
     Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T
     return steady_state(PAPER_A, PAPER_C, Q, [[4 * PAPER_RV]]).predictor_gain
+
+
+def paper_gain() -> np.ndarray:
+    """The steady-state Kalman predictor gain of the mistuned model (0.4 Qw, 4 Rv)."""
+    return _paper_gain().copy()
 
 
 # ------------------------------------------------------------------ exactness
@@ -172,6 +181,17 @@ def test_predictor_innovations_match_the_loop():
     assert np.allclose(got, np.array(expected), rtol=0, atol=1e-12)
 
 
+def test_steady_state_filter_innovations_are_the_predictors_with_gain_a_k():
+    # hcobs's filter form x(k|k) = x(k|k-1) + K e(k) predicts with L = A K
+    Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T
+    R = [[4 * PAPER_RV]]
+    y = np.random.default_rng(12).normal(size=(300, 1))
+    filtered = steady_state_filter(PAPER_A, PAPER_C, Q, R, y)
+    L = steady_state(PAPER_A, PAPER_C, Q, R).predictor_gain
+    assert np.allclose(filtered.innovation, predictor_innovations(PAPER_A, PAPER_C, L, y),
+                       rtol=0, atol=1e-12)  # fmt: skip
+
+
 def test_sample_autocovariance_matches_the_direct_sum():
     rng = np.random.default_rng(4)
     e = rng.normal(size=(500, 2)) @ [[1.0, 0.3], [0.0, 0.5]]
@@ -182,16 +202,86 @@ def test_sample_autocovariance_matches_the_direct_sum():
 
 
 def paper_record(n_samples: int, seed: int, burn_in: int = 200) -> np.ndarray:
-    """Innovations of the mistuned predictor on a simulated record of the papers' example."""
+    """Innovations of the mistuned predictor on a simulated record of the papers' example.
+
+    The states are simulated by scalar filters (A is triangular): x2 and x3 are
+    first-order filters of w, x1 of w + 0.1 x3; the first ``burn_in`` samples (the
+    system's and the predictor's start-up) are dropped.
+    """
     rng = np.random.default_rng(seed)
     total = n_samples + burn_in
     w = rng.normal(0.0, np.sqrt(PAPER_QW), total)
     v = rng.normal(0.0, np.sqrt(PAPER_RV), total)
-    x = np.zeros((total, 3))
-    for k in range(total - 1):
-        x[k + 1] = PAPER_A @ x[k] + PAPER_G[:, 0] * w[k]
-    y = x @ PAPER_C.T + v[:, None]
+    x2 = scipy.signal.lfilter([0.0, 2.0], [1.0, -0.2], w)
+    x3 = scipy.signal.lfilter([0.0, 3.0], [1.0, -0.3], w)
+    x1 = scipy.signal.lfilter([0.0, 1.0], [1.0, -0.1], w + 0.1 * x3)
+    y = (0.1 * x1 + 0.2 * x2 + v)[:, None]
     return predictor_innovations(PAPER_A, PAPER_C, paper_gain(), y)[burn_in:]
+
+
+def paper_estimates(n_samples: int, seeds) -> tuple[np.ndarray, np.ndarray]:
+    """(Qw, Rv) estimates and their standard errors over records, structured ALS, N = 15."""
+    L = paper_gain()
+    values, errors = [], []
+    for seed in seeds:
+        result = als(PAPER_A, PAPER_C, L, paper_record(n_samples, seed), lags=15, G=PAPER_G,
+                     Q_basis=[np.eye(1)], R_basis=[np.eye(1)])  # fmt: skip
+        assert result.unique and result.solver == "nnls"
+        values.append(result.parameters)
+        errors.append(result.std_errors)
+    return np.array(values), np.array(errors)
+
+
+# ------------------------------------------------------------------ consistency
+
+
+#: Seeds per record length of the consistency test (fewer where a record costs more).
+CONSISTENCY_PLAN = {1_000: range(40), 10_000: range(100, 130), 100_000: range(200, 215)}
+
+
+def consistency_checks(plan) -> list[str]:
+    """The consistency claims on the papers' example; the list of those that fail."""
+    truth = np.array([PAPER_QW, PAPER_RV])
+    spread, reported, normalised, failures = {}, {}, [], []
+    for n_samples, seeds in plan.items():
+        values, errors = paper_estimates(n_samples, seeds)
+        spread[n_samples] = values.std(axis=0, ddof=1)
+        reported[n_samples] = errors.mean(axis=0)
+        normalised.append((values - truth) / errors)
+        # unbiased: the mean within 3 standard errors of the mean
+        bias = np.abs(values.mean(axis=0) - truth) / (spread[n_samples] / np.sqrt(len(seeds)))
+        if not np.all(bias < 3):
+            failures.append(f"bias at {n_samples}: {bias} standard errors of the mean")
+    # each record's standard error describes the spread over records
+    z = np.concatenate(normalised)
+    if not (0.8 < z.std() < 1.5 and np.mean(np.abs(z) < 3) > 0.95):
+        failures.append(
+            f"normalised errors: std {z.std():.3g}, |z| < 3 in {np.mean(np.abs(z) < 3)}"
+        )
+    for small, large in zip(list(plan)[:-1], list(plan)[1:]):
+        expected = np.sqrt(large / small)
+        ratio = spread[small] / spread[large]
+        if not np.all((expected / 2 < ratio) & (ratio < 2 * expected)):
+            failures.append(f"spread {small} -> {large} fell {ratio}")
+        ratio = reported[small] / reported[large]
+        if not np.all(np.abs(ratio / expected - 1) < 0.25):
+            failures.append(f"standard error {small} -> {large} fell {ratio}")
+    return failures
+
+
+def test_paper_example_is_unbiased_and_its_spread_falls_as_root_n():
+    assert consistency_checks(CONSISTENCY_PLAN) == []
+
+
+def test_sdp_and_nnls_agree_on_a_record():
+    # one unknown per covariance: the full and the structured problems are the same
+    L = paper_gain()
+    e = paper_record(5000, seed=7)
+    full = als(PAPER_A, PAPER_C, L, e, G=PAPER_G)
+    structured = als(PAPER_A, PAPER_C, L, e, G=PAPER_G, Q_basis=[np.eye(1)], R_basis=[np.eye(1)])
+    assert full.solver == "clarabel" and structured.solver == "nnls"
+    assert np.allclose(full.parameters, structured.parameters, rtol=1e-7, atol=0)
+    assert np.allclose(full.std_errors, structured.std_errors, rtol=1e-6, atol=0)
 
 
 # ------------------------------------------------------------------ uniqueness
@@ -216,6 +306,33 @@ def test_duplicated_basis_matrices_are_not_identifiable():
     assert result.identifiable.tolist() == [False, False, True]
 
 
+def small_record(Q, R, n_samples: int, seed: int, burn_in: int = 100) -> np.ndarray:
+    """Innovations of SMALL_L on a record of the small system, simulated step by step."""
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    rng = np.random.default_rng(seed)
+    w = rng.multivariate_normal(np.zeros(2), Q, size=n_samples + burn_in)
+    v = rng.multivariate_normal(np.zeros(2), R, size=n_samples + burn_in)
+    x, y = np.zeros(3), np.empty((n_samples + burn_in, 2))
+    for k in range(n_samples + burn_in):
+        y[k] = C @ x + v[k]
+        x = A @ x + G @ w[k]
+    return predictor_innovations(A, C, L, y)[burn_in:]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_tiny_noise_is_identifiable_but_not_determined_by_the_record(seed):
+    # the second channel's noise (1e-6 against 0.3) is invisible in 20 000 samples
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    truth = np.array([2.0, 1.0, 0.3, 1e-6])
+    e = small_record(np.diag(truth[:2]), np.diag(truth[2:]), 20_000, seed)
+    units = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    result = als(A, C, L, e, G=G, Q_basis=units, R_basis=units)
+    assert result.identifiable.all() and result.unique
+    assert result.determined().tolist() == [True, True, True, False]
+    assert np.all(np.abs(result.parameters - truth) < 3 * result.std_errors)
+    assert result.to_dict()["parameters"]["R_basis[1]"]["determined"] is False
+
+
 # ------------------------------------------------------------------ bad input
 
 
@@ -236,3 +353,29 @@ def test_bad_inputs_give_one_line_errors():
                                R_basis=[np.eye(1)]), "Q_basis[0]", "semidefinite")  # fmt: skip
     one_line_error(lambda: als(PAPER_A, PAPER_C, L, e, solver="nope"), "solver")
     one_line_error(lambda: als_design(PAPER_A, PAPER_C, L, 0), "lags")
+
+
+def test_full_q_with_structured_r_is_an_sdp_and_exact():
+    A, C, G, L = (np.array(_rational(m), dtype=float) for m in (SMALL_A, SMALL_C, SMALL_G, SMALL_L))
+    Q_true = np.array(_rational(SMALL_Q), dtype=float)
+    R_true = np.diag([0.3, 0.2])
+    blocks = kronecker_autocovariances(A, C, G, L, Q_true, R_true, 6)
+    R_basis = [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])]
+    result = als_from_autocovariance(A, C, L, blocks, G=G, R_basis=R_basis, n_samples=10)
+    assert result.solver == "clarabel" and result.unique and result.n_samples == 10
+    assert result.names[-2:] == ("R_basis[0]", "R_basis[1]")
+    assert np.allclose(result.Q, Q_true, rtol=0, atol=1e-8 * np.abs(Q_true).max())
+    assert np.allclose(result.parameters[-2:], [0.3, 0.2], rtol=1e-8, atol=0)
+
+
+def test_result_to_dict_is_json_ready():
+    L = paper_gain()
+    result = als(PAPER_A, PAPER_C, L, paper_record(2000, seed=3))
+    text = json.dumps(result.to_dict(), allow_nan=False)
+    back = json.loads(text)
+    assert back["unique"] is False and back["solver"] == "clarabel"
+    not_identified = [k for k, v in back["parameters"].items() if not v["identifiable"]]
+    assert not_identified
+    assert all(back["parameters"][k]["std_error"] is None for k in not_identified)
+    assert not any(back["parameters"][k]["determined"] for k in not_identified)
+    one_line_error(lambda: result.determined(0.0), "max_relative_error")
