@@ -18,13 +18,21 @@ def _level(value, unit: str, error, digits: int = 3) -> str:
     return f"{value:.{digits}g}{spread} {unit}"
 
 
+def _verdict(test: dict) -> str:
+    return "pass" if test["passed"] else "fail"
+
+
 def _whiteness_line(name: str, tests: dict) -> str:
     nis, port = tests["nis"], tests["portmanteau"]
     low, high = nis["band"]
+    each = ", ".join(
+        f"{kind} {t['nis']['statistic']:.3g} {_verdict(t['nis'])}/{_verdict(t['portmanteau'])}"
+        for kind, t in tests["channels"].items()
+    )
     return (
         f"  {name:<7} NIS {nis['statistic']:.3g} (95 % band {low:.3g}-{high:.3g}: "
-        f"{'pass' if nis['passed'] else 'fail'}), portmanteau p = {port['p_value']:.2g} "
-        f"({'pass' if port['passed'] else 'fail'})"
+        f"{_verdict(nis)}), portmanteau p = {port['p_value']:.2g} ({_verdict(port)}); "
+        f"per channel NIS, NIS/portmanteau: {each}"
     )
 
 
@@ -84,14 +92,17 @@ def _tune(args) -> int:
 
 
 def add_lags_option(p) -> None:
-    """``--lags``: the one home of the option (``tune-noise`` and ``estimate --noise als``)."""
-    from hcobs.estimation.road_noise import DEFAULT_LAGS
+    """``--lags``: the one home of the option (``tune-noise`` and ``estimate --noise als``).
 
+    The default's numbers live in :mod:`hcobs.estimation.road_noise` (``MIN_LAGS``,
+    ``LAGS_PAST_DELAY``), which the parser does not import (start-up time).
+    """
     p.add_argument(
         "--lags",
         type=int,
-        default=DEFAULT_LAGS,
-        help=f"lags of the innovation autocovariances fitted by the ALS ({DEFAULT_LAGS})",
+        default=None,
+        help="lags of the innovation autocovariances fitted by the ALS (default: enough to "
+        "reach past the rear tyre's delay, hcobs.estimation.road_noise.MIN_LAGS)",
     )
 
 

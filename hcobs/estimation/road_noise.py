@@ -73,7 +73,8 @@ The procedure
 2. A predictor with the Kalman gain of the *nominal* noise (``noise_percent`` of the
    signals or the given levels, the ``road_class``) on that model, its innovations
    cut by ``1 / highpass_hz`` (≈ 7 s) at each end, where the preparation settles
-   (§9), fitted at ``lags`` lags (the ``before`` whiteness).
+   (§9), fitted at ``lags`` lags, by default past the rear tyre's delay
+   (:data:`MIN_LAGS`; the ``before`` whiteness).
 3. :data:`PASSES` − 1 more passes, each with the gain of the previous estimate: the
    ALS is unbiased for any stable gain, but its spread is smallest near the optimal
    one (Rajamani & Rawlings 2009). The ``after`` whiteness is that of the predictor
@@ -105,7 +106,8 @@ if TYPE_CHECKING:
     from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
-    "DEFAULT_LAGS",
+    "LAGS_PAST_DELAY",
+    "MIN_LAGS",
     "PASSES",
     "RESULT_KEYS",
     "RoadNoise",
@@ -114,10 +116,16 @@ __all__ = [
     "tune_noise",
 ]
 
-#: Lags of the innovation autocovariances fitted (0.3 s at 100 Hz; measured on
-#: simulated drives: 15 to 30 lags give the same estimates, 50 and more a larger bias
-#: from the preparation's coloured noise in the integrated channels).
-DEFAULT_LAGS = 30
+#: The fewest lags of the innovation autocovariances fitted by default (0.6 s at
+#: 100 Hz); the default is the larger of this and the rear tyre's delay plus
+#: :data:`LAGS_PAST_DELAY`, so that the fit sees the rear tyre's echo of the front
+#: road, which sets the road apart from the gyro noise. Measured on 5-minute drives
+#: (30 km/h, delay 34 samples, three seeds): 15 and 30 lags left the gyro noise
+#: +16…+30 % high, 60 and 100 lags +1…+6 % (acc and ``Gd(n0)`` within 2 % in all).
+MIN_LAGS = 60
+
+#: Lags beyond the rear tyre's delay (in samples) that the default fits.
+LAGS_PAST_DELAY = 30
 
 #: ALS passes: the first with the nominal noise's gain, each next with the previous
 #: estimate's.
@@ -449,13 +457,21 @@ def _als_pass(model: RoadNoiseModel, Y, gd_n0_m3, R, ends: int, lags: int, solve
     return _Pass(innovations=e, innovation_covariance=S, fit=fit, sensors=sensors)
 
 
-def _whiteness(e: np.ndarray, S: np.ndarray, lags: int) -> dict:
+def _whiteness(e: np.ndarray, S: np.ndarray, lags: int, channels: tuple[str, ...]) -> dict:
+    """NIS (with the prior innovation covariance ``S``) and portmanteau of all channels
+    together, and of each channel alone (``channels``: which ones are white)."""
     from hcobs.estimation.whiteness import nis_test, portmanteau_test
 
-    return {
-        "nis": nis_test(e, S).to_dict(),
-        "portmanteau": portmanteau_test(e, lags=lags).to_dict(),
-    }
+    def tests(columns: list[int]) -> dict:
+        part = e[:, columns]
+        return {
+            "nis": nis_test(part, S[np.ix_(columns, columns)]).to_dict(),
+            "portmanteau": portmanteau_test(part, lags=lags).to_dict(),
+        }
+
+    out = tests(list(range(e.shape[1])))
+    out["channels"] = {kind: tests([i]) for i, kind in enumerate(channels)}
+    return out
 
 
 @dataclass(frozen=True)
@@ -468,6 +484,7 @@ class _Prepared:
     gd_nominal_m3: float
     ends: int
     segment: dict
+    lags: int
 
 
 def _check_options(options: EstimateOptions) -> float:
@@ -480,7 +497,7 @@ def _check_options(options: EstimateOptions) -> float:
     return float(options.highpass_hz)
 
 
-def _prepare(recording, vehicle, options: EstimateOptions, lags: int) -> _Prepared:
+def _prepare(recording, vehicle, options: EstimateOptions, lags: int | None) -> _Prepared:
     """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
     from hcobs.estimation.noise import measurement_noise
     from hcobs.pipeline.estimate import (
@@ -507,15 +524,17 @@ def _prepare(recording, vehicle, options: EstimateOptions, lags: int) -> _Prepar
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
     ends = int(np.ceil(1.0 / (highpass_hz * dt)))
+    model = road_noise_model(
+        vehicle, sensor_set, speed_mps=_mean_speed_mps(piece), dt_s=dt, highpass_hz=highpass_hz
+    )
+    if lags is None:
+        lags = max(MIN_LAGS, int(np.ceil(max(model.delays_samples))) + LAGS_PAST_DELAY)
     if Y.shape[0] - 2 * ends < 10 * lags:
         raise InputError(
             f"recording's longest moving segment is too short for {lags} lags: "
             f"{segment.duration_s:.3g} s, of which {2 * ends * dt:.3g} s settle the high-pass; "
             f"need {(10 * lags + 2 * ends) * dt:.3g} s (ALS needs minutes: see docs)"
         )
-    model = road_noise_model(
-        vehicle, sensor_set, speed_mps=_mean_speed_mps(piece), dt_s=dt, highpass_hz=highpass_hz
-    )
     R = measurement_noise(
         piece,
         kinds,
@@ -525,7 +544,8 @@ def _prepare(recording, vehicle, options: EstimateOptions, lags: int) -> _Prepar
         highpass_hz=highpass_hz,
         prepared=Y,
     )
-    return _Prepared(Y, model, R, float(iso8608_gd_n0(options.road_class)), ends, segment.as_dict())
+    gd = float(iso8608_gd_n0(options.road_class))
+    return _Prepared(Y, model, R, gd, ends, segment.as_dict(), lags)
 
 
 def _kept(levels: tuple[float, dict[str, float]], previous: tuple[float, dict[str, float]]):
@@ -548,17 +568,17 @@ def _nominal_levels(prepared: _Prepared) -> tuple[float, dict[str, float]]:
 def _reported(fit, sensors: tuple[str, ...]) -> tuple[dict, dict, dict]:
     """``(values, identifiable, std_errors)`` by :data:`RESULT_KEYS` from an ALS fit.
 
-    A parameter is identifiable when the map determines it and it lies more than two
-    standard errors above zero (where a standard error is known); a variance's standard
-    error becomes the level's by ``δσ = δ(σ²) / (2σ)``.
+    A parameter is identifiable when the record determines it
+    (:meth:`hcobs.estimation.als.AlsResult.determined`: the map determines it and its
+    estimate lies at least two standard errors from zero); a variance's standard error
+    becomes the level's by ``δσ = δ(σ²) / (2σ)``.
     """
     from hcobs.roads.iso8608 import classify
 
     names = {"acc": "acc_noise_mps2", "gyro": "gyro_noise_radps"}
     theta = np.asarray(fit.parameters, dtype=float)
     se = np.asarray(fit.std_errors, dtype=float)
-    determined = np.asarray(fit.identifiable, dtype=bool) & (theta > 0)
-    determined &= ~(np.isfinite(se) & (theta <= 2.0 * se))
+    determined = np.asarray(fit.determined(), dtype=bool) & (theta > 0)
     values: dict = dict.fromkeys(RESULT_KEYS)
     ident = dict.fromkeys(RESULT_KEYS, False)
     errors: dict = dict.fromkeys(RESULT_KEYS[:3])
@@ -581,7 +601,7 @@ def tune_noise(
     options: EstimateOptions | None = None,
     /,
     *,
-    lags: int = DEFAULT_LAGS,
+    lags: int | None = None,
     passes: int = PASSES,
     solver: str = "CLARABEL",
     **changes,
@@ -599,8 +619,10 @@ def tune_noise(
         The estimate's options: ``location_m``, ``sensors``, ``highpass_hz`` and
         ``integration`` as the estimate uses them; the nominal noise of the first pass
         (``noise_percent`` or ``acc_noise_mps2``/``gyro_noise_radps``, ``road_class``).
-    lags : int, keyword-only
-        Lags of the fitted autocovariances (default :data:`DEFAULT_LAGS`).
+    lags : int, keyword-only, optional
+        Lags of the fitted autocovariances; default the larger of :data:`MIN_LAGS` and
+        the rear tyre's delay in samples plus :data:`LAGS_PAST_DELAY` (65 at 30 km/h and
+        100 Hz).
     passes : int, keyword-only
         ALS passes (default :data:`PASSES`).
     solver : str, keyword-only
@@ -621,9 +643,11 @@ def tune_noise(
     from hcobs.pipeline.options import EstimateOptions
 
     options = (options or EstimateOptions()).replace(**changes)
-    lags = check_int("lags", lags, minimum=2)
+    if lags is not None:
+        lags = check_int("lags", lags, minimum=2)
     passes = check_int("passes", passes, minimum=1)
     prepared = _prepare(recording, vehicle, options, lags)
+    lags = prepared.lags
     model = prepared.model
     levels = _nominal_levels(prepared)
     R = prepared.R_nominal
@@ -640,8 +664,10 @@ def tune_noise(
         identifiable=identifiable,
         std_errors=errors,
         whiteness={
-            "before": _whiteness(runs[0].innovations, runs[0].innovation_covariance, lags),
-            "after": _whiteness(e_after, S_after, lags),
+            "before": _whiteness(
+                runs[0].innovations, runs[0].innovation_covariance, lags, model.channels
+            ),
+            "after": _whiteness(e_after, S_after, lags, model.channels),
         },
         solver=str(fit.solver),
         status=str(fit.status),
