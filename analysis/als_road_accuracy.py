@@ -53,12 +53,18 @@ def length_table(lengths, seeds) -> list[str]:
     from hcobs.roads.iso8608 import iso8608_gd_n0
 
     gd_true = iso8608_gd_n0(ROAD_CLASS)
-    rows = ["length_s  acc_error        gyro_error       gd_n0_error      gyro_identified"]
+    rows = [
+        "length_s  acc_error        gyro_error       gd_n0_error      gyro_identified  "
+        "gyro_within_2_se"
+    ]
     for length in lengths:
-        errors = []
+        errors, covered = [], 0
         for seed in seeds:
             recording, _, car = drive(length, seed)
             result = tune_noise(recording, car)
+            gyro_se = result.std_errors["gyro_noise_radps"]
+            if result.gyro_noise_radps is not None and gyro_se is not None:
+                covered += abs(result.gyro_noise_radps - TRUE_GYRO_RADPS) <= 2 * gyro_se
             errors.append([
                 _relative(result.acc_noise_mps2, TRUE_ACC_MPS2),
                 _relative(result.gyro_noise_radps, TRUE_GYRO_RADPS),
@@ -66,9 +72,8 @@ def length_table(lengths, seeds) -> list[str]:
             ])  # fmt: skip
         e = np.array(errors)
         cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in e.T]
-        rows.append(
-            f"{length:8g}  " + "  ".join(cells) + f"  {np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
-        )
+        found = f"{np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
+        rows.append(f"{length:8g}  " + "  ".join(cells) + f"  {found:15}  {covered}/{len(seeds)}")
     return rows
 
 
@@ -86,9 +91,7 @@ def iri_table(seeds, length_s: float = 300.0) -> list[str]:
     from hcobs.estimation.road_noise import tune_noise
     from hcobs.pipeline.options import EstimateOptions
 
-    rows = [
-        "seed  factor  iri_error_assumed_%  iri_error_als_%  whiteness before -> after (NIS; p)"
-    ]
+    rows = ["seed  factor  iri_error_assumed_%  iri_error_als_%  before; after: NIS p (acc NIS p)"]
     for seed in seeds:
         recording, road, car = drive(length_s, seed)
         for factor in (1.0, 0.2, 5.0):
@@ -101,7 +104,9 @@ def iri_table(seeds, length_s: float = 300.0) -> list[str]:
             als = assumed.replace(**tuned.estimate_options())
             w = tuned.whiteness
             white = "; ".join(
-                f"{w[k]['nis']['statistic']:.3g} {w[k]['portmanteau']['p_value']:.2g}"
+                f"{w[k]['nis']['statistic']:.3g} {w[k]['portmanteau']['p_value']:.2g} "
+                f"(acc {w[k]['channels']['acc']['nis']['statistic']:.3g} "
+                f"{w[k]['channels']['acc']['portmanteau']['p_value']:.2g})"
                 for k in ("before", "after")
             )
             rows.append(

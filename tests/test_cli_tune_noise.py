@@ -37,7 +37,8 @@ def test_json_has_exactly_the_contract_keys(capsys, files):
     assert list(data) == [*KEYS, "identifiable", "whiteness", "solver"]
     assert list(data["identifiable"]) == KEYS
     assert set(data["whiteness"]) == {"before", "after"}
-    assert set(data["whiteness"]["after"]) == {"nis", "portmanteau"}
+    assert set(data["whiteness"]["after"]) == {"nis", "portmanteau", "channels"}
+    assert list(data["whiteness"]["after"]["channels"]) == ["acc", "gyro", "disp", "angle"]
     assert data["solver"]["lags"] == 20
     # a 72 s drive already holds the acc noise within 25 % (measured ≈ +15 %)
     assert data["acc_noise_mps2"] == pytest.approx(0.06, rel=0.25)

@@ -98,18 +98,26 @@ def test_a_tyre_less_than_a_sample_behind_is_refused():
 @pytest.mark.slow
 def test_five_minute_drive_recovers_acc_noise_and_road(five_minutes):
     recording, _, car = five_minutes
-    result = tune_noise(recording, car)
-    assert result.identifiable["acc_noise_mps2"] and result.identifiable["road_gd_n0_m3"]
-    assert result.acc_noise_mps2 == pytest.approx(ACC_MPS2, rel=0.25)
-    assert result.road_gd_n0_m3 == pytest.approx(GD_C_M3, rel=0.30)
+    result = tune_noise(recording, car)  # nominal: 10 % of the signals, class C
+    assert all(result.identifiable.values())
+    # the issue's bounds are 25 % (acc) and 30 % (Gd); measured -1.5 %, +2 %
+    assert result.acc_noise_mps2 == pytest.approx(ACC_MPS2, rel=0.05)
+    assert result.road_gd_n0_m3 == pytest.approx(GD_C_M3, rel=0.05)
     assert result.road_class == "C"
-    # the gyro noise: within 35 % or flagged (its ALS standard error understates the
-    # model-error bias: measured 0.0038 ± 0.0003 here)
-    assert result.gyro_noise_radps is None or abs(result.gyro_noise_radps / GYRO_RADPS - 1) < 0.35
+    # the gyro noise: measured +6 %; its ALS standard error (~2 %) states the spread only
+    assert result.gyro_noise_radps == pytest.approx(GYRO_RADPS, rel=0.15)
+    assert result.lags == 65  # the rear tyre's delay, 34.4 samples, plus 30
     data = result.to_dict()
     assert list(data) == [*RESULT_KEYS, "identifiable", "whiteness", "solver"]
     assert set(data["identifiable"]) == set(RESULT_KEYS)
     assert data["solver"]["name"] == "nnls" and data["solver"]["status"] == "optimal"
+    # the acc channel's innovations: not white with the nominal noise, white after
+    before, after = (data["whiteness"][k]["channels"]["acc"] for k in ("before", "after"))
+    assert not before["nis"]["passed"] and after["nis"]["passed"]
+    # its portmanteau p-value (65 lags) rises from 3e-166 to 0.016, near but not above 0.05
+    assert before["portmanteau"]["p_value"] < 1e-100 < 1e-3 < after["portmanteau"]["p_value"]
+    # all four together stay coloured (the integrated channels' noise is not white)
+    assert not data["whiteness"]["after"]["portmanteau"]["passed"]
 
 
 @pytest.mark.slow
@@ -131,7 +139,7 @@ def test_als_noise_lowers_the_iri_error_of_a_wrong_assumption(five_minutes):
         before = iri_error(assumed).iri_error_percent
         after = iri_error(tuned).iri_error_percent
         if factor == 1.0:
-            assert after < before + 0.1  # percentage points: not raised beyond the seed spread
+            assert after < before + 0.05  # percentage points (measured: +0.002)
         else:
             assert after < before
 
