@@ -116,8 +116,8 @@ def test_site_builds_without_warnings(tmp_path):
 # -- structure of the site (no docs extra needed) ----------------------------------------------
 
 
-def test_there_are_seven_tutorials_each_ending_in_exercises():
-    assert [p.stem[:2] for p in TUTORIALS] == ["01", "02", "03", "04", "05", "06", "07"]
+def test_there_are_eight_tutorials_each_ending_in_exercises():
+    assert [p.stem[:2] for p in TUTORIALS] == ["01", "02", "03", "04", "05", "06", "07", "08"]
     for path in TUTORIALS:
         text = path.read_text(encoding="utf-8")
         assert text.startswith("---\njupytext:"), f"{path.name}: not a MyST notebook"
