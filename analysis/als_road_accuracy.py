@@ -25,7 +25,7 @@ ROAD_CLASS = "C"
 SPEED_MPS = 30 / 3.6
 
 
-def drive(duration_s: float, seed: int):
+def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
     """``(recording, road, vehicle)`` of a simulated drive of ``duration_s`` seconds."""
     from hcobs.roads import generate_iso8608
     from hcobs.simulation.drive import simulate_drive
@@ -33,11 +33,11 @@ def drive(duration_s: float, seed: int):
 
     car = preset("table3")
     road = generate_iso8608(
-        length_m=round(SPEED_MPS * duration_s + car.wheelbase_m + 5), road_class=ROAD_CLASS,
+        length_m=round(speed_mps * duration_s + car.wheelbase_m + 5), road_class=ROAD_CLASS,
         seed=seed,
     ).profile  # fmt: skip
     recording = simulate_drive(
-        car, road, speed_mps=SPEED_MPS, acc_noise_mps2=TRUE_ACC_MPS2,
+        car, road, speed_mps=speed_mps, acc_noise_mps2=TRUE_ACC_MPS2,
         gyro_noise_radps=TRUE_GYRO_RADPS, seed=seed,
     ).recording  # fmt: skip
     return recording, road, car
@@ -74,6 +74,28 @@ def length_table(lengths, seeds) -> list[str]:
         cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in e.T]
         found = f"{np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
         rows.append(f"{length:8g}  " + "  ".join(cells) + f"  {found:15}  {covered}/{len(seeds)}")
+    return rows
+
+
+def speed_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
+    """Mean ± spread of the relative errors at other speeds (the road moves more per sample)."""
+    from hcobs.estimation.road_noise import tune_noise
+    from hcobs.roads.iso8608 import iso8608_gd_n0
+
+    rows = ["speed_kmh  acc_error        gyro_error       gd_n0_error      lags"]
+    for kmh in speeds_kmh:
+        errors, lags = [], 0
+        for seed in seeds:
+            recording, _, car = drive(length_s, seed, kmh / 3.6)
+            result = tune_noise(recording, car)
+            lags = result.lags
+            errors.append([
+                _relative(result.acc_noise_mps2, TRUE_ACC_MPS2),
+                _relative(result.gyro_noise_radps, TRUE_GYRO_RADPS),
+                _relative(result.road_gd_n0_m3, iso8608_gd_n0(ROAD_CLASS)),
+            ])  # fmt: skip
+        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in np.array(errors).T]
+        rows.append(f"{kmh:9g}  " + "  ".join(cells) + f"  {lags}")
     return rows
 
 
@@ -120,10 +142,13 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--lengths", type=float, nargs="+", default=[60.0, 300.0, 1200.0])
+    parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[15.0, 60.0])
     args = parser.parse_args(argv)
     print(f"table3, {SPEED_MPS * 3.6:g} km/h, class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², "
           f"gyro {TRUE_GYRO_RADPS} rad/s; seeds {args.seeds}")  # fmt: skip
     print("\n".join(length_table(args.lengths, args.seeds)))
+    print()
+    print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
     print()
     print("\n".join(iri_table(args.seeds)))
 

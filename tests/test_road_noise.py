@@ -164,3 +164,20 @@ def test_estimate_options_carry_only_identified_levels(five_minutes):
     hidden = dataclasses.replace(result, gyro_noise_radps=None)
     assert "gyro_noise_radps" not in hidden.estimate_options()
     assert set(result.estimate_options()) <= {"acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3"}
+
+
+def test_the_longest_moving_segment_is_fitted():
+    from hcobs.recordings.recording import Recording
+
+    recording, _, car = _drive(100.0, 5)
+    keep = (recording.t_s < 30.0) | (recording.t_s >= 31.0)  # a 1 s hole at 30 s
+    holed = Recording(
+        t_s=recording.t_s[keep],
+        acc_mps2=recording.acc_mps2[keep],
+        gyro_radps=recording.gyro_radps[keep],
+        speed_mps=recording.speed_mps[keep],
+    )
+    result = tune_noise(holed, car, lags=20)
+    assert result.segment["start_s"] == pytest.approx(31.0)
+    assert result.segment["split_before"] == "data-gap"
+    assert result.n_samples == pytest.approx(100 * (result.segment["duration_s"] - 2 / 0.15), abs=3)
