@@ -118,7 +118,7 @@ def test_site_builds_without_warnings(tmp_path):
 
 def test_the_tutorials_are_numbered_in_order_each_ending_in_exercises():
     numbers = [int(p.stem[:2]) for p in TUTORIALS]
-    assert numbers == list(range(1, len(numbers) + 1)) and len(numbers) >= 7
+    assert numbers == list(range(1, len(numbers) + 1)) and len(numbers) >= 9
     for path in TUTORIALS:
         text = path.read_text(encoding="utf-8")
         assert text.startswith("---\njupytext:"), f"{path.name}: not a MyST notebook"
