@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import functools
-from dataclasses import dataclass
+import itertools
 import os
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -148,9 +149,10 @@ _MAX_VECTOR_DIGITS = 12
 #: more in page faults than the arithmetic).
 _BLOCK_FIELDS = 16384
 _POWERS = [float(f"1e{j}") for j in range(23)]  # 10**j, exact for j <= 22
-#: Indexed by k + 22: the factor and the divisor that make 10**k for -22 <= k <= 22.
-_TIMES_POWER = np.array([1.0] * 22 + _POWERS)
-_OVER_POWER = np.array(_POWERS[:0:-1] + [1.0] * 23)
+#: Indexed by k + 23: the factor and the divisor that make 10**k for -22 <= k <= 22;
+#: NaN at both ends, where a clipped index lands (out of range: Python prints it).
+_TIMES_POWER = np.array([np.nan] + [1.0] * 22 + _POWERS + [np.nan])
+_OVER_POWER = np.array([np.nan] + _POWERS[:0:-1] + [1.0] * 23 + [np.nan])
 #: The 4-digit groups "0000" ... "9999", each as 4 ASCII bytes in a little-endian word.
 _GROUP_TEXT = np.frombuffer("".join(f"{i:04d}" for i in range(10000)).encode(), "<u4")
 _GROUP_TEXT = _GROUP_TEXT.astype("<u8")
@@ -222,7 +224,7 @@ def _shift_bytes(words: list[np.ndarray], count) -> list[np.ndarray]:
     bits = (np.asarray(count) * 8).astype("<u8")
     carry_bits = np.uint64(64) - bits  # a shift by 64 gives 0 in numpy
     out = [words[0] << bits]
-    for before, word in zip(words, words[1:]):
+    for before, word in itertools.pairwise(words):
         out.append((word << bits) | (before >> carry_bits))
     return out
 
@@ -260,17 +262,14 @@ def _decimal_parts(values: np.ndarray, digits: int):
     """
     magnitude = np.abs(values)
     power = digits - 1 - np.floor(np.log10(magnitude))
-    index = (power + 22).astype(np.intp)  # out of range (or NaN) below: not printed here
+    index = (power + 23).astype(np.intp)  # |power| > 22 (or NaN): clipped to a NaN
     scaled = (
-        magnitude
-        * _TIMES_POWER.take(index, mode="clip")
-        / _OVER_POWER.take(index, mode="clip")
+        magnitude * _TIMES_POWER.take(index, mode="clip") / _OVER_POWER.take(index, mode="clip")
     )
     # log10 may be one off next to a power of ten: then `scaled` is out of range, and
     # Python prints the value.
     printed = (
-        (np.abs(power) <= 22)
-        & (scaled >= 10.0 ** (digits - 1))
+        (scaled >= 10.0 ** (digits - 1))
         & (scaled < 10.0**digits)
         & (np.abs(scaled - np.floor(scaled) - 0.5) > 10.0**digits * 2.0**-52)
     )
