@@ -1,12 +1,14 @@
 """Benchmark: reading and writing a 1-hour recording and a 13 km profile CSV.
 
 Run with ``python -m analysis.bench_io`` (``--quick`` for a tenth of the rows,
-``--memory`` to add the peak traced memory of each write and read).
+``--memory`` to add the peak traced memory of each write and read, ``--cpu`` to time
+with the process's CPU clock instead of the wall clock: steadier on a shared machine).
 
-Sizes (the issue's): a 1-hour drive at 200 Hz, 720 000 rows of ``t_s, acc_mps2,
-gyro_radps, speed_mps`` with a GPS fix (speed and position, ``latitude_deg,
-longitude_deg``) on one row in 200, as ``hcobs import`` writes it; and the profile CSV
-of ``hcobs estimate -o`` for a 13 km drive every 0.05 m (260 000 rows, 7 columns:
+Sizes (the issue's): the 13 km drive at 30 km/h and 100 Hz (156 001 rows) and a 1-hour
+drive at 200 Hz (720 000 rows) of ``t_s, acc_mps2, gyro_radps, speed_mps`` with a GPS
+fix (speed and position, ``latitude_deg, longitude_deg``) on one row in 200, as
+``hcobs import`` writes it; and the profile CSV of ``hcobs estimate -o`` for the 13 km
+drive every 0.05 m (260 059 rows, 7 columns:
 ``distance_m``, both axles' profiles and standard deviations, the track's), plus the
 road profile file (``distance_m,elevation_m``) of the same length.
 
@@ -14,9 +16,11 @@ Each hcobs call is timed in the same process against numpy's own text I/O on the
 same arrays: :func:`numpy.savetxt` (``%.10g`` / ``%.9g`` / ``%.12g``, the formats
 hcobs writes) and :func:`numpy.loadtxt` of the file savetxt wrote (``nan`` written
 out, so loadtxt needs no help with empty fields). "before" is the implementation of
-the commit given by ``--before`` (default: the last commit before the I/O work of
-issue #14), loaded from ``git show <commit>:<file>`` into a private module; pass
-``--before ''`` to skip it. Every hcobs file is checked equal to the before one.
+the commit given by ``--before`` (default: the last commit before the numpy
+formatter of ``hcobs._files.number_rows`` and the streamed reader), loaded from
+``git show <commit>:<file>`` into private modules (its ``_files`` too); pass
+``--before ''`` to skip it. Every hcobs file is checked equal to the before one, and
+each line gives hcobs/numpy now and before.
 
 Timings are the best of ``--repeat`` runs (wall clock, ``time.perf_counter``).
 """
@@ -42,15 +46,16 @@ from hcobs.roads.files import read_profile, write_profile
 from hcobs.roads.profile import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
-BEFORE = "b90afe5"
+BEFORE = "3332ee4"
+CLOCK = time.perf_counter
 
 
 def _best(func, repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = CLOCK()
         func()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, CLOCK() - start)
     return best
 
 
@@ -111,7 +116,10 @@ def _line(label: str, new_s: float, numpy_s: float, numpy_name: str, before_s) -
         f"(hcobs/numpy {new_s / numpy_s:4.2f})"
     )
     if before_s is not None:
-        text += f" | before {before_s:7.3f} s ({before_s / new_s:4.1f}x faster now)"
+        text += (
+            f" | before {before_s:7.3f} s (before/numpy {before_s / numpy_s:4.2f}; "
+            f"{before_s / new_s:4.1f}x faster now)"
+        )
     return text
 
 
@@ -154,7 +162,7 @@ def bench_recording(folder: Path, n_rows: int, repeat: int, old, memory: bool) -
         print(text)
 
 
-def bench_profiles(folder: Path, n_rows: int, repeat: int, old_report, old_files) -> None:
+def bench_profiles(folder: Path, n_rows: int, repeat: int, old_files, old_roads) -> None:
     columns = profile_columns(n_rows)
     estimate: Any = SimpleNamespace(columns=lambda: columns)  # all that profile_csv reads
     data = np.column_stack(list(columns.values()))
@@ -162,10 +170,13 @@ def bench_profiles(folder: Path, n_rows: int, repeat: int, old_report, old_files
     write_s = _best(lambda: write_profile_csv(new_path, estimate), repeat)
     savetxt_s = _best(lambda: np.savetxt(numpy_path, data, fmt="%.9g", delimiter=","), repeat)
     old_s = None
-    if old_report is not None:
-        from hcobs._files import write_text_atomic
+    if old_files is not None:
 
-        old_s = _best(lambda: write_text_atomic(old_path, old_report.profile_csv(estimate)), repeat)
+        def old_write():
+            rows = old_files.number_rows(list(columns.values()), digits=9)
+            old_files.write_chunks_atomic(old_path, [",".join(columns) + "\n", *rows])
+
+        old_s = _best(old_write, repeat)
         assert new_path.read_bytes() == old_path.read_bytes(), "the profile CSV text changed"
     print(
         f"estimate profile CSV: {n_rows} rows x 7 columns, {new_path.stat().st_size / 1e6:.1f} MB"
@@ -180,9 +191,9 @@ def bench_profiles(folder: Path, n_rows: int, repeat: int, old_report, old_files
     read_s = _best(lambda: read_profile(road_path), repeat)
     loadtxt_s = _best(lambda: np.loadtxt(numpy_path, delimiter=","), repeat)
     old_write = old_read = None
-    if old_files is not None:
-        old_write = _best(lambda: old_files.write_profile(road_old, road), repeat)
-        old_read = _best(lambda: old_files.read_profile(road_old), repeat)
+    if old_roads is not None:
+        old_write = _best(lambda: old_roads.write_profile(road_old, road), repeat)
+        old_read = _best(lambda: old_roads.read_profile(road_old), repeat)
         assert road_path.read_bytes() == road_old.read_bytes(), "the profile file text changed"
     np.testing.assert_array_equal(
         read_profile(road_path).elevation_m, np.loadtxt(numpy_path, delimiter=",")[:, 1]
@@ -195,25 +206,42 @@ def bench_profiles(folder: Path, n_rows: int, repeat: int, old_report, old_files
     print(_line("read", read_s, loadtxt_s, "np.loadtxt", old_read))
 
 
+def before_modules(commit: str):
+    """The I/O modules of ``commit``, wired to that commit's ``hcobs._files``."""
+    old_files = previous_module(commit, "hcobs/_files.py", "_before_files_io")
+    if old_files is None:
+        return None, None, None
+    old_rec = previous_module(commit, "hcobs/recordings/recording.py", "_before_recording")
+    old_roads = previous_module(commit, "hcobs/roads/files.py", "_before_roads")
+    for module in (old_rec, old_roads):
+        if module is not None:  # they imported today's writers: use the commit's own
+            module.number_rows = old_files.number_rows
+            module.write_chunks_atomic = old_files.write_chunks_atomic
+    return old_files, old_rec, old_roads
+
+
 def main(argv=None) -> None:
+    global CLOCK
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a tenth of the rows")
     parser.add_argument("--repeat", type=int, default=1, help="best of this many runs")
     parser.add_argument("--before", default=BEFORE, help="commit of the previous code ('' to skip)")
     parser.add_argument("--memory", action="store_true", help="peak traced memory too (slow)")
+    parser.add_argument("--cpu", action="store_true", help="time with the process CPU clock")
     args = parser.parse_args(argv)
+    CLOCK = time.process_time if args.cpu else time.perf_counter
     scale = 10 if args.quick else 1
-    old = old_report = old_files = None
+    old_files = old = old_roads = None
     if args.before:
-        old = previous_module(args.before, "hcobs/recordings/recording.py", "_before_recording")
-        old_report = previous_module(args.before, "hcobs/report/estimate.py", "_before_report")
-        old_files = previous_module(args.before, "hcobs/roads/files.py", "_before_files")
-        if old is None:
+        old_files, old, old_roads = before_modules(args.before)
+        if old_files is None:
             print(f"(no 'before' column: git cannot show commit {args.before!r})")
-    print(f"bench_io: best of {args.repeat}; 'before' = commit {args.before or '(none)'}")
+    clock = "CPU" if args.cpu else "wall"
+    print(f"bench_io: best of {args.repeat} ({clock} clock); 'before' = {args.before or '(none)'}")
     with tempfile.TemporaryDirectory() as name:
-        bench_recording(Path(name), 720_000 // scale, args.repeat, old, args.memory)
-        bench_profiles(Path(name), 260_000 // scale, args.repeat, old_report, old_files)
+        for n_rows in (156_001, 720_000):
+            bench_recording(Path(name), n_rows // scale, args.repeat, old, args.memory)
+        bench_profiles(Path(name), 260_059 // scale, args.repeat, old_files, old_roads)
 
 
 if __name__ == "__main__":

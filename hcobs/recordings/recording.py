@@ -458,31 +458,38 @@ def _read_table(path, required, optional=()):
     """Read a '#'-commented CSV with a header; return (metadata, columns, line numbers).
 
     A plain table (after the header: one row per line, fields numbers or empty) is
-    parsed by numpy in blocks; anything else (blank or comment lines among the rows,
-    control characters, a bad field or row) goes through the line-by-line reader,
-    which gives the same columns and names the line and column of a bad field.
+    streamed from the file and parsed by numpy in blocks (the file's text is never
+    held whole); anything else (blank or comment lines among the rows, control
+    characters, a bad field or row) goes through the line-by-line reader, which gives
+    the same columns and names the line and column of a bad field.
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    table = _read_plain_table(text, path, required, optional)
+    with path.open("rb") as handle:
+        if b"\r" in handle.read(1 << 16):  # "\r\n" line breaks: read as text mode does
+            handle = io.BytesIO(path.read_bytes().replace(b"\r\n", b"\n"))
+        handle.seek(0)
+        table = _read_plain_table(handle, path, required, optional)
     if table is None:
-        table = _read_table_by_line(text, path, required, optional)
+        table = _read_table_by_line(path.read_text(encoding="utf-8"), path, required, optional)
     return table
 
 
-def _plain_head(text: str, path, required):
-    """(metadata, header, line number of the header, offset of the rows), or None.
+def _plain_head(handle, path, required):
+    """(metadata, header, line number of the header) from the lines of ``handle`` up to
+    the header, or None.
 
-    None when the head needs the line-by-line reader: no header, or a line break
-    other than ``\\n`` (``str.splitlines`` would count lines differently).
+    None when the head needs the line-by-line reader: no header, a line that is not
+    UTF-8, or a line break other than ``\\n`` (``str.splitlines`` would count lines
+    differently).
     """
     metadata: dict[str, str] = {}
-    offset = 0
     line_no = 0
-    while offset < len(text):
-        end = text.find("\n", offset)
-        end = len(text) if end < 0 else end
-        raw, offset, line_no = text[offset:end], end + 1, line_no + 1
+    for line_bytes in iter(handle.readline, b""):
+        try:
+            raw = line_bytes.decode("utf-8").removesuffix("\n")
+        except UnicodeDecodeError:
+            return None
+        line_no += 1
         if raw and raw.splitlines() != [raw]:
             return None
         line = raw.strip()
@@ -493,7 +500,7 @@ def _plain_head(text: str, path, required):
             if entry is not None:
                 metadata[entry[0]] = entry[1]
             continue
-        return metadata, _parse_header(line, path, required), line_no, offset
+        return metadata, _parse_header(line, path, required), line_no
     return None
 
 
@@ -501,58 +508,76 @@ def _plain_head(text: str, path, required):
 _PLAIN_BYTES = bytes([9, 10, *range(32, 127)])
 
 
-def _plain_rows(text: str, offset: int, n_fields: int) -> list[np.ndarray] | None:
-    """The rows of a plain table, from ``text[offset:]``, as blocks of floats (empty = NaN).
+def _plain_rows(handle, n_fields: int, kept: list[int]):
+    """The columns ``kept`` of the plain table in the rest of ``handle`` (empty = NaN),
+    or None.
 
     None when any row is not plain (blank, commented, another number of fields, a
-    field that is not a number); the caller then reads line by line.
+    field that is not a number); the caller then reads line by line. A first pass
+    counts the lines; the second parses a block at a time into the columns.
     """
-    blocks = []
-    while offset < len(text):
-        end = text.find("\n", offset + _BLOCK_CHARS)
-        end = len(text) if end < 0 else end + 1
-        block, offset = text[offset:end], end
-        if not block.isascii() or block.encode("ascii").translate(None, _PLAIN_BYTES):
+    start = handle.tell()
+    n_max = 1 + sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 22), b""))
+    handle.seek(start)
+    columns = [np.empty(n_max) for _ in kept]
+    n_rows = 0
+    rest = b""
+    while True:
+        chunk = handle.read(_BLOCK_CHARS)
+        buffer = rest + chunk
+        cut = buffer.rfind(b"\n") + 1 if chunk else len(buffer)  # whole lines; all at the end
+        block, rest = buffer[:cut], buffer[cut:]
+        if chunk and not block:
+            continue
+        if not block:
+            break
+        if block.translate(None, _PLAIN_BYTES):
             return None
-        block = block if block.endswith("\n") else block + "\n"
-        if block.startswith("\n") or "\n\n" in block:  # a blank line: numpy would skip it
+        block = block if block.endswith(b"\n") else block + b"\n"
+        if block.startswith(b"\n") or b"\n\n" in block:  # a blank line: numpy would skip it
             return None
-        # Empty fields become "nan" for numpy's parser (two passes fill runs of commas).
-        filled = block.replace(",,", ",nan,").replace(",,", ",nan,")
-        filled = filled.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
-        filled = "nan" + filled if filled.startswith(",") else filled
-        try:
-            rows = np.loadtxt(
-                io.StringIO(filled), delimiter=",", comments=None, ndmin=2, dtype=float
-            )
-        except ValueError:
+        rows = _parse_block(block)
+        if rows is None or rows.shape != (block.count(b"\n"), n_fields):
             return None
-        if rows.shape != (block.count("\n"), n_fields):
-            return None
-        blocks.append(rows)
-    return blocks
+        for column, j in zip(columns, kept):
+            column[n_rows : n_rows + rows.shape[0]] = rows[:, j]
+        n_rows += rows.shape[0]
+    return [column[:n_rows] for column in columns]
+
+
+def _parse_block(block: bytes) -> np.ndarray | None:
+    """The rows of a block of plain lines as floats (empty fields NaN), or None."""
+    # Empty fields become "nan" for numpy's parser (two passes fill runs of commas).
+    filled = block.replace(b",,", b",nan,").replace(b",,", b",nan,")
+    filled = filled.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
+    filled = b"nan" + filled if filled.startswith(b",") else filled
+    try:
+        return np.loadtxt(
+            io.StringIO(filled.decode("ascii")),
+            delimiter=",",
+            comments=None,
+            ndmin=2,
+            dtype=float,
+        )
+    except ValueError:
+        return None
 
 
 #: Characters of rows parsed by numpy at once (a few MB of memory per block).
 _BLOCK_CHARS = 1 << 21
 
 
-def _read_plain_table(text: str, path, required, optional):
-    head = _plain_head(text, path, required)
+def _read_plain_table(handle, path, required, optional):
+    head = _plain_head(handle, path, required)
     if head is None:
         return None
-    metadata, header, header_line, offset = head
-    blocks = _plain_rows(text, offset, len(header))
-    if blocks is None:
-        return None
+    metadata, header, header_line = head
     wanted = [c for c in (*required, *optional) if c in header]
-    # Column by column from the blocks: never a second copy of the whole table.
-    columns = {
-        name: np.concatenate([b[:, header.index(name)] for b in blocks] or [np.zeros(0)])
-        for name in wanted
-    }
-    lines = header_line + 1 + np.arange(sum(b.shape[0] for b in blocks))
-    return metadata, columns, lines
+    columns = _plain_rows(handle, len(header), [header.index(c) for c in wanted])
+    if columns is None:
+        return None
+    lines = header_line + 1 + np.arange(columns[0].size)
+    return metadata, dict(zip(wanted, columns)), lines
 
 
 def _read_table_by_line(text: str, path, required, optional):
