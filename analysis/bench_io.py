@@ -172,11 +172,11 @@ def bench_profiles(folder: Path, n_rows: int, repeat: int, old_files, old_roads)
     old_s = None
     if old_files is not None:
 
-        def old_write():
+        def write_before():
             rows = old_files.number_rows(list(columns.values()), digits=9)
             old_files.write_chunks_atomic(old_path, [",".join(columns) + "\n", *rows])
 
-        old_s = _best(old_write, repeat)
+        old_s = _best(write_before, repeat)
         assert new_path.read_bytes() == old_path.read_bytes(), "the profile CSV text changed"
     print(
         f"estimate profile CSV: {n_rows} rows x 7 columns, {new_path.stat().st_size / 1e6:.1f} MB"
@@ -215,8 +215,8 @@ def before_modules(commit: str):
     old_roads = previous_module(commit, "hcobs/roads/files.py", "_before_roads")
     for module in (old_rec, old_roads):
         if module is not None:  # they imported today's writers: use the commit's own
-            module.number_rows = old_files.number_rows
-            module.write_chunks_atomic = old_files.write_chunks_atomic
+            for name in ("number_rows", "write_chunks_atomic"):
+                setattr(module, name, getattr(old_files, name))
     return old_files, old_rec, old_roads
 
 
