@@ -89,7 +89,10 @@ def number_rows(
 
     Each number is written as ``"%.<digits>g" % value`` (C ``printf`` rules, the
     same text as :func:`numpy.savetxt` with that format); a non-finite value (NaN:
-    no value on this row) as an empty field. Every row ends with ``"\\n"``.
+    no value on this row) as an empty field. Every row ends with ``"\\n"``. For 1 to
+    12 digits and a one-byte delimiter numpy builds the text (several times faster
+    than a %-format per row; Python's % still prints the few values whose rounding
+    numpy cannot decide exactly), otherwise Python's % prints every row.
 
     Examples
     --------
@@ -184,13 +187,18 @@ def _format_fields(values: np.ndarray, ends: np.ndarray, digits: int) -> str:
     length = np.maximum(last + 1, whole) + opened
     length[~np.isfinite(values)] = 0
     n_text = 8 * len(words)
-    slots = np.zeros((values.size, n_text + 6), dtype=np.uint8)
+    scientific = np.flatnonzero(~fixed & (mantissa > 0))
+    # Slots: the sign, the text, "e+XX", the end; no "e+XX" when no field of the block
+    # needs it (nor room for a text printed by Python: D + 7 bytes at most).
+    wide = scientific.size or np.any(by_python)
+    slots = np.zeros((values.size, n_text + (6 if wide else 2)), dtype=np.uint8)
     slots[:, 0] = np.signbit(values) * (length > 0) * ord("-")
     text = slots[:, 1 : n_text + 1]
     for i, (word, low, up) in enumerate(zip(words, below, moved)):
         part = (word & low) | up | masks.dot[i][point_at]
         text[:, 8 * i : 8 * i + 8] = (part & masks.below[i][length]).view(np.uint8).reshape(-1, 8)
-    _put_exponents(slots, np.flatnonzero(~fixed & (mantissa > 0)), exponent, n_text + 1)
+    if scientific.size:
+        _put_exponents(slots, scientific, exponent, n_text + 1)
     slots[:, -1] = ends
     _print_by_python(values, by_python, digits, slots)
     return slots.tobytes().translate(None, b"\0").decode("ascii")
