@@ -90,7 +90,7 @@ def number_rows(
     Each number is written as ``"%.<digits>g" % value`` (C ``printf`` rules, the
     same text as :func:`numpy.savetxt` with that format); a non-finite value (NaN:
     no value on this row) as an empty field. Every row ends with ``"\\n"``. For 1 to
-    12 digits and a one-byte delimiter numpy builds the text (several times faster
+    12 digits and a one-byte delimiter numpy builds the text (faster
     than a %-format per row; Python's % still prints the few values whose rounding
     numpy cannot decide exactly), otherwise Python's % prints every row.
 
