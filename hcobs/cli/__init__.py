@@ -7,8 +7,73 @@ arguments and returning an exit status). Modules import the heavy parts of the
 library inside ``func``, so ``hcobs --help`` stays fast.
 
 Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 an
-internal error."""
+internal error.
+"""
 
 from __future__ import annotations
 
-__all__ = []
+import argparse
+import importlib
+import sys
+
+from hcobs._validation import InputError
+
+__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+
+#: The modules of this package that contribute commands, in ``--help`` order.
+#: ``report_sensitivity`` adds to the ``report`` group that ``design`` defines.
+COMMAND_MODULES = (
+    "design",
+    "report_sensitivity",
+    "road",
+    "iri",
+    "simulate",
+    "import_export",
+    "estimate",
+    "tune_noise",
+    "calibrate",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose usage errors are one line and exit 2."""
+
+    def error(self, message):  # pragma: no cover - exercised through main()
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hcobs import __version__
+
+    parser = _Parser(
+        prog="hcobs",
+        description="Road profile and IRI estimation from a smartphone in an ordinary car.",
+    )
+    parser.add_argument("--version", action="version", version=f"hcobs {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    subparsers.required = True
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").register(subparsers)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status = args.func(args)
+    except InputError as exc:
+        print(f"hcobs {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        name = exc.filename if exc.filename is not None else ""
+        print(f"hcobs {args.command}: error: {exc.strerror}: {name}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # pragma: no cover - e.g. `hcobs ... | head`
+        return 0
+    return 0 if status is None else int(status)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
