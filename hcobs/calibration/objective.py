@@ -31,13 +31,14 @@ square root magnifies small misfits). See docs/method.md for the method.
 from __future__ import annotations
 
 import functools
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from hcobs.calibration.hump import Hump
 from hcobs.calibration.parameters import unknown_columns
 from hcobs.calibration.response import (
-    evaluate_polynomials,
     lever_arms,
     response_polynomials,
     signed_powers,
@@ -70,10 +71,13 @@ def model_spectra(
     (:func:`~hcobs.calibration.response.response_polynomials`), evaluated by small
     matrix products. The bins and their images lie on the lattice ``K Δf``
     (``Δf = fs / n_fft``, integer ``K``), so the delay ``e^{−jωL/V}`` and the
-    hump's ``e^{−jκℓ}`` are powers of one phasor per individual (no cosine per
-    point). The population is processed in blocks of about :data:`_BLOCK_POINTS`
-    points; no Python work per individual or frequency. Equal to the plain 4×4
-    solve to ~2e-11 relative (tests, ``analysis/bench_calibration.py``).
+    hump's ``cos(κℓ/2)`` are powers of one phasor per individual (no cosine per
+    point). For the half-sine hump the weight of every point is one fraction,
+    ``4 (h p)² V² cos²(ωℓ/2V) / ((p² V² − ω²)² |Δ|²)`` (:func:`_half_sine_weight`);
+    other shapes use :meth:`~hcobs.calibration.hump.Hump.energy`. The population is
+    processed in blocks of about :data:`_BLOCK_POINTS` points, every temporary
+    written in place; no Python work per individual or frequency. Equal to the plain
+    4×4 solve to ~3e-11 relative (tests, ``analysis/bench_calibration.py``).
 
     Parameters
     ----------
@@ -88,23 +92,23 @@ def model_spectra(
     n, n_f = c["V"].shape[0], measured.frequency_hz.size
     first = round(measured.frequency_hz[0] * measured.n_fft / measured.sample_rate_hz)
     step_radps = 2 * np.pi * measured.sample_rate_hz / measured.n_fft
-    starts, w, powers = _lattice(
-        first, n_f, measured.n_fft, measured.options.alias_terms, step_radps
-    )
+    lattice = _lattice(first, n_f, measured.n_fft, measured.options.alias_terms, step_radps)
     arms = lever_arms(c["Lf"], float(wheelbase_m) - c["Lf"])
     coefficients = response_polynomials(c, arms, total_mass_kg=total_mass_kg, location_m=location_m)
     sa, sg = np.empty((n, n_f)), np.empty((n, n_f))
-    rows = max(1, _BLOCK_POINTS // w.size)
+    rows = max(1, _BLOCK_POINTS // lattice.w.size)
+    # the polynomial values of a block (2 x 5 rows per individual) are reused from block to
+    # block: a fresh array of that size is mapped and zero-filled by the system on every
+    # allocation, which took ten times as long as the two products that fill it
+    values = np.empty((2, 5 * min(rows, n), lattice.w.size))
     for lo in range(0, n, rows):
         block = slice(lo, lo + rows)
-        sa[block], sg[block] = _block_powers(
+        _block_powers(
             coefficients[block],
             c["V"][block],
-            w,
-            powers,
-            starts,
-            n_f,
-            step_radps=step_radps,
+            lattice,
+            values,
+            out=(sa[block], sg[block]),
             wheelbase_m=wheelbase_m,
             hump=hump,
         )
@@ -114,59 +118,148 @@ def model_spectra(
     return sa, sg
 
 
-@functools.lru_cache(maxsize=8)
-def _lattice(first: int, n_f: int, n_fft: int, alias_terms: int, step_radps: float):
+@dataclass(frozen=True, eq=False)
+class _Lattice:
     """The bins and their images on the lattice ``K Δf`` (``f − m fs = K fs / n_fft``).
 
-    Returns the first lattice index of every image (``m = −alias_terms …
-    alias_terms``, each the band's ``n_f`` contiguous bins), the angular frequencies
-    ``K Δω`` and their :func:`~hcobs.calibration.response.signed_powers`; cached,
-    as every evaluation of one record uses the same.
+    ``starts``: the first lattice index of every image (``m = −alias_terms …
+    alias_terms``, each the band's ``n_f`` contiguous bins); ``w``: the angular
+    frequencies ``K Δω``; ``even``, ``odd``: the rows of their
+    :func:`~hcobs.calibration.response.signed_powers` that give the real and the
+    imaginary parts; ``w_squared``: ``ω²``; ``step_radps``: ``Δω``.
     """
+
+    starts: np.ndarray
+    w: np.ndarray
+    even: np.ndarray
+    odd: np.ndarray
+    w_squared: np.ndarray
+    step_radps: float
+    n_f: int
+
+
+@functools.lru_cache(maxsize=8)
+def _lattice(first: int, n_f: int, n_fft: int, alias_terms: int, step_radps: float) -> _Lattice:
+    """The :class:`_Lattice` of a record; cached, as every evaluation of one record uses it."""
     starts = first - np.arange(-alias_terms, alias_terms + 1) * n_fft
     w = step_radps * (starts[:, None] + np.arange(n_f)[None, :]).ravel()
-    out = (starts.astype(float), w, signed_powers(w))
-    for array in out:
+    powers = signed_powers(w)
+    arrays = (
+        starts.astype(float),
+        w,
+        np.ascontiguousarray(powers[0::2]),
+        np.ascontiguousarray(powers[1::2]),
+        w * w,
+    )
+    for array in arrays:
         array.flags.writeable = False
-    return out
+    return _Lattice(*arrays, step_radps=step_radps, n_f=n_f)
 
 
-def _lattice_phasor(angle_per_bin, first_bins: np.ndarray, n_bins: int) -> np.ndarray:
-    """``e^{−j a K}`` for ``K = first + b``, ``b = 0 … n_bins − 1``, per row of ``a``.
+def _lattice_phasor(angle_per_bin, lattice: _Lattice, *, imaginary: bool = True):
+    """Real and imaginary parts of ``e^{−j a K}`` on the lattice, one row per ``a``.
 
-    ``a`` of shape (n, 1), ``first_bins`` of shape (n_images,); returns shape
-    (n, n_images * n_bins). The start of every image exactly, the steps as a
-    cumulative product (relative error ~ n_bins ulp, ~1e-13 for 200 bins).
+    ``a`` of shape (n, 1); returns two C-ordered arrays of shape (n, n_images * n_f)
+    (the imaginary one ``None`` unless asked for). The start of every image
+    exactly, the steps within an image as a cumulative product (relative error ~ n_f
+    ulp, ~1e-13 for 200 bins), combined by the complex product written out in real
+    arithmetic (contiguous arrays: the numerators read them eight times).
     """
-    steps = np.empty((angle_per_bin.shape[0], n_bins), dtype=complex)
+    n, n_f = angle_per_bin.shape[0], lattice.n_f
+    steps = np.empty((n, n_f), dtype=complex)
     steps[:, :1] = 1.0
     steps[:, 1:] = np.exp(-1j * angle_per_bin)
     np.cumprod(steps, axis=1, out=steps)
-    starts = np.exp(-1j * angle_per_bin * first_bins[None, :])
-    return (starts[:, :, None] * steps[:, None, :]).reshape(steps.shape[0], -1)
+    starts = np.exp(-1j * angle_per_bin * lattice.starts[None, :])[:, :, None]
+    s_re, s_im = starts.real, starts.imag
+    t_re, t_im = steps.real[:, None, :], steps.imag[:, None, :]
+    shape = (n, lattice.starts.size, n_f)
+    product, temporary = np.empty(shape), np.empty(shape)
+    re = np.multiply(s_re, t_re, out=product)
+    re -= np.multiply(s_im, t_im, out=temporary)
+    im = None
+    if imaginary:
+        im = np.multiply(s_re, t_im, out=temporary)
+        im += s_im * t_re
+        im = im.reshape(n, -1)
+    return re.reshape(n, -1), im
 
 
-def _block_powers(coefficients, V, w, powers, starts, n_f, *, step_radps, wheelbase_m, hump):
+def _block_powers(coefficients, V, lattice: _Lattice, values, *, out, wheelbase_m, hump) -> None:
     """``Σ_m |acc|²`` and ``Σ_m |gyro|²`` over the images for one block of individuals.
 
-    ``coefficients`` (k, 5, 13) of :func:`response_polynomials`, ``V`` (k, 1), ``w``
-    (n_images * n_f,) on the lattice whose images start at lattice indices ``starts``.
+    ``coefficients`` (k, 5, 13) of :func:`response_polynomials`, ``V`` (k, 1); the
+    polynomials' real and imaginary parts are written into ``values`` (2, ≥ 5k,
+    n_points), the sums into ``out`` (two arrays of shape (k, n_f)). Every other
+    temporary is a contiguous (k, n_points) array written in place.
     """
-    dw = step_radps  # per lattice step
-    real, imag = evaluate_polynomials(coefficients, powers)
-    rear = _lattice_phasor(dw * float(wheelbase_m) / V, starts, n_f)
-    er, ei = rear.real, rear.imag
-    numerators = []
-    for front, back in ((1, 2), (3, 4)):  # acc, gyro: front + rear e^{−jωL/V}
-        re = real[:, front] + (real[:, back] * er - imag[:, back] * ei)
-        im = imag[:, front] + (real[:, back] * ei + imag[:, back] * er)
-        numerators.append(re * re + im * im)
-    half_sine = hump.shape == "half-sine"
-    hump_phasor = _lattice_phasor(dw * hump.length_m / V, starts, n_f) if half_sine else None
-    gain = hump.energy(w / V, hump_phasor) / ((V * V) * (real[:, 0] ** 2 + imag[:, 0] ** 2))
-    k = V.shape[0]
-    acc, gyro = (gain * s for s in numerators)
-    return acc.reshape(k, -1, n_f).sum(axis=1), gyro.reshape(k, -1, n_f).sum(axis=1)
+    k, size, n_f = V.shape[0], lattice.w.size, lattice.n_f
+    real, imag = (
+        np.matmul(coefficients[..., part].reshape(5 * k, -1), powers, out=values[i, : 5 * k])
+        for i, (part, powers) in enumerate(
+            ((slice(0, None, 2), lattice.even), (slice(1, None, 2), lattice.odd))
+        )
+    )
+    real, imag = real.reshape(k, 5, size), imag.reshape(k, 5, size)
+    er, ei = _lattice_phasor(lattice.step_radps * float(wheelbase_m) / V, lattice)
+    weight, scale = _weight(hump, V, real[:, 0], imag[:, 0], lattice)
+    re, im, temporary = np.empty((k, size)), np.empty((k, size)), np.empty((k, size))
+    for (front, back), target in zip(((1, 2), (3, 4)), out):  # acc, gyro: front + rear e^{−jωL/V}
+        np.multiply(real[:, back], er, out=re)
+        re -= np.multiply(imag[:, back], ei, out=temporary)
+        re += real[:, front]
+        np.multiply(real[:, back], ei, out=im)
+        im += np.multiply(imag[:, back], er, out=temporary)
+        im += imag[:, front]
+        re *= re
+        im *= im
+        re += im
+        re *= weight
+        np.sum(re.reshape(k, -1, n_f), axis=1, out=target)
+        target *= scale
+
+
+def _weight(hump: Hump, V, delta_real, delta_imag, lattice: _Lattice):
+    """``|Yh|² / (V² |Δ|²)`` at every point, as ``weight * scale`` (scale of shape (k, 1)).
+
+    The half-sine by :func:`_half_sine_weight`, except for an individual whose hump
+    resonance ``ω = pV`` lies within 1e-8 of a lattice point (``0/0`` there: the
+    limit is needed); those and other shapes by ``Hump.energy(ω/V) / (V² |Δ|²)``.
+    """
+    delta = np.multiply(delta_real, delta_real)
+    delta += np.multiply(delta_imag, delta_imag)
+    if hump.shape != "half-sine":
+        return hump.energy(lattice.w / V) / ((V * V) * delta), np.ones_like(V)
+    weight, scale = _half_sine_weight(hump, V, delta, lattice)
+    lattice_units = (math.pi / hump.length_m) * V[:, 0] / lattice.step_radps
+    near = np.abs(np.rint(lattice_units) - lattice_units) < 1e-8 * lattice_units
+    if np.any(near):
+        Vn = V[near]
+        phase = _lattice_phasor(lattice.step_radps * hump.length_m / Vn, lattice)
+        phasor = phase[0] + 1j * phase[1]
+        weight[near] = hump.energy(lattice.w / Vn, phasor) / ((Vn * Vn) * delta[near])
+        scale[near] = 1.0
+    return weight, scale
+
+
+def _half_sine_weight(hump: Hump, V, delta, lattice: _Lattice):
+    """``cos²(ωℓ/2V) / ((p²V² − ω²)² |Δ|²)`` and ``4 (h p)² V²``, ``p = π/ℓ``.
+
+    :meth:`Hump.energy` of the half-sine at ``κ = ω/V`` divided by ``V² |Δ|²``:
+    ``|1 + e^{−jκℓ}|² = 4 cos²(κℓ/2)`` and ``(p² − κ²)² = (p²V² − ω²)² / V⁴``. The
+    half-angle cosine keeps its precision near the zeros of ``1 + e^{−jκℓ}`` (as the
+    sine does in ``Hump.energy``); ``ω²`` is the lattice's, so ``p²V² − ω²`` rounds
+    like ``p² − κ²``. Returns a new array (k, n_points) and the scale (k, 1).
+    """
+    p = math.pi / hump.length_m
+    half, _ = _lattice_phasor(
+        0.5 * lattice.step_radps * hump.length_m / V, lattice, imaginary=False
+    )
+    weight = np.subtract((p * V) ** 2, lattice.w_squared)
+    np.divide(half, weight, out=weight)
+    weight *= weight
+    weight /= delta
+    return weight, 4.0 * (hump.height_m * p) ** 2 * (V * V)
 
 
 def _residuals(sa, sg, measured: MeasuredSpectra) -> np.ndarray:

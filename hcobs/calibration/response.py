@@ -23,7 +23,7 @@ import numpy as np
 
 from hcobs.calibration.hump import Hump
 from hcobs.calibration.parameters import unknown_columns
-from hcobs.vehicles.halfcar import HalfCar, coupling_matrix
+from hcobs.vehicles.halfcar import HalfCar
 
 __all__ = [
     "N_COEFFICIENTS",
@@ -105,13 +105,16 @@ def lever_arms(Lf, Lr) -> tuple[np.ndarray, ...]:
     ``[[1, Lr], [Lr, Lr²]]`` (:func:`hcobs.vehicles.halfcar.coupling_matrix`), and
     the tyre forces act through the same arms.
 
+    Those entries, ``−Lf``, ``Lr``, ``Lf²``, ``Lr²``, are written out here (building the
+    two unit matrices took longer than the polynomials of 600 individuals); the tests
+    hold them equal to the coupling pattern's, bit for bit.
+
     Returns
     -------
     (arm_f, arm_r, square_f, square_r) : ndarrays of the broadcast shape of Lf, Lr
     """
-    front = coupling_matrix(Lf, Lr, 1.0, 0.0, 0.0, 0.0)
-    rear = coupling_matrix(Lf, Lr, 0.0, 1.0, 0.0, 0.0)
-    return front[..., 0, 1], rear[..., 0, 1], front[..., 1, 1], rear[..., 1, 1]
+    Lf, Lr = np.broadcast_arrays(np.asarray(Lf, dtype=float), np.asarray(Lr, dtype=float))
+    return -Lf, Lr.copy(), Lf * Lf, Lr * Lr
 
 
 def _product(a, b):

@@ -335,11 +335,23 @@ def _breed(genome, J, count, opts: GAOptions, rng):
     children = np.concatenate([c1, c2])[:count]
     if opts.mutation_unit == "bit":
         flips = rng.random((count, n_par, bits)) < opts.mutation
-        weights = np.int64(1) << np.arange(bits, dtype=np.int64)
-        return children ^ (flips.astype(np.int64) @ weights)
+        return children ^ _bits_to_integers(flips)
     hit = rng.random((count, n_par)) < opts.mutation
     which = np.int64(1) << rng.integers(0, bits, size=(count, n_par), dtype=np.int64)
     return children ^ np.where(hit, which, 0)
+
+
+def _bits_to_integers(flags: np.ndarray) -> np.ndarray:
+    """``Σ_b flags[..., b] 2^b`` as int64: the bits packed eight to a byte, bytes joined.
+
+    The same integers as ``flags.astype(np.int64) @ 2 ** arange(bits)`` (an integer
+    matrix product has no BLAS, and was a third of the breeding time).
+    """
+    packed = np.packbits(flags, axis=-1, bitorder="little").astype(np.int64)
+    out = packed[..., 0].copy()
+    for byte in range(1, packed.shape[-1]):
+        out |= packed[..., byte] << (8 * byte)
+    return out
 
 
 def _decode(genome: np.ndarray, opts: GAOptions) -> np.ndarray:
