@@ -18,14 +18,21 @@ half-sine, phone at 1.8 m, 100 Hz):
 4. **time-domain baseline** (``--baseline-generations`` > 0): the same objective for
    the same individuals one by one with ``control.forced_response`` of
    :func:`hcobs.models.statespace.plant` over the record's time grid, extrapolated
-   to the full calibration.
+   to the full calibration;
+5. **before/after** (``--previous-repeat`` > 0): the calibration code of
+   :data:`BASELINE_COMMIT` (read by ``git show`` and imported under another name,
+   :func:`baseline_calibration`) against today's, in the same process, alternated:
+   the objective of one generation (600 individuals) and the whole calibration (wall
+   and CPU time, best of the repeats), with the equality of the results (the GA
+   runs' best individuals, the largest relative difference of J and of the refined
+   parameters).
 
 Only ratios measured in one run are meaningful (the machine is shared).
 
 Run::
 
     python -m analysis.bench_calibration [--repeat 5] [--cli-repeat 3] [--seed 0]
-        [--baseline-generations 0] [--baseline-substeps 1]
+        [--baseline-generations 0] [--baseline-substeps 1] [--previous-repeat 2]
 """
 
 from __future__ import annotations
@@ -48,6 +55,22 @@ from hcobs.calibration.objective import _residuals, misfit_from_residuals
 from hcobs.calibration.search import _feasible_draws
 from hcobs.simulation.hump import simulate_hump_drive
 from hcobs.vehicles import preset
+
+#: The commit whose calibration code is the "before" of the before/after comparison: the
+#: code as it stood when issue 14's work on ``hcobs calibrate`` began.
+BASELINE_COMMIT = "3332ee47492d82f6d484b1577011de72ad1b8bc4"
+#: The calibration modules in the order they import each other.
+CALIBRATION_MODULES = (
+    "parameters",
+    "hump",
+    "response",
+    "spectra",
+    "objective",
+    "screening",
+    "space",
+    "search",
+    "orchestration",
+)
 
 SPEED_MPS = 10 / 3.6
 LOCATION_M = 1.8
@@ -94,6 +117,128 @@ def time_domain_objective(params, space, record, measured, hump, substeps=1):
     )
 
 
+def baseline_calibration(commit: str = BASELINE_COMMIT):
+    """The calibration package as of ``commit``, imported as ``_baseline_calibration``.
+
+    Each module's source comes from ``git show commit:hcobs/calibration/<name>.py`` with
+    its ``hcobs.calibration.`` imports pointed at the copy; everything outside the
+    package (vehicles, recordings) is today's. ``None`` without git or the commit.
+    """
+    import subprocess
+    import sys
+    import types
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    package = types.ModuleType("_baseline_calibration")
+    package.__path__ = []
+    sys.modules[package.__name__] = package
+    for name in CALIBRATION_MODULES:
+        try:
+            source = subprocess.run(
+                ["git", "-C", str(root), "show", f"{commit}:hcobs/calibration/{name}.py"],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return None
+        module = types.ModuleType(f"{package.__name__}.{name}")
+        sys.modules[module.__name__] = module
+        code = source.replace("hcobs.calibration.", f"{package.__name__}.")
+        exec(compile(code, f"{commit[:10]}:hcobs/calibration/{name}.py", "exec"), module.__dict__)
+        setattr(package, name, module)
+    return package
+
+
+def _run_calibration(module, record, car, args):
+    """One calibration (``module`` is today's or the baseline's orchestration); wall, CPU."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = module.calibrate(
+        record,
+        nominal=car,
+        total_mass_kg=TOTAL_MASS_KG,
+        location_m=LOCATION_M,
+        ga=module_ga_options(module, args),
+        runs=args.runs,
+        seed=args.seed,
+    )
+    return result, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def module_ga_options(module, args):
+    """The GA options of the package ``module`` belongs to (its own class)."""
+    import sys
+
+    search = sys.modules[module.__name__.rsplit(".", 1)[0] + ".search"]
+    return search.GAOptions(generations=args.generations, population=args.population)
+
+
+def _before_after(args, car, record, individuals) -> dict | None:
+    """Baseline against today's code, alternated: objective and calibration, and equality."""
+    from hcobs.calibration import orchestration
+
+    old = baseline_calibration()
+    if old is None:
+        return None
+    kw = dict(total_mass_kg=TOTAL_MASS_KG, wheelbase_m=car.L, location_m=LOCATION_M)
+    measured = {"old": old.spectra.measure_record(record), "new": measure_record(record)}
+    humps = {"old": old.hump.Hump(), "new": Hump()}
+    objectives = {"old": old.objective.objective, "new": objective}
+    J = {k: objectives[k](individuals, measured[k], **kw, hump=humps[k]) for k in objectives}
+    seconds: dict[str, list[float]] = {"old": [], "new": []}
+    for _ in range(max(args.repeat, 1)):
+        for key, fn in objectives.items():
+            t0 = time.process_time()
+            fn(individuals, measured[key], **kw, hump=humps[key])
+            seconds[key].append(time.process_time() - t0)
+    runs: dict[str, list] = {"old": [], "new": []}
+    for _ in range(args.previous_repeat):
+        for key, module in (("old", old.orchestration), ("new", orchestration)):
+            runs[key].append(_run_calibration(module, record, car, args))
+    (res_old, *_), (res_new, *_) = runs["old"][0], runs["new"][0]
+    p_old = np.array(list(res_old.parameters.values()))
+    p_new = np.array(list(res_new.parameters.values()))
+    return {
+        "objective": {k: min(v) for k, v in seconds.items()},
+        "individuals": individuals.shape[0],
+        "J_difference": float(np.max(np.abs(J["new"] - J["old"]) / J["old"])),
+        "wall": {k: min(r[1] for r in v) for k, v in runs.items()},
+        "cpu": {k: min(r[2] for r in v) for k, v in runs.items()},
+        "ga_identical": all(
+            np.array_equal(a.params, b.params) for a, b in zip(res_old.runs, res_new.runs)
+        ),
+        "ga_J_difference": max(
+            abs(a.objective - b.objective) / a.objective for a, b in zip(res_old.runs, res_new.runs)
+        ),
+        "refined": (res_old.objective, res_new.objective),
+        "parameter_difference": float(np.max(np.abs(p_new - p_old) / np.abs(p_old))),
+    }
+
+
+def _report_before_after(change: dict | None) -> None:
+    if change is None:
+        print(f"before/after: the baseline {BASELINE_COMMIT[:10]} is not in this repository")
+        return
+    print()
+    print(f"before/after (baseline {BASELINE_COMMIT[:10]}, same process, best of the repeats)")
+    print(f"{'':40}{'before':>10}{'after':>10}{'ratio':>8}")
+    rows = (
+        (f"objective, {change['individuals']} individuals, CPU s", change["objective"]),
+        ("calibration, wall s", change["wall"]),
+        ("calibration, CPU s", change["cpu"]),
+    )
+    for label, pair in rows:
+        ratio = pair["old"] / pair["new"]
+        print(f"{label:40}{pair['old']:>10.3f}{pair['new']:>10.3f}{ratio:>7.2f}x")
+    print(
+        f"objective: largest relative difference of J {change['J_difference']:.1e}; GA runs' best "
+        f"individuals {'identical' if change['ga_identical'] else 'DIFFERENT'} (their J within "
+        f"{change['ga_J_difference']:.1e}); refined J {change['refined'][0]:.10g} -> "
+        f"{change['refined'][1]:.10g}, parameters within {change['parameter_difference']:.1e}"
+    )
+
+
 def _arguments(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--baseline-generations", type=int, default=0)
@@ -103,6 +248,12 @@ def _arguments(argv):
     parser.add_argument("--generations", type=int, default=150)
     parser.add_argument("--population", type=int, default=200)
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument(
+        "--previous-repeat",
+        type=int,
+        default=2,
+        help="calibrations with the baseline's code and today's, alternated (0: skip)",
+    )
     parser.add_argument(
         "--baseline-substeps",
         type=int,
@@ -332,6 +483,9 @@ def main(argv=None) -> int:
         timed = individuals[: args.baseline_generations * args.population]
         slow = _time_baseline(args, timed, space, record, measured, hump)
     _report(args, record, ratio, fast, cli, slow)
+    change = _before_after(args, car, record, individuals) if args.previous_repeat > 0 else None
+    if args.previous_repeat > 0:
+        _report_before_after(change)
     return 0
 
 

@@ -50,8 +50,9 @@ __all__ = ["misfit_from_residuals", "model_spectra", "objective", "spectral_resi
 
 #: Individuals x frequencies per block of the spectra: the temporaries stay in cache, and the
 #: polynomial evaluations stay small matrix products (larger ones go multi-threaded in BLAS,
-#: which on a busy 2-core machine was up to 40 times slower).
-_BLOCK_POINTS = 7200
+#: which on a busy 2-core machine was up to 40 times slower). 24 individuals of 600 points
+#: took 0.7 of the time of 12 (3 images of 200 bins; 36 000 points took 4 times as long).
+_BLOCK_POINTS = 14400
 
 
 def model_spectra(

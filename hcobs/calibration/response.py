@@ -172,25 +172,40 @@ def response_polynomials(c, arms, *, total_mass_kg: float, location_m: float) ->
         Coefficients of ``Δ, Af, Ar, Gf, Gr`` in ascending powers of s (SI units).
     """
     arm_f, arm_r, square_f, square_r = arms
+    n = c["kf"].shape[0]
     zero = np.zeros_like(c["kf"])
     mr = float(total_mass_kg) - c["mH"] - c["mf"]
-    zf, zr = np.hstack([c["kf"], c["cf"]]), np.hstack([c["kr"], c["cr"]])
-    tyre_f, tyre_r = np.hstack([c["ktf"], zero, c["mf"]]), np.hstack([c["ktr"], zero, mr])
-    Df, Dr = _sum(zf, tyre_f), _sum(zr, tyre_r)
-    EfDr, ErDf = _product(_product(zf, tyre_f), Dr), _product(_product(zr, tyre_r), Df)
-    inertia = _times_s(_product(Df, Dr), 2)
+    # front rows over rear rows: one polynomial product for both axles (rows independent)
+    z = np.vstack([np.hstack([c["kf"], c["cf"]]), np.hstack([c["kr"], c["cr"]])])
+    tyre = np.vstack([np.hstack([c["ktf"], zero, c["mf"]]), np.hstack([c["ktr"], zero, mr])])
+    D = _sum(z, tyre)
+    other = np.vstack([D[n:], D[:n]])  # Dr over Df
+    EfDr, ErDf = np.split(_product(_product(z, tyre), other), 2)
+    inertia = _times_s(_product(D[:n], D[n:]), 2)
     A11 = _sum(EfDr, ErDf, c["mH"] * inertia)
     A12 = arm_f * EfDr + arm_r * ErDf
     A22 = _sum(square_f * EfDr, square_r * ErDf, c["Iz"] * inertia)
-    Bf, Br = c["ktf"] * _product(zf, Dr), c["ktr"] * _product(zr, Df)
+    B = np.vstack([c["ktf"], c["ktr"]]) * _product(z, other)  # Bf = ktf zf Dr over Br
     d = float(location_m) - c["Lf"]
     P, Q = _sum(A22, -d * A12), _sum(d * A11, -A12)
+    A12_padded = _sum(A12, np.zeros_like(A11))  # as many coefficients as A11, A22
+    delta = np.split(_product(np.vstack([A11, A12_padded]), np.vstack([A22, A12_padded])), 2)
+    forces = np.vstack([B, B])  # Bf, Br, Bf, Br times the four body factors
+    factors = np.vstack(
+        [
+            _sum(P, arm_f * Q),
+            _sum(P, arm_r * Q),
+            _sum(arm_f * A11, -A12),
+            _sum(arm_r * A11, -A12),
+        ]
+    )
+    Af, Ar, Gf, Gr = np.split(_product(forces, factors), 4)
     polynomials = (
-        _sum(_product(A11, A22), -_product(A12, A12)),
-        _times_s(_product(Bf, _sum(P, arm_f * Q)), 2),
-        _times_s(_product(Br, _sum(P, arm_r * Q)), 2),
-        _times_s(_product(Bf, _sum(arm_f * A11, -A12)), 1),
-        _times_s(_product(Br, _sum(arm_r * A11, -A12)), 1),
+        _sum(delta[0], -delta[1]),
+        _times_s(Af, 2),
+        _times_s(Ar, 2),
+        _times_s(Gf, 1),
+        _times_s(Gr, 1),
     )
     out = np.zeros((zero.shape[0], len(polynomials), N_COEFFICIENTS))
     for i, p in enumerate(polynomials):
