@@ -257,7 +257,8 @@ def _half_sine_weight(hump: Hump, V, delta, lattice: _Lattice):
         0.5 * lattice.step_radps * hump.length_m / V, lattice, imaginary=False
     )
     weight = np.subtract((p * V) ** 2, lattice.w_squared)
-    np.divide(half, weight, out=weight)
+    with np.errstate(divide="ignore", invalid="ignore"):  # 0/0 only on rows _weight replaces
+        np.divide(half, weight, out=weight)
     weight *= weight
     weight /= delta
     return weight, 4.0 * (hump.height_m * p) ** 2 * (V * V)
