@@ -34,11 +34,12 @@ parameter within 0.12 % noise-free (0.51, 0.54, 0.17 % at seeds 1–3; 0.12 % al
 from a ±30 % nominal guess, where the GA
 alone has 4 of 12 below 10 %), within 3.4 % with 5 % noise and 6.6 % with 10 %
 noise. The objective of a generation of the three runs (600 individuals,
-alias_terms 1) is 17 times as fast as the plain batched 4×4 solve and equal to it
-to 2e-11; the full ``hcobs calibrate`` of one drive (150 x 200 x 3 runs +
-refinement) took 4.0–5.9 times the CLI's start-up on a shared 2-core machine under
-heavy load (load average 8–13; 4.4 in ``python -m analysis.bench_calibration``),
-the previous code 8.9–24 times in the same minutes.
+alias_terms 1) is 20 times as fast as the plain batched 4×4 solve and equal to it
+to 3e-11 (``python -m analysis.bench_calibration``, load average 9–11 on a shared
+2-core machine); against the code of its ``BASELINE_COMMIT`` in the same process the
+objective takes 0.79 of the CPU time and the whole calibration (150 x 200 x 3 runs +
+refinement) 0.78 of the CPU time and 0.65 of the wall time, the GA runs' best
+individuals identical and the refined J within 1e-9.
 """
 
 from __future__ import annotations
