@@ -34,11 +34,12 @@ parameter within 0.12 % noise-free (0.51, 0.54, 0.17 % at seeds 1–3; 0.12 % al
 from a ±30 % nominal guess, where the GA
 alone has 4 of 12 below 10 %), within 3.4 % with 5 % noise and 6.6 % with 10 %
 noise. The objective of a generation of the three runs (600 individuals,
-alias_terms 1) is 17 times as fast as the plain batched 4×4 solve and equal to it
-to 2e-11; the full ``hcobs calibrate`` of one drive (150 x 200 x 3 runs +
-refinement) took 4.0–5.9 times the CLI's start-up on a shared 2-core machine under
-heavy load (load average 8–13; 4.4 in ``python -m analysis.bench_calibration``),
-the previous code 8.9–24 times in the same minutes.
+alias_terms 1) is 20 times as fast as the plain batched 4×4 solve and equal to it
+to 3e-11 (``python -m analysis.bench_calibration``, load average 9–11 on a shared
+2-core machine); against the code of its ``BASELINE_COMMIT`` in the same process the
+objective takes 0.79 of the CPU time and the whole calibration (150 x 200 x 3 runs +
+refinement) 0.78 of the CPU time and 0.65 of the wall time, the GA runs' best
+individuals identical and the refined J within 1e-9.
 """
 
 from __future__ import annotations
@@ -335,11 +336,23 @@ def _breed(genome, J, count, opts: GAOptions, rng):
     children = np.concatenate([c1, c2])[:count]
     if opts.mutation_unit == "bit":
         flips = rng.random((count, n_par, bits)) < opts.mutation
-        weights = np.int64(1) << np.arange(bits, dtype=np.int64)
-        return children ^ (flips.astype(np.int64) @ weights)
+        return children ^ _bits_to_integers(flips)
     hit = rng.random((count, n_par)) < opts.mutation
     which = np.int64(1) << rng.integers(0, bits, size=(count, n_par), dtype=np.int64)
     return children ^ np.where(hit, which, 0)
+
+
+def _bits_to_integers(flags: np.ndarray) -> np.ndarray:
+    """``Σ_b flags[..., b] 2^b`` as int64: the bits packed eight to a byte, bytes joined.
+
+    The same integers as ``flags.astype(np.int64) @ 2 ** arange(bits)`` (an integer
+    matrix product has no BLAS, and was a third of the breeding time).
+    """
+    packed = np.packbits(flags, axis=-1, bitorder="little").astype(np.int64)
+    out = packed[..., 0].copy()
+    for byte in range(1, packed.shape[-1]):
+        out |= packed[..., byte] << (8 * byte)
+    return out
 
 
 def _decode(genome: np.ndarray, opts: GAOptions) -> np.ndarray:
