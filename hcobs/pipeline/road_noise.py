@@ -453,6 +453,10 @@ def _als_pass(model: RoadNoiseModel, Y, gd_n0_m3, R, ends: int, lags: int, solve
         Q_basis=[model.Q_road],
         R_basis=[model.R_sensor[s] for s in sensors],
         solver=solver,
+        # unweighted: the channel weighting (als's default) fits correlations, and the
+        # integrated channels' strongly coloured noise then pulls the acc noise ~70 %
+        # high on a simulated 5-minute drive; unweighted it is within 2 % (the tests)
+        weighting="none",
     )
     return _Pass(innovations=e, innovation_covariance=S, fit=fit, sensors=sensors)
 
