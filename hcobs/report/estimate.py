@@ -67,13 +67,20 @@ def write_profile_csv(path, estimate: ProfileEstimate) -> None:
     write_chunks_atomic(path, _profile_csv_chunks(estimate))
 
 
+def _finite_or_none(values: np.ndarray) -> list:
+    """``values`` as a list of floats, None where not finite (one scan, not one per value)."""
+    listed = values.tolist()
+    for i in np.flatnonzero(~np.isfinite(values)).tolist():
+        listed[i] = None
+    return listed
+
+
 def _window_entries(estimate: ProfileEstimate, table: np.ndarray) -> list[dict]:
     """The windows of ``segment_table`` rows, with their start and end positions (None
     where unknown)."""
     n = table.shape[0]
     lat, lon = estimate.position_at(np.concatenate([table[:, 0], table[:, 1]]))
-    lat_list = [float(v) if np.isfinite(v) else None for v in lat.tolist()]
-    lon_list = [float(v) if np.isfinite(v) else None for v in lon.tolist()]
+    lat_list, lon_list = _finite_or_none(lat), _finite_or_none(lon)
     return [
         {
             "start_m": start,
