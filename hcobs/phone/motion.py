@@ -158,8 +158,13 @@ def contiguous_runs(t_s: np.ndarray) -> list[slice]:
     [slice(0, 3, None), slice(3, 5, None)]
     """
     steps = np.diff(t_s)
-    cuts = np.flatnonzero(steps > _HOLE_STEPS * np.median(steps)) + 1
-    edges = [0, *cuts.tolist(), int(t_s.size)]
+    return _split_at_holes(steps, float(np.median(steps)))
+
+
+def _split_at_holes(steps: np.ndarray, median_step: float) -> list[slice]:
+    """:func:`contiguous_runs` from the time steps and their median."""
+    cuts = np.flatnonzero(steps > _HOLE_STEPS * median_step) + 1
+    edges = [0, *cuts.tolist(), int(steps.size + 1)]
     return [slice(a, b) for a, b in itertools.pairwise(edges)]
 
 
@@ -215,36 +220,34 @@ def _window_powers(acc, gyro, speed_mps, freq_hz, responses, delays_m, bands):
     return gyro_power @ in_band, (acc_power @ in_band) * gain
 
 
-def _windows(recording: Recording, n_window: int):
-    """``(start, stop, mean speed)`` of each whole analysis window fast enough to use."""
-    speed = recording.speed_at_samples()
-    for run in contiguous_runs(recording.t_s):
-        for start in range(run.start, run.stop - n_window + 1, n_window):
-            mean_speed = float(np.mean(speed[start : start + n_window]))
-            if mean_speed >= MIN_SPEED_MPS:
-                yield start, start + n_window, mean_speed
+def _windows(recording: Recording, n_window: int, dt_s: float):
+    """``(acc, gyro, mean speed)`` of the whole analysis windows fast enough to use and
+    without a NaN: arrays of shape (windows, n_window), (windows, n_window), (windows,)."""
+    runs = _split_at_holes(np.diff(recording.t_s), dt_s)
+    starts = [np.arange(run.start, run.stop - n_window + 1, n_window) for run in runs]
+    rows = np.concatenate(starts)[:, None] + np.arange(n_window)  # sample indices per window
+    speed = np.mean(recording.speed_at_samples()[rows], axis=1)
+    acc, gyro = recording.acc_mps2[rows], recording.gyro_radps[rows]
+    usable = (
+        (speed >= MIN_SPEED_MPS)
+        & np.all(np.isfinite(acc), axis=1)
+        & np.all(np.isfinite(gyro), axis=1)
+    )
+    return acc[usable], gyro[usable], speed[usable]
 
 
 def _band_powers(recording, vehicle, location_m, bands):
     """Measured and predicted gyro power per band summed over the windows, and their count."""
     dt = recording.dt_s
     n_window = round(MOTION_WINDOW_S / dt)
+    acc, gyro, speeds = _windows(recording, n_window, dt)
+    if not speeds.size:
+        return np.zeros(len(bands)), np.zeros(len(bands)), 0, n_window
     freq = np.fft.rfftfreq(n_window, dt)
     responses = _tyre_responses(vehicle, location_m, freq)
     delays = vehicle.tyre_positions_m
-    acc, gyro, speeds = [], [], []
-    for start, stop, speed in _windows(recording, n_window):
-        window_acc, window_gyro = recording.acc_mps2[start:stop], recording.gyro_radps[start:stop]
-        if np.all(np.isfinite(window_acc)) and np.all(np.isfinite(window_gyro)):
-            acc.append(window_acc)
-            gyro.append(window_gyro)
-            speeds.append(speed)
-    if not speeds:
-        return np.zeros(len(bands)), np.zeros(len(bands)), 0, n_window
-    measured, predicted = _window_powers(
-        np.array(acc), np.array(gyro), np.array(speeds), freq, responses, delays, bands
-    )
-    return measured.sum(axis=0), predicted.sum(axis=0), len(speeds), n_window
+    measured, predicted = _window_powers(acc, gyro, speeds, freq, responses, delays, bands)
+    return measured.sum(axis=0), predicted.sum(axis=0), int(speeds.size), n_window
 
 
 def _ratio(measured: float, predicted: float) -> float:

@@ -119,17 +119,29 @@ def _band_passed(front_m, rear_m, runs, dx_m):
 
 
 def _iri_ratio(distance_m, front_m, rear_m, runs) -> float:
-    """Front over rear IRI: the length-weighted mean IRI of the runs long enough for one."""
-    from hcobs.roads.profile import Profile
-    from hcobs.roads.roughness import IRI_INITIAL_LENGTH_M, iri
+    """Front over rear IRI: the length-weighted mean IRI of the runs long enough for one.
 
-    sums = np.zeros(2)
-    for run in runs:
-        x = distance_m[run]
-        if x.size < 2 or x[-1] - x[0] < 2 * IRI_INITIAL_LENGTH_M:
-            continue
-        for i, values in enumerate((front_m[run], rear_m[run])):
-            sums[i] += iri(Profile(x, values)).iri_m_per_km * (x[-1] - x[0])
+    The front and rear profiles of every run go through one filter pass
+    (:func:`hcobs.roads.roughness.iri_many`).
+    """
+    from hcobs.roads.profile import Profile
+    from hcobs.roads.roughness import IRI_INITIAL_LENGTH_M, iri_many
+
+    kept = [distance_m[run] for run in runs]
+    kept = [
+        (run, x)
+        for run, x in zip(runs, kept)
+        if x.size >= 2 and x[-1] - x[0] >= 2 * IRI_INITIAL_LENGTH_M
+    ]
+    if not kept:
+        return float("nan")
+    profiles = [Profile(x, values[run]) for values in (front_m, rear_m) for run, x in kept]
+    results = iri_many(profiles)
+    for result in results:
+        if isinstance(result, Exception):
+            raise result
+    lengths = np.array([x[-1] - x[0] for _, x in kept])
+    sums = np.array([r.iri_m_per_km for r in results]).reshape(2, -1) @ lengths
     return float(sums[0] / sums[1]) if sums[1] > 0 else float("nan")
 
 

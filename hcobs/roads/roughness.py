@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -165,6 +165,8 @@ class _Modes:
     beta: np.ndarray
     out: np.ndarray
     slope_state: np.ndarray  # modal coordinates of z = [1, 0, 1, 0] (ASTM state, unit slope)
+    #: ``λ_p^m`` for ``m = 1..`` until the slower mode is below 1e-18, shape (count, 2)
+    decay: np.ndarray
 
 
 def _modes(car: GoldenCarDiscrete) -> _Modes:
@@ -172,12 +174,21 @@ def _modes(car: GoldenCarDiscrete) -> _Modes:
     mu, vec = np.linalg.eig(a)
     pair = np.flatnonzero(mu.imag > 0)  # the body and the wheel-hop modes
     to_modal = np.linalg.inv(vec)[pair]
+    lam = np.exp(mu[pair] * car.dt_s)
+    count = int(np.ceil(np.log(1e-18) / np.log(np.max(np.abs(lam))))) + 1
     return _Modes(
-        lam=np.exp(mu[pair] * car.dt_s),
+        lam=lam,
         beta=to_modal @ car.pr,
         out=2.0 * (_OUTPUT_ROW @ vec[:, pair]),
         slope_state=to_modal @ np.array([1.0, 0.0, 1.0, 0.0]),
+        decay=_powers(lam, count)[1:],
     )
+
+
+@lru_cache(maxsize=16)
+def _discretised(dx_m: float) -> _Modes:
+    """The modes of :func:`golden_car_discrete` at ``dx_m``, computed once per spacing."""
+    return _modes(golden_car_discrete(dx_m))
 
 
 def _all_pole(lam: complex, rows: np.ndarray) -> np.ndarray:
@@ -478,82 +489,154 @@ def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.n
     return totals
 
 
-def _restart_windows(forced, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
+def _backward_scan(a: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``x_k = a_k + c_k x_k+1`` (``c`` one shorter than ``a``, ``x`` zero past the end).
+
+    By doubling: after the step of stride ``d`` every ``x_k`` holds its terms up to
+    ``k + 2d`` and ``c_k`` the product of the coefficients to there (``|c| <= 1``: no
+    overflow), so ``log2(len(a))`` vector steps.
+    """
+    x = a.copy()
+    c = np.append(c, 0.0)
+    stride = 1
+    while stride < x.size:
+        x[:-stride] += c[:-stride] * x[stride:]
+        c[:-stride] *= c[stride:]
+        stride *= 2
+    return x
+
+
+def _jumps(sign: np.ndarray):
+    """``(z, D_z)``: where the step function ``σ`` jumps and by how much, ``D_z = σ_z - σ_z-1``
+    (``σ`` zero before and after the row; ``z`` up to ``len(sign)``)."""
+    inner = np.flatnonzero(sign[1:] != sign[:-1]) + 1
+    jumps = np.concatenate(([0], inner, [sign.size]))
+    steps = np.concatenate(([sign[0]], sign[inner] - sign[inner - 1], [-sign[-1]]))
+    keep = steps != 0
+    return jumps[keep], steps[keep]
+
+
+def _sign_sums(sign, jumps, steps, lam: complex, points: np.ndarray) -> np.ndarray:
+    """``P_i = Σ_{t>=i} σ_t λ^(t-i)`` at each of ``points`` (``σ`` zero past the row).
+
+    ``σ`` is a step function: with its jumps ``D_z`` (:func:`_jumps`, one every ~20
+    samples), ``P_i = (σ_i + Σ_{z>i} D_z λ^(z-i)) / (1 - λ)``, and the sums over the
+    jumps are one backward recursion over the jumps alone (:func:`_backward_scan`).
+    """
+    log_lam = np.log(lam)
+    ahead = np.zeros(points.size, dtype=complex)
+    if jumps.size:
+        at_jumps = _backward_scan(steps.astype(complex), np.exp(np.diff(jumps) * log_lam))
+        following = np.searchsorted(jumps, points, side="right")
+        some = following < jumps.size
+        k = following[some]
+        ahead[some] = np.exp((jumps[k] - points[some]) * log_lam) * at_jumps[k]
+    return (sign[points] + ahead) / (1.0 - lam)
+
+
+def _window_sums(values: np.ndarray, first: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """``Σ values[first:end]`` of each window: the sums between the windows' bounds, once."""
+    bounds, where = np.unique(np.concatenate([first, ends]), return_inverse=True)
+    between = np.concatenate(([0.0], np.cumsum(np.add.reduceat(values, bounds))))
+    return between[where[first.size :]] - between[where[: first.size]]
+
+
+def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
     """Mean ``|r|`` of each restart window: forced response plus each window's free one.
 
     The window's run is ``z = F + ST^m d`` with ``F`` the forced run of the whole row
     and ``d`` its initial state minus ``F`` before its first slope. With ``σ = sign(f)``
     its ``Σ|r|`` is ``Σ|f| + Σ σ g`` plus the corrections where ``g`` changes the sign
-    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window comes from one backward filter.
+    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window comes from the jumps of ``σ``
+    (:func:`_sign_sums`).
     """
     delta = initial_slopes[:, None] * modes.slope_state - _modal_at(u, modes, first - 1)
     alpha = modes.out * delta
-    absf = np.abs(forced)
-    cumulative = np.concatenate(([0.0], np.cumsum(absf)))
-    total = cumulative[first + n_w] - cumulative[first]
-    sign = np.sign(forced)
     ends = first + n_w
+    total = _window_sums(absf, first, ends)
+    sign = np.sign(forced)
+    jumps, steps = _jumps(sign)
     for p, lam in enumerate(modes.lam):
-        back = _all_pole(lam, sign[::-1])[::-1]  # P_i = Σ_{t>=i} σ_t λ^(t-i) = v_i - λ̄ v_i+1
-        from_first = back[first] - np.conj(lam) * back[first + 1]
-        from_end = back[ends] - np.conj(lam) * back[ends + 1]
+        from_first, from_end = np.split(
+            _sign_sums(sign, jumps, steps, lam, np.concatenate([first, ends])), 2
+        )
         ahead = from_first - np.exp(n_w * np.log(lam)) * from_end
         total += (alpha[:, p] * lam * ahead).real
     total += _corrections(forced, absf, sign, first, n_w, alpha, modes.lam)
     return total / n_w
 
 
-def _evaluate(plans: list, car: GoldenCarDiscrete) -> list:
-    """(whole IRI in m/m, ``|r|`` per slope, window IRIs in m/m) of each plan.
+def _forced(u: list, modes: _Modes) -> np.ndarray:
+    """The forced ``z1 - z3`` of the row, ``Re Σ_p out_p β_p (u_p,i - λ̄_p u_p,i-1)``.
+
+    Accumulated in place (BLAS axpy): four passes over the row, no temporaries.
+    """
+    from scipy.linalg.blas import daxpy
+
+    forced = np.zeros(u[0].size)
+    n = forced.size - 1
+    for p, lam in enumerate(modes.lam):
+        gain = modes.out[p] * modes.beta[p]
+        daxpy(u[p], forced, n=n, a=gain.real, offx=1, offy=1)
+        daxpy(u[p], forced, n=n, a=-(gain * np.conj(lam)).real, offx=0, offy=1)
+    return forced
+
+
+def _evaluate(plans: list, dx_m: float) -> list:
+    """(whole IRI in m/m, slopes averaged, window IRIs in m/m) of each plan.
 
     The slopes of all plans are laid end to end (after two samples at rest) and run
     through the modal filters once; each profile and each restart window is then a
     run from its own initial state (:func:`_restart_windows`).
     """
-    modes = _modes(car)
+    modes = _discretised(dx_m)
     offsets = 2 + np.cumsum([0] + [p.slopes.size for p in plans])
     row = np.zeros(int(offsets[-1]) + 2)
     for plan, offset in zip(plans, offsets):
         row[offset : offset + plan.slopes.size] = plan.slopes
     u = [_all_pole(lam, row) for lam in modes.lam]
-    forced = np.zeros(row.size)
-    for p, lam in enumerate(modes.lam):
-        gain = modes.out[p] * modes.beta[p]
-        forced[1:] += gain.real * u[p][1:] - (gain * np.conj(lam)).real * u[p][:-1]
-    out = [_whole(plan, offset, forced, u, modes) for plan, offset in zip(plans, offsets)]
+    forced = _forced(u, modes)
+    absf = np.abs(forced)
+    out = [_whole(plan, offset, forced, absf, u, modes) for plan, offset in zip(plans, offsets)]
     restart = [i for i, p in enumerate(plans) if p.segment_state == "restart" and p.starts.size]
     if restart:
         first = np.concatenate([offsets[i] + plans[i].starts for i in restart])
         n_w = np.concatenate([plans[i].window_slopes for i in restart])
         slopes0 = np.concatenate([plans[i].initial_slopes(plans[i].starts) for i in restart])
-        values = _restart_windows(forced, u, modes, first, n_w, slopes0)
+        values = _restart_windows(forced, absf, u, modes, first, n_w, slopes0)
         bounds = np.cumsum([0] + [plans[i].starts.size for i in restart])
         for i, a, b in zip(restart, bounds[:-1], bounds[1:]):
             out[i] = (out[i][0], out[i][1], values[a:b])
     return out
 
 
-def _whole(plan: _Plan, offset: int, forced, u, modes: _Modes):
-    """(IRI in m/m, ``|r|``, continuous window IRIs) of one plan's whole run."""
+def _whole(plan: _Plan, offset: int, forced, absf, u, modes: _Modes):
+    """(IRI in m/m, slopes averaged, continuous window IRIs) of one plan's whole run.
+
+    ``|r|`` is ``absf`` (the forced ``|f|``) but where the run's free response has not
+    decayed below 1e-18 of its start: those first samples are taken on their own.
+    """
     n = plan.slopes.size
     start = np.array([offset])
     delta = plan.initial_slopes(np.array([0]))[:, None] * modes.slope_state
     delta = (delta - _modal_at(u, modes, start - 1))[0]
     # its free response, over the samples where it exceeds 1e-18 of its start
-    count = min(n, int(np.ceil(np.log(1e-18) / np.log(np.max(np.abs(modes.lam))))) + 1)
-    free = (_powers(modes.lam, count)[1:] @ (modes.out * delta)).real
-    r = forced[offset : offset + n].copy()
-    r[:count] += free
-    r = np.abs(r)
+    count = min(n, modes.decay.shape[0])
+    alpha = modes.out * delta
+    free = (modes.decay[:count, 0] * alpha[0]).real + (modes.decay[:count, 1] * alpha[1]).real
+    head = np.abs(forced[offset : offset + count] + free)
+    whole = (float(np.sum(head)) + float(np.sum(absf[offset + count : offset + n]))) / n
     values = np.zeros(0)  # restart windows: :func:`_restart_windows`
     if plan.segment_state == "continuous" and plan.starts.size:
+        r = absf[offset : offset + n].copy()
+        r[:count] = head
         csum = np.concatenate(([0.0], np.cumsum(r)))
         # slope j spans samples j..j+k: the window from sample i0 holds its n_w slopes from i0
         values = (csum[plan.starts + plan.window_slopes] - csum[plan.starts]) / plan.window_slopes
-    return float(np.mean(r)), r, values
+    return whole, n, values
 
 
-def _result(plan: _Plan, whole: float, r: np.ndarray, values) -> IRIResult:
+def _result(plan: _Plan, whole: float, n_slopes: int, values) -> IRIResult:
     dx, x0 = plan.dx, float(plan.profile.distance_m[0])
     starts_m = x0 + plan.starts * dx
     table = np.column_stack([starts_m, starts_m + plan.per_window * dx, 1000.0 * values])
@@ -565,7 +648,7 @@ def _result(plan: _Plan, whole: float, r: np.ndarray, values) -> IRIResult:
         spacing_m=dx,
         base_samples=plan.k,
         resampled_from_irregular=plan.resampled,
-        n_slopes=int(r.size),
+        n_slopes=n_slopes,
         segment_m=plan.seg,
         step_m=plan.step,
     )
@@ -638,7 +721,7 @@ def iri(
     [5.087, 0.0, 0.0]
     """
     plan = _plan(profile, segment_m, step_m, initial, segment_state, irregular_dx_m)
-    (outcome,) = _evaluate([plan], golden_car_discrete(plan.dx))
+    (outcome,) = _evaluate([plan], plan.dx)
     return _result(plan, *outcome)
 
 
@@ -690,6 +773,6 @@ def iri_many(
         groups.setdefault(float(f"{plan.dx:.12g}"), []).append((i, plan))
     for members in groups.values():
         plans = [plan for _, plan in members]
-        for (i, plan), outcome in zip(members, _evaluate(plans, golden_car_discrete(plans[0].dx))):
+        for (i, plan), outcome in zip(members, _evaluate(plans, plans[0].dx)):
             results[i] = _result(plan, *outcome)
     return results
