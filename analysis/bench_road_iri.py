@@ -25,6 +25,13 @@ Each fast implementation is timed against a plain implementation in the same run
   linearly to all of them. Then the three profiles of an estimate (front, rear, track
   on one grid): :func:`~hcobs.roads.roughness.iri_many` against three ``iri`` calls.
 
+- New against old: :func:`~hcobs.roads.roughness.iri_many` of this tree against the
+  same function of ``--baseline`` (a git revision, default ``main``; its
+  ``hcobs/roads/roughness.py`` loaded as a module of its own) on the three profiles of
+  an estimate of ``--estimate-km`` (260 000 samples each for 13 km), windowed (both
+  conventions) and whole, alternating the two so that the machine's load hits them
+  alike; the windows' largest relative difference is printed with the ratios.
+
 Timings are the best of ``--repeat`` runs (wall clock, ``time.perf_counter``, and
 CPU time of this process, ``time.process_time``, which a busy machine disturbs less).
 """
@@ -127,6 +134,80 @@ def _window_section(dx: float, length_m: float, repeat: int, prefix: int) -> Non
     )
 
 
+def _load_baseline(revision: str):
+    """``hcobs/roads/roughness.py`` of a git revision as a module (None if git cannot give it)."""
+    import importlib.util
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    try:
+        source = subprocess.run(
+            ["git", "show", f"{revision}:hcobs/roads/roughness.py"],
+            capture_output=True, text=True, check=True,
+        ).stdout  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    path = Path(tempfile.mkdtemp()) / "baseline_roughness.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("baseline_roughness", path)
+    if spec is None or spec.loader is None:
+        return None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["baseline_roughness"] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def _baseline_section(revision: str, length_m: float, repeat: int) -> None:
+    """iri_many of this tree against ``revision``'s on an estimate's three profiles."""
+    from hcobs.roads.iso8608 import generate_iso8608
+    from hcobs.roads.profile import Profile
+    from hcobs.roads.roughness import iri_many
+
+    old = _load_baseline(revision)
+    print(f"\nNew against old ({revision}): iri_many of an estimate's three profiles, "
+          f"{length_m / 1000:g} km at 0.05 m, 200 m windows every 10 m:")  # fmt: skip
+    if old is None:
+        print(f"  (no {revision}:hcobs/roads/roughness.py from git; skipped)")
+        return
+    road = generate_iso8608(length_m=length_m, dx_m=0.05, seed=1).profile
+    x, y = road.distance_m, road.elevation_m
+    three = [Profile(x[a:], y[a:] + offset) for a, offset in ((0, 0.0), (60, 0.01), (30, 0.005))]
+    cases: dict[str, dict] = {
+        "whole": {},
+        "restart": {"segment_m": 200.0, "step_m": 10.0},
+        "continuous": {"segment_m": 200.0, "step_m": 10.0, "segment_state": "continuous"},
+    }
+    versions = {"old": old.iri_many, "new": iri_many}
+    for clock, label in ((time.perf_counter, "wall"), (time.process_time, "CPU")):
+        best = {(name, which): float("inf") for name in cases for which in versions}
+        for _ in range(repeat):
+            for name, options in cases.items():
+                for which, run in versions.items():
+                    seconds = _best(
+                        lambda run=run, options=options: run(three, **options), 1, clock
+                    )
+                    best[name, which] = min(best[name, which], seconds)
+        line = "  ".join(
+            f"{name} {best[name, 'new'] * 1e3:6.1f} ms "
+            f"(old/new {best[name, 'old'] / best[name, 'new']:4.2f}x)"
+            for name in cases
+        )
+        windowed = best["restart", "new"] / best["whole", "new"]
+        print(f"  {label:4s} {line};  restart/whole {windowed:4.2f}x")
+    for name, options in cases.items():
+        if not options:
+            continue
+        pairs = zip(iri_many(three, **options), old.iri_many(three, **options))
+        rel = max(
+            float(np.max(np.abs(a.segment_table[:, 2] / b.segment_table[:, 2] - 1)))
+            for a, b in pairs
+        )
+        print(f"  {name}: windows' max rel. diff new vs old {rel:.1e}")
+
+
 def plain_loop_iri(y, dx: float, st, pr, *, initial: str = "astm") -> float:
     """Sayers' IRI algorithm as a plain Python loop over samples (m/km)."""
     k = max(1, int(np.floor(0.25 / dx + 0.5 + 1e-9)))
@@ -166,6 +247,10 @@ def main(argv=None) -> int:
         "--window-km", type=float, default=100.0, help="windowed-IRI profile length"
     )
     parser.add_argument("--window-prefix", type=int, default=100, help="per-window scheme windows")
+    parser.add_argument("--baseline", default="main", help="git revision to time iri_many against")
+    parser.add_argument(
+        "--estimate-km", type=float, default=13.0, help="profile length of the new/old section"
+    )
     args = parser.parse_args(argv)
 
     from hcobs.roads.iso8608 import generate_iso8608
@@ -229,6 +314,7 @@ def main(argv=None) -> int:
     # --------------------------------------------------------------- windowed IRI
     for window_dx in (0.05, 0.25):
         _window_section(window_dx, args.window_km * 1000.0, args.repeat, args.window_prefix)
+    _baseline_section(args.baseline, args.estimate_km * 1000.0, args.repeat)
     return 0
 
 

@@ -347,3 +347,24 @@ def test_iri_many_equals_iri_of_each_profile():
             np.testing.assert_allclose(item.segment_table, expected.segment_table, rtol=1e-12)
     assert isinstance(out[2], InputError) and "segment_m must not exceed" in str(out[2])
     assert isinstance(out[4], InputError) and "11 m" in str(out[4])
+
+
+@pytest.mark.parametrize("dense_elements", [2_000_000, 1000, 0])
+@pytest.mark.parametrize("segment_state", ["restart", "continuous"])
+def test_windows_whose_free_response_dominates_equal_the_reference(
+    monkeypatch, dense_elements, segment_state
+):
+    # A car at rest (initial="zero") on a 10 % grade with 1 µm roughness: every
+    # window's free response is ~1e5 times its forced one and decays over the whole
+    # window. The dense block of
+    # the windows' first steps covers it all, or stops early (a small block: the levels
+    # take the rest), or is skipped; the reference is the per-window loop.
+    import hcobs.roads.roughness as roughness
+
+    monkeypatch.setattr(roughness, "_DENSE_ELEMENTS", dense_elements)
+    rng = np.random.default_rng(4)
+    x = np.arange(0.0, 60.0001, 0.05)
+    profile = Profile(x, 0.1 * x + 1e-6 * np.cumsum(rng.standard_normal(x.size)))
+    result = iri(profile, segment_m=20.0, step_m=0.35, initial="zero", segment_state=segment_state)
+    expected = _reference_windows(profile, 20.0, 0.35, "zero", segment_state)
+    np.testing.assert_allclose(result.segment_table, expected, rtol=1e-9, atol=0)

@@ -390,3 +390,54 @@ def test_the_real_recording_replayed_is_flagged(replay):
         assert agreement.warning.code == "front-rear-disagreement"
     for estimate in segment_estimates(firm):
         assert front_rear_agreement(estimate).warning is None
+
+
+# ------------------------------------------------- front/rear band-passed correlation
+# Reference: hcobs.roads.accuracy.band_limit (one zero-padded FFT of 2n points and its
+# inverse per profile) and numpy's sums and corrcoef of its output.
+
+
+def _band_limited(values, dx_m):
+    from hcobs.pipeline.quality import AGREEMENT_BAND_CYCLE_PER_M
+    from hcobs.roads.accuracy import band_limit
+
+    low, high = AGREEMENT_BAND_CYCLE_PER_M
+    return band_limit(values, dx_m, lambda n: ((n >= low) & (n <= high)).astype(float))
+
+
+@pytest.mark.parametrize(
+    ("n", "dx_m"),
+    [(800, 0.05), (1001, 0.05), (4099, 0.07), (50001, 0.05), (3001, 0.5), (777, 1.0), (64, 10.0)],
+)
+def test_band_moments_equal_the_sums_of_the_band_limited_profiles(n, dx_m):
+    # 0.5 m puts the Nyquist bin in the band (1 cycle/m), 10 m leaves no bin in it.
+    from hcobs.pipeline.quality import _band_moments
+
+    rng = np.random.default_rng(n)
+    front = 0.3 + 1e-3 * np.cumsum(rng.standard_normal(n))
+    rear = front + 1e-4 * rng.standard_normal(n)
+    a, b = _band_limited(front, dx_m), _band_limited(rear, dx_m)
+    expected = np.array([a.sum(), b.sum(), a @ a, b @ b, a @ b])
+    # each sum against its natural size (Cauchy-Schwarz bounds of the sums)
+    aa, bb = a @ a, b @ b
+    scale = np.array([math.sqrt(n * aa), math.sqrt(n * bb), aa, bb, math.sqrt(aa * bb)])
+    got = _band_moments(front, rear, dx_m)
+    assert np.all(np.abs(got - expected) <= 1e-13 * np.maximum(scale, 1e-300))
+
+
+def test_band_correlation_equals_corrcoef_of_the_band_limited_runs_laid_end_to_end():
+    from hcobs.pipeline.quality import _band_correlation
+
+    rng = np.random.default_rng(3)
+    front = 1e-3 * np.cumsum(rng.standard_normal(30000))
+    rear = np.roll(front, 3) + 2e-4 * rng.standard_normal(front.size)
+    runs = [slice(0, 12000), slice(12100, 12500), slice(13000, 30000)]  # 20 m: too short
+    kept = [runs[0], runs[2]]
+    a = np.concatenate([_band_limited(front[run], 0.05) for run in kept])
+    b = np.concatenate([_band_limited(rear[run], 0.05) for run in kept])
+    expected = float(np.corrcoef(a, b)[0, 1])
+    assert 0.5 < expected < 0.999
+    assert _band_correlation(front, rear, runs, 0.05) == pytest.approx(expected, rel=1e-12)
+    assert math.isnan(_band_correlation(front, rear, [runs[1]], 0.05))  # no run long enough
+    flat = np.zeros(front.size)
+    assert math.isnan(_band_correlation(flat, rear, runs, 0.05))  # a constant profile

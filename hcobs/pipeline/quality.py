@@ -100,22 +100,113 @@ def _runs(mask: np.ndarray) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _band_passed(front_m, rear_m, runs, dx_m):
-    """Front and rear band-passed run by run, concatenated (runs too short left out)."""
-    from hcobs.roads.accuracy import band_limit
+def _dirichlet(m: np.ndarray, n: int, padded: int) -> np.ndarray:
+    """``E(m) = Σ_{j<n} exp(2πi j m / padded)`` for integers ``m`` (``n`` where ``m ≡ 0``).
+
+    ``exp(iπ (n-1) m / N) sin(π n m / N) / sin(π m / N)``, the angles reduced in
+    integers first (no loss for large ``n m``).
+    """
+    m = (np.asarray(m, dtype=np.int64) + padded // 2) % padded - padded // 2  # |m| <= N/2
+    period = 2 * padded
+    out = np.full(m.shape, complex(n))
+    nonzero = m != 0
+    m = m[nonzero]
+    angle = np.pi * (((n - 1) * m) % period) / padded
+    size = np.sin(np.pi * ((n * m) % period) / padded) / np.sin(np.pi * m / padded)
+    out[nonzero] = size * np.cos(angle) + 1j * (size * np.sin(angle))
+    return out
+
+
+#: At most this many polyphase components in :func:`_band_bins`.
+_MAX_PHASES = 16
+
+
+def _band_bins(values: np.ndarray, padded: int, inside: np.ndarray) -> np.ndarray:
+    """``scipy.fft.rfft(values, padded)[inside]`` for bins well below Nyquist, computed from
+    ``P`` transforms of ``padded / P`` points.
+
+    The bins of the band lie below ``padded / P`` for ``P`` up to :data:`_MAX_PHASES`
+    (1 cycle/m at a 0.05 m grid: ``P < 20``), so ``X_k = Σ_r ω^(-rk) Y_r(k)``, ``Y_r`` the
+    transform of the polyphase component ``values[r::P]`` (``ω = exp(2πi / padded)``,
+    Horner in ``r``): the same sums as one long transform, in transforms that fit the
+    cache (~3x faster at 2^19 points).
+    """
+    from scipy import fft
+
+    highest = int(inside[-1])
+    phases = max(p for p in range(1, _MAX_PHASES + 1) if padded % p == 0 and p * highest < padded)
+    size = padded // phases
+    grid = np.zeros(padded)
+    grid[: values.size] = values
+    spectra = fft.rfft(grid.reshape(size, phases), axis=0)  # column r: values[r::phases]
+    mirrored = inside > size // 2  # real input: Y(k) = conj(Y(size - k))
+    rows = spectra[np.where(mirrored, size - inside, inside)]
+    rows[mirrored] = np.conj(rows[mirrored])
+    angle = -2.0 * np.pi * inside / padded
+    twiddle = np.cos(angle) + 1j * np.sin(angle)
+    bins = rows[:, phases - 1]
+    for r in range(phases - 2, -1, -1):
+        bins = bins * twiddle + rows[:, r]
+    return bins
+
+
+def _band_moments(front_m: np.ndarray, rear_m: np.ndarray, dx_m: float) -> np.ndarray:
+    """``Σa, Σb, Σa², Σb², Σab`` of one run's band-passed front ``a`` and rear ``b``.
+
+    ``a`` is :func:`hcobs.roads.accuracy.band_limit` of the run with the 0/1 gain of
+    :data:`AGREEMENT_BAND_CYCLE_PER_M` (mean removed, zero-padded to
+    ``N = next_fast_len(2n)``): ``a_j = (2/N) Re U_j``, ``U_j = Σ_k w_k A_k ω^(jk)`` over
+    the bins ``k`` in the band (``w`` 1/2 at DC and Nyquist, else 1). Its sums over
+    ``j < n`` need no inverse transform of length ``N``: ``Σ_j U_j V_j`` and
+    ``Σ_j U_j conj(V_j)`` are the convolution and correlation of the in-band bins
+    (``2K`` of them, ~1/20 of ``N``) weighted by the sums ``E`` of :func:`_dirichlet`.
+    """
+    from scipy import fft
 
     low, high = AGREEMENT_BAND_CYCLE_PER_M
+    n = front_m.size
+    padded = fft.next_fast_len(2 * n, real=True)
+    wavenumber = fft.rfftfreq(padded, dx_m)
+    inside = np.flatnonzero((wavenumber >= low) & (wavenumber <= high))
+    if not inside.size:
+        return np.zeros(5)
+    weight = np.where((inside == 0) | (2 * inside == padded), 0.5, 1.0)
+    bins = [
+        weight * _band_bins(values - values.mean(), padded, inside) for values in (front_m, rear_m)
+    ]
+    count, first = inside.size, int(inside[0])
+    size = fft.next_fast_len(2 * count - 1)
+    shifts = np.arange(2 * count - 1)
+    table = _dirichlet(np.arange(2 * int(inside[-1]) + 1), n, padded)  # E(m), m >= 0
+    lags = shifts - (count - 1)  # E(-m) = conj(E(m))
+    plus = fft.ifft(table[2 * first + shifts], size)  # Σ_j U V
+    minus = fft.ifft(np.where(lags < 0, np.conj(table[np.abs(lags)]), table[np.abs(lags)]), size)
+    forward = [fft.fft(b, size) for b in bins]
+    reversed_conj = [fft.fft(np.conj(b[::-1]), size) for b in bins]
 
-    def gain(n):
-        return ((n >= low) & (n <= high)).astype(float)
+    def product_sum(p: int, q: int) -> float:
+        both = np.sum(forward[p] * reversed_conj[q] * minus + forward[p] * forward[q] * plus)
+        return float(2.0 / padded**2 * both.real)
 
-    shortest = _MIN_RUN_WAVELENGTHS / (low * dx_m)
+    at_bins = table[inside]
+    sums = [2.0 / padded * float(np.sum(b * at_bins).real) for b in bins]
+    return np.array([*sums, product_sum(0, 0), product_sum(1, 1), product_sum(0, 1)])
+
+
+def _band_correlation(front_m, rear_m, runs, dx_m) -> float:
+    """Correlation of the front and rear band-passed run by run and laid end to end
+    (runs too short left out; NaN without one, or where either is constant)."""
+    shortest = _MIN_RUN_WAVELENGTHS / (AGREEMENT_BAND_CYCLE_PER_M[0] * dx_m)
     kept = [run for run in runs if run.stop - run.start >= shortest]
-    if not kept:
-        return np.zeros(0), np.zeros(0)
-    front = np.concatenate([band_limit(front_m[run], dx_m, gain) for run in kept])
-    rear = np.concatenate([band_limit(rear_m[run], dx_m, gain) for run in kept])
-    return front, rear
+    n = sum(run.stop - run.start for run in kept)
+    if n < 2:
+        return float("nan")
+    moments = [_band_moments(front_m[run], rear_m[run], dx_m) for run in kept]
+    sum_a, sum_b, sum_aa, sum_bb, sum_ab = np.sum(moments, axis=0)
+    var_a, var_b = sum_aa - sum_a**2 / n, sum_bb - sum_b**2 / n
+    if not (var_a > 0 and var_b > 0):
+        return float("nan")
+    return float(np.clip((sum_ab - sum_a * sum_b / n) / math.sqrt(var_a * var_b), -1.0, 1.0))
 
 
 def _iri_ratio(distance_m, front_m, rear_m, runs) -> float:
@@ -201,9 +292,7 @@ def front_rear_agreement(estimate) -> FrontRear | None:
         return FrontRear(float("nan"), float("nan"), float("nan"), 0.0, None)
     difference = np.abs(front.profile_m[both] - rear.profile_m[both])
     fraction = float(np.mean(difference > FRONT_REAR_BAND_SIGMAS * std[both]))
-    passed_front, passed_rear = _band_passed(front.profile_m, rear.profile_m, runs, estimate.dx_m)
-    varies = passed_front.size > 1 and np.std(passed_front) > 0 and np.std(passed_rear) > 0
-    correlation = float(np.corrcoef(passed_front, passed_rear)[0, 1]) if varies else float("nan")
+    correlation = _band_correlation(front.profile_m, rear.profile_m, runs, estimate.dx_m)
     ratio = _iri_ratio(estimate.distance_m, front.profile_m, rear.profile_m, runs)
     return FrontRear(
         correlation=correlation,

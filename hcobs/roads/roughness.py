@@ -303,6 +303,8 @@ _RATIO = 0.5
 #: The first level that selects its candidates: above ``max|f| / 8`` lie most samples,
 #: and taking all of them (a superset) costs less than selecting them.
 _FIRST_SELECTIVE_LEVEL = 3
+#: Largest (windows x steps) block of :func:`_dense_head`, elements.
+_DENSE_ELEMENTS = 2_000_000
 
 
 def _initial_samples(dx: float) -> int:
@@ -432,6 +434,31 @@ def _pairs(first: np.ndarray, stop: np.ndarray, candidates):
     return window, (position if candidates is None else candidates[position])
 
 
+def _dense_head(forced, sign, first, n_w, alpha: list, power: list, steps: int):
+    """``(Σ |h| - σ h, next step)`` of each window over its steps ``1..steps`` (``h = f + g``).
+
+    Every sample of a window's first steps may change sign: they are taken as one
+    (windows, steps) block (``g`` one small matrix product), not pair by pair. Windows
+    whose block would pass the row's end start at step 1 (the levels take them).
+    """
+    totals, start = np.zeros(first.size), np.ones(first.size, dtype=int)
+    inside = first + steps <= forced.size
+    if steps < 1 or not np.any(inside):
+        return totals, start
+    index = first[inside, None] + np.arange(steps)  # step m of a window is its sample first-1+m
+    modal = np.column_stack([alpha[0].real, -alpha[0].imag, alpha[1].real, -alpha[1].imag])
+    waves = np.array([power[0].real, power[0].imag, power[1].real, power[1].imag])
+    response = modal[inside] @ waves[:, 1 : steps + 1]
+    response += np.take(forced, index)
+    terms = np.abs(response)
+    terms -= np.take(sign, index) * response
+    if np.any(n_w[inside] < steps):
+        terms[np.arange(1, steps + 1) > n_w[inside, None]] = 0.0  # past a short window's end
+    totals[inside] = terms.sum(axis=1)
+    start[inside] = np.minimum(steps + 1, n_w[inside] + 1)
+    return totals, start
+
+
 def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.ndarray:
     """``Σ |f + g| - |f| - σ g`` over each window (``f`` forced, ``σ = sign(f)``, ``g`` free).
 
@@ -453,8 +480,11 @@ def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.n
         log_alpha = np.log(np.abs(np.column_stack(alpha)))
     log_radius = np.log(np.abs(lam))
     end = n_w + 1
-    totals = np.zeros(first.size)
-    candidates, start = None, np.ones(first.size, dtype=int)  # every sample
+    # the steps every sample of which the first levels would take: one dense block
+    dense_steps = _reach(log_alpha, log_radius, top * _RATIO**_FIRST_SELECTIVE_LEVEL, end)
+    steps = min(int(dense_steps.max()) - 1, _DENSE_ELEMENTS // first.size)
+    totals, start = _dense_head(forced, sign, first, n_w, alpha, power, steps)
+    candidates = None  # every sample
     for level in range(_LEVELS):
         threshold = top * _RATIO**level
         if level >= _FIRST_SELECTIVE_LEVEL:
@@ -489,51 +519,6 @@ def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.n
     return totals
 
 
-def _backward_scan(a: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """``x_k = a_k + c_k x_k+1`` (``c`` one shorter than ``a``, ``x`` zero past the end).
-
-    By doubling: after the step of stride ``d`` every ``x_k`` holds its terms up to
-    ``k + 2d`` and ``c_k`` the product of the coefficients to there (``|c| <= 1``: no
-    overflow), so ``log2(len(a))`` vector steps.
-    """
-    x = a.copy()
-    c = np.append(c, 0.0)
-    stride = 1
-    while stride < x.size:
-        x[:-stride] += c[:-stride] * x[stride:]
-        c[:-stride] *= c[stride:]
-        stride *= 2
-    return x
-
-
-def _jumps(sign: np.ndarray):
-    """``(z, D_z)``: where the step function ``σ`` jumps and by how much, ``D_z = σ_z - σ_z-1``
-    (``σ`` zero before and after the row; ``z`` up to ``len(sign)``)."""
-    inner = np.flatnonzero(sign[1:] != sign[:-1]) + 1
-    jumps = np.concatenate(([0], inner, [sign.size]))
-    steps = np.concatenate(([sign[0]], sign[inner] - sign[inner - 1], [-sign[-1]]))
-    keep = steps != 0
-    return jumps[keep], steps[keep]
-
-
-def _sign_sums(sign, jumps, steps, lam: complex, points: np.ndarray) -> np.ndarray:
-    """``P_i = Σ_{t>=i} σ_t λ^(t-i)`` at each of ``points`` (``σ`` zero past the row).
-
-    ``σ`` is a step function: with its jumps ``D_z`` (:func:`_jumps`, one every ~20
-    samples), ``P_i = (σ_i + Σ_{z>i} D_z λ^(z-i)) / (1 - λ)``, and the sums over the
-    jumps are one backward recursion over the jumps alone (:func:`_backward_scan`).
-    """
-    log_lam = np.log(lam)
-    ahead = np.zeros(points.size, dtype=complex)
-    if jumps.size:
-        at_jumps = _backward_scan(steps.astype(complex), np.exp(np.diff(jumps) * log_lam))
-        following = np.searchsorted(jumps, points, side="right")
-        some = following < jumps.size
-        k = following[some]
-        ahead[some] = np.exp((jumps[k] - points[some]) * log_lam) * at_jumps[k]
-    return (sign[points] + ahead) / (1.0 - lam)
-
-
 def _window_sums(values: np.ndarray, first: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """``Σ values[first:end]`` of each window: the sums between the windows' bounds, once."""
     bounds, where = np.unique(np.concatenate([first, ends]), return_inverse=True)
@@ -547,19 +532,17 @@ def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes)
     The window's run is ``z = F + ST^m d`` with ``F`` the forced run of the whole row
     and ``d`` its initial state minus ``F`` before its first slope. With ``σ = sign(f)``
     its ``Σ|r|`` is ``Σ|f| + Σ σ g`` plus the corrections where ``g`` changes the sign
-    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window comes from the jumps of ``σ``
-    (:func:`_sign_sums`).
+    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window comes from one backward filter.
     """
     delta = initial_slopes[:, None] * modes.slope_state - _modal_at(u, modes, first - 1)
     alpha = modes.out * delta
     ends = first + n_w
     total = _window_sums(absf, first, ends)
     sign = np.sign(forced)
-    jumps, steps = _jumps(sign)
     for p, lam in enumerate(modes.lam):
-        from_first, from_end = np.split(
-            _sign_sums(sign, jumps, steps, lam, np.concatenate([first, ends])), 2
-        )
+        back = _all_pole(lam, sign[::-1])[::-1]  # P_i = Σ_{t>=i} σ_t λ^(t-i) = v_i - λ̄ v_i+1
+        from_first = back[first] - np.conj(lam) * back[first + 1]
+        from_end = back[ends] - np.conj(lam) * back[ends + 1]
         ahead = from_first - np.exp(n_w * np.log(lam)) * from_end
         total += (alpha[:, p] * lam * ahead).real
     total += _corrections(forced, absf, sign, first, n_w, alpha, modes.lam)
@@ -573,12 +556,17 @@ def _forced(u: list, modes: _Modes) -> np.ndarray:
     """
     from scipy.linalg.blas import daxpy
 
-    forced = np.zeros(u[0].size)
+    forced = np.empty(u[0].size)
+    forced[0] = 0.0  # at rest
     n = forced.size - 1
     for p, lam in enumerate(modes.lam):
         gain = modes.out[p] * modes.beta[p]
-        daxpy(u[p], forced, n=n, a=gain.real, offx=1, offy=1)
-        daxpy(u[p], forced, n=n, a=-(gain * np.conj(lam)).real, offx=0, offy=1)
+        now, before = float(gain.real), -float((gain * np.conj(lam)).real)
+        if p == 0:
+            np.multiply(u[p][1:], now, out=forced[1:])
+        else:
+            daxpy(u[p], forced, n=n, a=now, offx=1, offy=1)
+        daxpy(u[p], forced, n=n, a=before, offx=0, offy=1)
     return forced
 
 
