@@ -138,15 +138,17 @@ def _band_bins(values: np.ndarray, padded: int, inside: np.ndarray) -> np.ndarra
     size = padded // phases
     grid = np.zeros(padded)
     grid[: values.size] = values
-    spectra = fft.rfft(grid.reshape(size, phases), axis=0)  # column r: values[r::phases]
-    mirrored = inside > size // 2  # real input: Y(k) = conj(Y(size - k))
-    rows = spectra[np.where(mirrored, size - inside, inside)]
-    rows[mirrored] = np.conj(rows[mirrored])
+    spectra = fft.rfft(grid.reshape(size, phases), axis=0).T  # row r: values[r::phases]
+    first, half = int(inside[0]), size // 2
+    # the bins are contiguous: those above size / 2 are conjugates of bins below it
+    # (real input, Y(k) = conj(Y(size - k))), read backwards
+    above = spectra[:, size - highest : size - max(first, half + 1) + 1][:, ::-1]
+    rows = np.concatenate([spectra[:, first : min(highest, half) + 1], np.conj(above)], axis=1)
     angle = -2.0 * np.pi * inside / padded
     twiddle = np.cos(angle) + 1j * np.sin(angle)
-    bins = rows[:, phases - 1]
+    bins = rows[phases - 1]
     for r in range(phases - 2, -1, -1):
-        bins = bins * twiddle + rows[:, r]
+        bins = bins * twiddle + rows[r]
     return bins
 
 
