@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -165,6 +165,8 @@ class _Modes:
     beta: np.ndarray
     out: np.ndarray
     slope_state: np.ndarray  # modal coordinates of z = [1, 0, 1, 0] (ASTM state, unit slope)
+    #: ``λ_p^m`` for ``m = 1..`` until the slower mode is below 1e-18, shape (count, 2)
+    decay: np.ndarray
 
 
 def _modes(car: GoldenCarDiscrete) -> _Modes:
@@ -172,12 +174,21 @@ def _modes(car: GoldenCarDiscrete) -> _Modes:
     mu, vec = np.linalg.eig(a)
     pair = np.flatnonzero(mu.imag > 0)  # the body and the wheel-hop modes
     to_modal = np.linalg.inv(vec)[pair]
+    lam = np.exp(mu[pair] * car.dt_s)
+    count = int(np.ceil(np.log(1e-18) / np.log(np.max(np.abs(lam))))) + 1
     return _Modes(
-        lam=np.exp(mu[pair] * car.dt_s),
+        lam=lam,
         beta=to_modal @ car.pr,
         out=2.0 * (_OUTPUT_ROW @ vec[:, pair]),
         slope_state=to_modal @ np.array([1.0, 0.0, 1.0, 0.0]),
+        decay=_powers(lam, count)[1:],
     )
+
+
+@lru_cache(maxsize=16)
+def _discretised(dx_m: float) -> _Modes:
+    """The modes of :func:`golden_car_discrete` at ``dx_m``, computed once per spacing."""
+    return _modes(golden_car_discrete(dx_m))
 
 
 def _all_pole(lam: complex, rows: np.ndarray) -> np.ndarray:
@@ -292,6 +303,8 @@ _RATIO = 0.5
 #: The first level that selects its candidates: above ``max|f| / 8`` lie most samples,
 #: and taking all of them (a superset) costs less than selecting them.
 _FIRST_SELECTIVE_LEVEL = 3
+#: Largest (windows x steps) block of :func:`_dense_head`, elements.
+_DENSE_ELEMENTS = 2_000_000
 
 
 def _initial_samples(dx: float) -> int:
@@ -421,6 +434,31 @@ def _pairs(first: np.ndarray, stop: np.ndarray, candidates):
     return window, (position if candidates is None else candidates[position])
 
 
+def _dense_head(forced, sign, first, n_w, alpha: list, power: list, steps: int):
+    """``(Σ |h| - σ h, next step)`` of each window over its steps ``1..steps`` (``h = f + g``).
+
+    Every sample of a window's first steps may change sign: they are taken as one
+    (windows, steps) block (``g`` one small matrix product), not pair by pair. Windows
+    whose block would pass the row's end start at step 1 (the levels take them).
+    """
+    totals, start = np.zeros(first.size), np.ones(first.size, dtype=int)
+    inside = first + steps <= forced.size
+    if steps < 1 or not np.any(inside):
+        return totals, start
+    index = first[inside, None] + np.arange(steps)  # step m of a window is its sample first-1+m
+    modal = np.column_stack([alpha[0].real, -alpha[0].imag, alpha[1].real, -alpha[1].imag])
+    waves = np.array([power[0].real, power[0].imag, power[1].real, power[1].imag])
+    response = modal[inside] @ waves[:, 1 : steps + 1]
+    response += np.take(forced, index)
+    terms = np.abs(response)
+    terms -= np.take(sign, index) * response
+    if np.any(n_w[inside] < steps):
+        terms[np.arange(1, steps + 1) > n_w[inside, None]] = 0.0  # past a short window's end
+    totals[inside] = terms.sum(axis=1)
+    start[inside] = np.minimum(steps + 1, n_w[inside] + 1)
+    return totals, start
+
+
 def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.ndarray:
     """``Σ |f + g| - |f| - σ g`` over each window (``f`` forced, ``σ = sign(f)``, ``g`` free).
 
@@ -442,8 +480,11 @@ def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.n
         log_alpha = np.log(np.abs(np.column_stack(alpha)))
     log_radius = np.log(np.abs(lam))
     end = n_w + 1
-    totals = np.zeros(first.size)
-    candidates, start = None, np.ones(first.size, dtype=int)  # every sample
+    # the steps every sample of which the first levels would take: one dense block
+    dense_steps = _reach(log_alpha, log_radius, top * _RATIO**_FIRST_SELECTIVE_LEVEL, end)
+    steps = min(int(dense_steps.max()) - 1, _DENSE_ELEMENTS // first.size)
+    totals, start = _dense_head(forced, sign, first, n_w, alpha, power, steps)
+    candidates = None  # every sample
     for level in range(_LEVELS):
         threshold = top * _RATIO**level
         if level >= _FIRST_SELECTIVE_LEVEL:
@@ -478,7 +519,14 @@ def _corrections(forced, absf, sign, first: np.ndarray, n_w, alpha, lam) -> np.n
     return totals
 
 
-def _restart_windows(forced, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
+def _window_sums(values: np.ndarray, first: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """``Σ values[first:end]`` of each window: the sums between the windows' bounds, once."""
+    bounds, where = np.unique(np.concatenate([first, ends]), return_inverse=True)
+    between = np.concatenate(([0.0], np.cumsum(np.add.reduceat(values, bounds))))
+    return between[where[first.size :]] - between[where[: first.size]]
+
+
+def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
     """Mean ``|r|`` of each restart window: forced response plus each window's free one.
 
     The window's run is ``z = F + ST^m d`` with ``F`` the forced run of the whole row
@@ -488,11 +536,9 @@ def _restart_windows(forced, u, modes: _Modes, first, n_w, initial_slopes) -> np
     """
     delta = initial_slopes[:, None] * modes.slope_state - _modal_at(u, modes, first - 1)
     alpha = modes.out * delta
-    absf = np.abs(forced)
-    cumulative = np.concatenate(([0.0], np.cumsum(absf)))
-    total = cumulative[first + n_w] - cumulative[first]
-    sign = np.sign(forced)
     ends = first + n_w
+    total = _window_sums(absf, first, ends)
+    sign = np.sign(forced)
     for p, lam in enumerate(modes.lam):
         back = _all_pole(lam, sign[::-1])[::-1]  # P_i = Σ_{t>=i} σ_t λ^(t-i) = v_i - λ̄ v_i+1
         from_first = back[first] - np.conj(lam) * back[first + 1]
@@ -503,57 +549,82 @@ def _restart_windows(forced, u, modes: _Modes, first, n_w, initial_slopes) -> np
     return total / n_w
 
 
-def _evaluate(plans: list, car: GoldenCarDiscrete) -> list:
-    """(whole IRI in m/m, ``|r|`` per slope, window IRIs in m/m) of each plan.
+def _forced(u: list, modes: _Modes) -> np.ndarray:
+    """The forced ``z1 - z3`` of the row, ``Re Σ_p out_p β_p (u_p,i - λ̄_p u_p,i-1)``.
+
+    Accumulated in place (BLAS axpy): four passes over the row, no temporaries.
+    """
+    from scipy.linalg.blas import daxpy
+
+    forced = np.empty(u[0].size)
+    forced[0] = 0.0  # at rest
+    n = forced.size - 1
+    for p, lam in enumerate(modes.lam):
+        gain = modes.out[p] * modes.beta[p]
+        now, before = float(gain.real), -float((gain * np.conj(lam)).real)
+        if p == 0:
+            np.multiply(u[p][1:], now, out=forced[1:])
+        else:
+            daxpy(u[p], forced, n=n, a=now, offx=1, offy=1)
+        daxpy(u[p], forced, n=n, a=before, offx=0, offy=1)
+    return forced
+
+
+def _evaluate(plans: list, dx_m: float) -> list:
+    """(whole IRI in m/m, slopes averaged, window IRIs in m/m) of each plan.
 
     The slopes of all plans are laid end to end (after two samples at rest) and run
     through the modal filters once; each profile and each restart window is then a
     run from its own initial state (:func:`_restart_windows`).
     """
-    modes = _modes(car)
+    modes = _discretised(dx_m)
     offsets = 2 + np.cumsum([0] + [p.slopes.size for p in plans])
     row = np.zeros(int(offsets[-1]) + 2)
     for plan, offset in zip(plans, offsets):
         row[offset : offset + plan.slopes.size] = plan.slopes
     u = [_all_pole(lam, row) for lam in modes.lam]
-    forced = np.zeros(row.size)
-    for p, lam in enumerate(modes.lam):
-        gain = modes.out[p] * modes.beta[p]
-        forced[1:] += gain.real * u[p][1:] - (gain * np.conj(lam)).real * u[p][:-1]
-    out = [_whole(plan, offset, forced, u, modes) for plan, offset in zip(plans, offsets)]
+    forced = _forced(u, modes)
+    absf = np.abs(forced)
+    out = [_whole(plan, offset, forced, absf, u, modes) for plan, offset in zip(plans, offsets)]
     restart = [i for i, p in enumerate(plans) if p.segment_state == "restart" and p.starts.size]
     if restart:
         first = np.concatenate([offsets[i] + plans[i].starts for i in restart])
         n_w = np.concatenate([plans[i].window_slopes for i in restart])
         slopes0 = np.concatenate([plans[i].initial_slopes(plans[i].starts) for i in restart])
-        values = _restart_windows(forced, u, modes, first, n_w, slopes0)
+        values = _restart_windows(forced, absf, u, modes, first, n_w, slopes0)
         bounds = np.cumsum([0] + [plans[i].starts.size for i in restart])
         for i, a, b in zip(restart, bounds[:-1], bounds[1:]):
             out[i] = (out[i][0], out[i][1], values[a:b])
     return out
 
 
-def _whole(plan: _Plan, offset: int, forced, u, modes: _Modes):
-    """(IRI in m/m, ``|r|``, continuous window IRIs) of one plan's whole run."""
+def _whole(plan: _Plan, offset: int, forced, absf, u, modes: _Modes):
+    """(IRI in m/m, slopes averaged, continuous window IRIs) of one plan's whole run.
+
+    ``|r|`` is ``absf`` (the forced ``|f|``) but where the run's free response has not
+    decayed below 1e-18 of its start: those first samples are taken on their own.
+    """
     n = plan.slopes.size
     start = np.array([offset])
     delta = plan.initial_slopes(np.array([0]))[:, None] * modes.slope_state
     delta = (delta - _modal_at(u, modes, start - 1))[0]
     # its free response, over the samples where it exceeds 1e-18 of its start
-    count = min(n, int(np.ceil(np.log(1e-18) / np.log(np.max(np.abs(modes.lam))))) + 1)
-    free = (_powers(modes.lam, count)[1:] @ (modes.out * delta)).real
-    r = forced[offset : offset + n].copy()
-    r[:count] += free
-    r = np.abs(r)
+    count = min(n, modes.decay.shape[0])
+    alpha = modes.out * delta
+    free = (modes.decay[:count, 0] * alpha[0]).real + (modes.decay[:count, 1] * alpha[1]).real
+    head = np.abs(forced[offset : offset + count] + free)
+    whole = (float(np.sum(head)) + float(np.sum(absf[offset + count : offset + n]))) / n
     values = np.zeros(0)  # restart windows: :func:`_restart_windows`
     if plan.segment_state == "continuous" and plan.starts.size:
+        r = absf[offset : offset + n].copy()
+        r[:count] = head
         csum = np.concatenate(([0.0], np.cumsum(r)))
         # slope j spans samples j..j+k: the window from sample i0 holds its n_w slopes from i0
         values = (csum[plan.starts + plan.window_slopes] - csum[plan.starts]) / plan.window_slopes
-    return float(np.mean(r)), r, values
+    return whole, n, values
 
 
-def _result(plan: _Plan, whole: float, r: np.ndarray, values) -> IRIResult:
+def _result(plan: _Plan, whole: float, n_slopes: int, values) -> IRIResult:
     dx, x0 = plan.dx, float(plan.profile.distance_m[0])
     starts_m = x0 + plan.starts * dx
     table = np.column_stack([starts_m, starts_m + plan.per_window * dx, 1000.0 * values])
@@ -565,7 +636,7 @@ def _result(plan: _Plan, whole: float, r: np.ndarray, values) -> IRIResult:
         spacing_m=dx,
         base_samples=plan.k,
         resampled_from_irregular=plan.resampled,
-        n_slopes=int(r.size),
+        n_slopes=n_slopes,
         segment_m=plan.seg,
         step_m=plan.step,
     )
@@ -638,7 +709,7 @@ def iri(
     [5.087, 0.0, 0.0]
     """
     plan = _plan(profile, segment_m, step_m, initial, segment_state, irregular_dx_m)
-    (outcome,) = _evaluate([plan], golden_car_discrete(plan.dx))
+    (outcome,) = _evaluate([plan], plan.dx)
     return _result(plan, *outcome)
 
 
@@ -690,6 +761,6 @@ def iri_many(
         groups.setdefault(float(f"{plan.dx:.12g}"), []).append((i, plan))
     for members in groups.values():
         plans = [plan for _, plan in members]
-        for (i, plan), outcome in zip(members, _evaluate(plans, golden_car_discrete(plans[0].dx))):
+        for (i, plan), outcome in zip(members, _evaluate(plans, plans[0].dx)):
             results[i] = _result(plan, *outcome)
     return results
