@@ -1,0 +1,1 @@
+"""Many drives of one road: alignment, fusion, IRI with intervals (imports nothing here)."""
