@@ -84,6 +84,7 @@ __all__ = [
     "AlignmentPiece",
     "Route",
     "align_drives",
+    "band_pass_m",
     "band_passed",
     "read_route",
 ]
@@ -272,24 +273,29 @@ def _route_from_geojson(text: str, path) -> Route:
 
 
 def _route_from_csv(text: str, path) -> Route:
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = [
+        (number, line)
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
     if not lines:
         raise InputError(f"{path}: expected a CSV with columns latitude_deg,longitude_deg; empty")
-    header = [h.strip() for h in lines[0].split(",")]
+    header = [h.strip() for h in lines[0][1].split(",")]
     if "latitude_deg" not in header or "longitude_deg" not in header:
         raise InputError(
-            f"{path}: expected a CSV header with latitude_deg,longitude_deg, got {lines[0][:60]!r}"
+            f"{path}: expected a CSV header with latitude_deg,longitude_deg, "
+            f"got {lines[0][1][:60]!r}"
         )
     i, j = header.index("latitude_deg"), header.index("longitude_deg")
     lat, lon = [], []
-    for number, line in enumerate(lines[1:], start=2):
+    for number, line in lines[1:]:
         cells = line.split(",")
         try:
             lat.append(float(cells[i]))
             lon.append(float(cells[j]))
         except (IndexError, ValueError):
             raise InputError(
-                f"{path}: data line {number}: expected numbers in latitude_deg,longitude_deg"
+                f"{path}: line {number}: expected numbers in latitude_deg,longitude_deg"
             ) from None
     return Route(np.array(lat), np.array(lon), name=str(path))
 
@@ -443,23 +449,29 @@ def _coarse_map(drive: DriveProfile, track: _Track, max_off_track_m: float) -> _
 # -------------------------------------------------------------- the profiles
 
 
-def band_passed(drive: DriveProfile) -> np.ndarray:
-    """The drive's profile band-passed to :data:`ALIGN_BAND_WAVELENGTH_M`, m.
+def band_pass_m(values: np.ndarray, dx_m: float) -> np.ndarray:
+    """A profile on a grid of ``dx_m`` band-passed to :data:`ALIGN_BAND_WAVELENGTH_M`, m.
 
     Zero-phase (forward-backward) second-order Butterworth band-pass in distance, on
-    each unbroken run of known rows on its own; NaN elsewhere and on runs too short
+    each unbroken run of finite values on its own; NaN elsewhere and on runs too short
     for the filter.
     """
     from scipy.signal import butter, sosfiltfilt
 
     short_m, long_m = ALIGN_BAND_WAVELENGTH_M
-    sos = butter(2, [1.0 / long_m, 1.0 / short_m], btype="band", fs=1.0 / drive.dx_m, output="sos")
-    out = np.full(drive.n_rows, np.nan)
+    sos = butter(2, [1.0 / long_m, 1.0 / short_m], btype="band", fs=1.0 / dx_m, output="sos")
+    values = np.asarray(values, dtype=float)
+    out = np.full(values.size, np.nan)
     pad = 3 * (2 * len(sos) + 1)
-    for a, b in true_runs(drive.known):
+    for a, b in true_runs(np.isfinite(values)):
         if b - a > 4 * pad:
-            out[a:b] = sosfiltfilt(sos, drive.elevation_m[a:b])
+            out[a:b] = sosfiltfilt(sos, values[a:b])
     return out
+
+
+def band_passed(drive: DriveProfile) -> np.ndarray:
+    """The drive's known profile band-passed to the IRI band (:func:`band_pass_m`), m."""
+    return band_pass_m(np.where(drive.known, drive.elevation_m, np.nan), drive.dx_m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -539,7 +551,7 @@ def _search(drive, y, reference: _Reference, knots, values, bounds, search_m):
 
 
 def _knots(d_first: float, d_last: float, n_good: int, knot_m: float) -> np.ndarray:
-    intervals = max(1, min(round((d_last - d_first) / knot_m), n_good // 4))
+    intervals = max(1, min(round((d_last - d_first) / knot_m), n_good // 3))
     return np.linspace(d_first, d_last, intervals + 1)
 
 

@@ -50,7 +50,14 @@ from hcobs.simulation.phone import EARTH_RADIUS_M, _gauss_markov
 from hcobs.simulation.speed import SpeedProfile
 from hcobs.vehicles.base import VehicleModel
 
-__all__ = ["FleetDrive", "FleetRoad", "SimulatedFleet", "simulate_fleet"]
+__all__ = [
+    "FleetDrive",
+    "FleetRoad",
+    "SimulatedFleet",
+    "alignment_residuals_m",
+    "simulate_fleet",
+    "true_segment_iri",
+]
 
 #: Spacing of a road's centre line, m.
 _LINE_STEP_M = 1.0
@@ -117,19 +124,19 @@ class FleetDrive:
     speed_bias: float
     impostor: bool
 
-    def true_chainage_m(self, distance_m) -> np.ndarray:
+    def true_chainage_m(self, distance_m, *, lag_s: float = 0.0) -> np.ndarray:
         """Road chainage of the recording's distances (``recording.distance_m()``), m.
 
-        Linear between the samples, continued beyond them by ``1 / (1 + b)`` per metre
-        (the estimate's grid reaches a wheelbase past the last tyre's travel).
+        The last tyre's true position at the time the recording's distance reached
+        ``distance_m``, plus ``lag_s`` seconds (where a profile estimated ``lag_s`` late
+        has its content); continued straight beyond the drive (the estimate's grid
+        reaches a wheelbase past the last tyre's travel).
         """
-        own = self.recording.distance_m()
-        true = _last_tyre_m(self.simulation)
-        x = np.asarray(distance_m, dtype=float)
-        out = np.interp(x, own, true)
-        per_m = 1.0 / (1.0 + self.speed_bias)
-        out = np.where(x > own[-1], true[-1] + (x - own[-1]) * per_m, out)
-        return np.where(x < own[0], true[0] + (x - own[0]) * per_m, out)
+        sim = self.simulation
+        time = _straight(
+            np.asarray(distance_m, dtype=float), self.recording.distance_m(), sim.time_s
+        )
+        return _straight(time + lag_s, sim.time_s, _last_tyre_m(sim))
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,6 +221,15 @@ def _positions(road, drive: DriveSimulation, ahead_m: float, gps: dict, rng):
     lat0 = math.radians(float(lat[0]))
     columns[1][rows] = lon + np.degrees(east / (EARTH_RADIUS_M * math.cos(lat0)))
     return columns
+
+
+def _straight(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """Linear interpolation, continued beyond the ends by the end slopes."""
+    out = np.interp(x, xp, fp)
+    lo, hi = x < xp[0], x > xp[-1]
+    out[lo] = fp[0] + (x[lo] - xp[0]) * (fp[1] - fp[0]) / (xp[1] - xp[0])
+    out[hi] = fp[-1] + (x[hi] - xp[-1]) * (fp[-1] - fp[-2]) / (xp[-1] - xp[-2])
+    return out
 
 
 def _last_tyre_m(drive: DriveSimulation) -> np.ndarray:
@@ -351,3 +367,72 @@ def simulate_fleet(
     return SimulatedFleet(
         tuple(roads), tuple(drives), setup["vehicle"], setup["location_m"], recorded
     )
+
+
+def alignment_residuals_m(drives, profiles, alignments, *, lag_s: float = 0.0) -> dict:
+    """How far the aligned chainage of each accepted drive lies from the truth, m.
+
+    The fleet's chainage is a frame of its own (origin and scale found from the
+    drives): the truth ``T`` of every fused row (:meth:`FleetDrive.true_chainage_m`,
+    ``lag_s`` as there) is fitted by one line ``T ≈ α + β c`` over all accepted
+    drives' rows, and each drive's residual is ``T − (α + β c)`` on its rows.
+
+    Parameters
+    ----------
+    drives : sequence of FleetDrive
+    profiles : sequence of hcobs.fleet.profiles.DriveProfile
+        The drives' profiles (same order).
+    alignments : sequence of hcobs.fleet.align.Alignment
+        Their alignments (same order).
+    lag_s : float
+        Time lag of the estimated profiles (content at ``lag_s`` later), s.
+
+    Returns
+    -------
+    dict
+        ``{"alpha_m", "beta", "rms_m": {name: rms}, "max_m": {name: max |residual|}}``.
+    """
+    rows = []
+    for drive, profile, alignment in zip(drives, profiles, alignments):
+        if alignment.accepted:
+            used = profile.known & alignment.usable(profile.distance_m)
+            d = profile.distance_m[used]
+            rows.append(
+                (drive.name, alignment.chainage_m(d), drive.true_chainage_m(d, lag_s=lag_s))
+            )
+    if not rows:
+        raise InputError("alignments accept no drive: no residuals")
+    beta, alpha = np.polyfit(
+        np.concatenate([r[1] for r in rows]), np.concatenate([r[2] for r in rows]), 1
+    )
+    rms, largest = {}, {}
+    for name, c, true in rows:
+        residual = true - (alpha + beta * c)
+        rms[name] = float(np.sqrt(np.mean(residual**2)))
+        largest[name] = float(np.max(np.abs(residual)))
+    return {"alpha_m": float(alpha), "beta": float(beta), "rms_m": rms, "max_m": largest}
+
+
+def true_segment_iri(road: FleetRoad, result, alpha_m: float, beta: float) -> np.ndarray:
+    """IRI of the true profile over each segment of a fused result, m/km.
+
+    The true road is read at ``α + β c`` of the fused grid (the frame of
+    :func:`alignment_residuals_m`) where the fused profile is known, and its IRI
+    computed as the fusion computes its own (continuous Golden Car, ASTM start at
+    the first known row, the result's segments).
+    """
+    from hcobs.roads.roughness import iri
+
+    grid = result.distance_m
+    known = np.isfinite(result.elevation_m)
+    first = int(np.argmax(known))
+    last = int(np.flatnonzero(known)[-1]) + 1
+    x = grid[first:last]
+    y = np.interp(alpha_m + beta * x, road.profile.distance_m, road.profile.elevation_m)
+    table = iri(Profile(x, y), segment_m=result.segment_m, segment_state="continuous").segment_table
+    values = np.full(result.n_segments, np.nan)
+    for k, start in enumerate(result.segment_start_m):
+        match = np.flatnonzero(np.abs(table[:, 0] - start) < 0.5 * result.dx_m)
+        if match.size:
+            values[k] = table[match[0], 2]
+    return values
