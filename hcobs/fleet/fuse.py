@@ -384,8 +384,8 @@ def _grid(drives, alignments) -> tuple[float, int]:
     if not lows:
         raise InputError("alignments accept no drive: nothing to fuse (see each reason)")
     dx = drives[0].dx_m
-    x0 = math.floor(min(lows) / dx) * dx
-    return x0, math.ceil((max(highs) - x0) / dx) + 1
+    x0 = math.ceil(min(lows) / dx - 1e-9) * dx
+    return x0, math.floor((max(highs) - x0) / dx + 1e-9) + 1
 
 
 def fuse_drives(
