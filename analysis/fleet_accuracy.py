@@ -1,7 +1,8 @@
 """Accuracy of the fleet over many simulated fleets: alignment, rejection, IRI, intervals.
 
-Run with ``python -m analysis.fleet_accuracy`` (``--seeds 20 --drives 8 --length 1000``
-by default; ``--samples M`` posterior draws per drive when the estimate can draw them).
+Run with ``python -m analysis.fleet_accuracy`` (``--seeds 20 --drives 8 --length 1000
+--samples 20`` by default: seeds, drives per road, road length in m, posterior draws per
+drive; ``--samples 0`` fuses the posterior means only).
 
 Each seed simulates two roads (:func:`hcobs.simulation.fleet.simulate_fleet`: speeds
 30–100 km/h, starts and ends spread over 100 m, GPS speed bias ±1 %, Gauss-Markov GPS
@@ -92,7 +93,7 @@ def main(argv=None) -> None:
     parser.add_argument("--first-seed", type=int, default=1)
     parser.add_argument("--drives", type=int, default=8)
     parser.add_argument("--length", type=float, default=1000.0)
-    parser.add_argument("--samples", type=int, default=0)
+    parser.add_argument("--samples", type=int, default=20)
     args = parser.parse_args(argv)
     print(
         f"{'seed':>4} {'road':>5} {'rms_cm':>7} {'max_cm':>7} {'raw_cm':>7} {'rejected':>8} "

@@ -157,6 +157,26 @@ def test_bad_fleets_are_one_line_errors(tmp_path, fleet):
 
 
 @pytest.mark.slow
+def test_a_drive_profile_from_an_estimate_keeps_its_posterior_draws_and_positions():
+    from hcobs.pipeline.estimate import estimate_profile
+    from hcobs.simulation.fleet import simulate_fleet
+
+    fleet = simulate_fleet(n_drives=1, road_length_m=300.0, start_spread_m=5.0,
+                           speed_range_kmh=(60.0, 60.0), seed=2)  # fmt: skip
+    drive = fleet.drives[0]
+    estimate = estimate_profile(drive.recording, fleet.vehicle, posterior_samples=4, seed=1)
+    profile = DriveProfile.from_estimate(estimate, "one")
+    assert profile.samples_m is not None and profile.samples_m.shape == (4, profile.n_rows)
+    assert np.array_equal(np.isnan(profile.samples_m[0]), np.isnan(profile.elevation_m))
+    assert profile.has_positions
+    assert np.array_equal(profile.elevation_m, estimate.track_m, equal_nan=True)
+    true_mean = float(np.mean(drive.simulation.speed_mps)) * (1 + drive.speed_bias)
+    assert abs(profile.speed_mps / true_mean - 1) < 0.01  # the GPS speed's distance over time
+    assert DriveProfile.from_estimate(estimate_profile(drive.recording, fleet.vehicle),
+                                      "m").samples_m is None  # fmt: skip
+
+
+@pytest.mark.slow
 def test_simulated_fleet_aligns_to_5_cm_and_rejects_other_roads():
     """Two simulated roads (30-100 km/h, ±1 % speed bias, 3 m GPS error, estimated drives):
     every genuine drive within 5 cm rms of the truth, the impostor and the other road's
