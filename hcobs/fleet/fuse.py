@@ -32,11 +32,18 @@ draws the accepted drives with replacement (the unit of independent error is the
 drive), takes for each drawn drive one of its posterior sample profiles (its mean
 without samples), fuses them as above and computes the segments' IRI; the interval
 is the ``(1 ± confidence) / 2`` quantiles of the ``n_bootstrap`` replicates (percentile
-bootstrap). With many drives the between-drive resampling dominates (its spread
-includes the posterior errors of the drives' means); with one drive only the
-posterior remains, so the interval never collapses to zero width. Where a replicate
-draws no drive covering a point, the fused profile of all drives fills it (the
-spread is then underestimated there: such points have few drives).
+bootstrap). Why both: with many drives the resampling of drives alone would do
+(the spread of the drives' means holds their posterior errors and what the posteriors
+miss); with one or two drives it has nothing to resample and only the posterior
+draws give the interval a width. The price is that the posterior part is counted
+twice when the posteriors are right and the drives agree: the interval's variance
+is then up to twice the error's, i.e. it is conservative (a ±1.96σ interval becomes
+±2.8σ: measured on synthetic drives with an exact posterior, 100 % coverage). What
+neither part can see is an error every drive shares (the same bias of the estimator
+at every speed, e.g. its smoothing of short waves at high speed): it moves the
+interval with the estimate. Where a replicate draws no drive covering a point, the
+fused profile of all drives fills it (the spread is then underestimated there: such
+points have few drives).
 
 Conventions: chainage in metres from the alignment's origin; IRI in m/km;
 positions WGS 84 degrees; NaN where no accepted drive covers the grid.
