@@ -106,7 +106,8 @@ def test_fused_iri_is_within_3_percent_and_better_than_one_drive(fleet):
 def test_intervals_cover_the_truth_when_the_posterior_is_exact():
     """Drives on the road's grid = truth + white noise, samples from the exact (flat-prior)
     posterior: the 95 % bootstrap-with-samples interval holds the true IRI (it is
-    conservative here: the drives' spread already holds their posterior noise)."""
+    conservative here: the drives' spread already holds their posterior noise). A flat
+    prior has nothing to divide out: the inverse-variance average is the exact fusion."""
     inside = []
     for seed in (11, 12):
         profile = road(450.0, seed=seed)
@@ -117,7 +118,8 @@ def test_intervals_cover_the_truth_when_the_posterior_is_exact():
             for j in range(5)
         ]  # fmt: skip
         alignments = [exact_alignment(d) for d in drives]
-        result = fuse_drives([d.profile for d in drives], alignments, n_bootstrap=60, seed=seed)
+        result = fuse_drives([d.profile for d in drives], alignments, n_bootstrap=60, seed=seed,
+                             fusion="inverse-variance")  # fmt: skip
         truth = true_iri(profile, result)
         assert np.median(np.abs(result.iri_m_per_km / truth - 1)) < 0.002
         inside.append((truth >= result.iri_low_m_per_km) & (truth <= result.iri_high_m_per_km))

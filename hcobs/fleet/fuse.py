@@ -15,6 +15,29 @@ level (the estimate's high-pass removes what it cannot see, differently at each
 speed), and a weight that jumped from 0 would write that level difference into the
 fused profile as a step, which the Golden Car reads as roughness.
 
+**Prior-corrected fusion (``fusion="bayes"``, the default when every drive has
+posterior draws).** Each drive's posterior already holds the profile's prior (the
+smoother's road model), so the average above counts that prior once per drive and
+keeps the shrinkage of each posterior mean: where a drive's data say little (short
+waves at high speed) its mean is drawn towards zero, and so is the average: its IRI
+runs low (measured on the simulated fleets of :mod:`hcobs.simulation.fleet`: −1 to
+−4 %). The product of the ``K`` drives' Gaussian posteriors divided by the prior
+``K − 1`` times is the posterior given all drives. hcobs applies it per waveband
+(edges :data:`BAND_EDGES_M`; zero-phase Butterworth splits that add up to the profile),
+taking the errors as stationary within a band::
+
+    P_jb = 1 / E_jb,   ŷ_b(c) = Σ_j t_j P_jb y_jb(c) / max(Σ_j t_j P_jb − (K(c) − 1) / S_b,
+                                                           min(Σ_j t_j P_jb, max_j P_jb))
+
+with ``E_jb`` the mean square of drive ``j``'s draws minus its mean in band ``b``,
+``S_b`` the prior variance of the band, estimated by the law of total variance
+(``var y = var E[y | data] + E var``: the mean square of the mean plus ``E_jb``, the
+median over drives), ``K(c) = Σ_j t_j``; the denominator is kept at least the best
+single drive's precision (a fleet knows at least what its best drive knows). Summed
+over the bands: ``ŷ = Σ_b ŷ_b``. The standard deviation reported is still the
+inverse-variance combination's. With ``fusion="inverse-variance"`` (or a drive
+without draws) the plain average is the fused profile.
+
 **IRI per segment.** The Golden Car (:func:`hcobs.roads.roughness.iri`) runs once
 over each unbroken stretch of the fused profile, ``segment_state="continuous"``
 (its state carries across segment boundaries, as ProVAL and the reference program
@@ -57,12 +80,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hcobs._validation import InputError, check_int, check_positive, seed_sequence
+from hcobs._validation import InputError, check_choice, check_int, check_positive, seed_sequence
 from hcobs.fleet.align import Alignment
 from hcobs.fleet.profiles import DriveProfile
 from hcobs.recordings.segments import true_runs
 
-__all__ = ["SEGMENT_COLUMNS", "TAPER_M", "FleetResult", "fuse_drives"]
+__all__ = ["BAND_EDGES_M", "FUSIONS", "SEGMENT_COLUMNS", "TAPER_M", "FleetResult", "fuse_drives"]
 
 #: Length of the raised-cosine taper of a drive's weight at each end of its pieces, m.
 TAPER_M = 10.0
@@ -79,6 +102,13 @@ SEGMENT_COLUMNS = (
     "iri_low_m_per_km",
     "iri_high_m_per_km",
 )
+#: How :func:`fuse_drives` combines the drives' profiles (see the module docstring).
+FUSIONS = ("bayes", "inverse-variance")
+#: Edges of the wavebands of the ``bayes`` fusion, m (longest first).
+BAND_EDGES_M = (16.0, 8.0, 4.0, 2.5, 1.5)
+#: Posterior draws of a drive the ``bayes`` fusion's bootstrap uses (memory: this many
+#: float32 copies of the drive per band).
+_MAX_DRAWS = 16
 #: Replicates fused and filtered at once (memory: this many profiles of the grid).
 _BLOCK = 16
 
@@ -110,6 +140,8 @@ class FleetResult:
     posterior_samples : bool
         True if every fused drive had posterior samples (else their means were used
         in the bootstrap for those without).
+    fusion : {"bayes", "inverse-variance"}
+        How the profile was fused (the module docstring).
     seed : int or None
         Reproduces the bootstrap.
     """
@@ -132,6 +164,7 @@ class FleetResult:
     confidence: float
     n_bootstrap: int
     posterior_samples: bool
+    fusion: str
     seed: int | None
 
     @property
@@ -255,6 +288,75 @@ def _combine(parts: list[_OnGrid], values: list[np.ndarray], n: int):
     return sum_wy, sum_w, sum_w2s2
 
 
+def _bands(values: np.ndarray, dx: float) -> list[np.ndarray]:
+    """``values`` (last axis: the grid) split into the wavebands of :data:`BAND_EDGES_M`,
+    longest first, each run of finite values on its own; the bands add up to ``values``."""
+    from scipy.signal import butter, sosfiltfilt
+
+    values = np.asarray(values, dtype=float)
+    finite = np.isfinite(values if values.ndim == 1 else values[0])
+    lows = []
+    for edge_m in BAND_EDGES_M:
+        sos = butter(4, 1.0 / edge_m, fs=1.0 / dx, output="sos")
+        low = np.full(values.shape, np.nan)
+        for a, b in true_runs(finite):
+            if b - a > 4 * round(edge_m / dx):
+                low[..., a:b] = sosfiltfilt(sos, values[..., a:b], axis=-1)
+        lows.append(low)
+    pieces = [lows[0]] + [lows[k] - lows[k - 1] for k in range(1, len(lows))]
+    return [*pieces, values - lows[-1]]
+
+
+@dataclass(frozen=True)
+class _Bayes:
+    """Per waveband: each part's posterior precision (1 / its draws' variance there) and
+    the prior variance (the median over parts of the mean's variance plus the draws')."""
+
+    precision: np.ndarray  # (n_parts, n_bands)
+    prior: np.ndarray  # (n_bands,)
+    draw_bands: tuple  # per part: (n_bands, n_draws, rows) float32, the draws split by band
+
+
+def _bayes_terms(parts: list[_OnGrid], dx: float) -> _Bayes | None:
+    """The band terms of the prior-corrected fusion; None unless every part has draws."""
+    if any(p.samples is None or p.samples.shape[0] < 2 for p in parts):
+        return None
+    precision, prior, draw_bands = [], [], []
+    for part in parts:
+        used = part.taper > 0
+        mean = np.where(used, part.mean, np.nan)
+        samples = np.asarray(part.samples)  # every part has draws (checked above)
+        draws = np.where(used, samples[:_MAX_DRAWS], np.nan)
+        split = _bands(draws, dx)
+        mean_split = _bands(mean, dx)
+        posterior = np.array([np.nanmean((d - m) ** 2) for d, m in zip(split, mean_split)])
+        signal = np.array([np.nanmean(m**2) for m in mean_split])
+        precision.append(1.0 / np.maximum(posterior, 1e-300))
+        prior.append(signal + posterior)  # law of total variance: var y = var E[y|data] + E var
+        draw_bands.append(np.array(split, dtype=np.float32))
+    return _Bayes(np.array(precision), np.median(np.array(prior), axis=0), tuple(draw_bands))
+
+
+def _bayes_fuse(parts, indices, split, bayes: _Bayes, n: int) -> np.ndarray:
+    """The prior-corrected fusion of the parts' values split by band (``split``: per part a
+    list of bands, the module docstring), NaN where no part covers; ``indices`` name each
+    part's row of ``bayes``."""
+    fused = np.zeros(n)
+    for b in range(len(BAND_EDGES_M) + 1):
+        num, den, count = np.zeros(n), np.zeros(n), np.zeros(n)
+        for part, i, bands in zip(parts, indices, split):
+            sl = slice(part.lo, part.hi)
+            weight = part.taper * bayes.precision[i, b]
+            num[sl] += weight * np.nan_to_num(bands[b])
+            den[sl] += weight
+            count[sl] += part.taper
+        best = float(bayes.precision[list(indices), b].max())
+        corrected = np.maximum(den - (count - 1.0) / bayes.prior[b], np.minimum(den, best))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            fused += np.where(den > 0, num / corrected, np.nan)
+    return fused
+
+
 def _fused_positions(parts: list[_OnGrid], n: int) -> tuple[np.ndarray, np.ndarray]:
     lat, lon, count = np.zeros(n), np.zeros(n), np.zeros(n)
     for part in parts:
@@ -312,7 +414,7 @@ def _segments_iri(grid, profiles: list[np.ndarray], stretches, segment_m: float)
     return table[:, 0], table[:, 1], out
 
 
-def _replicate_profiles(parts, fused, n, rng, count: int) -> list[np.ndarray]:
+def _replicate_profiles(parts, bayes, fused, dx, rng, count: int) -> list[np.ndarray]:
     """``count`` bootstrap replicates of the fused profile (the module docstring)."""
     out = []
     for _ in range(count):
@@ -324,19 +426,25 @@ def _replicate_profiles(parts, fused, n, rng, count: int) -> list[np.ndarray]:
                 values.append(part.mean)
             else:
                 values.append(part.samples[rng.integers(part.samples.shape[0])])
-        sum_wy, sum_w, _ = _combine(chosen, values, n)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            out.append(np.where(sum_w > 0, sum_wy / sum_w, fused))
+        if bayes is None:
+            sum_wy, sum_w, _ = _combine(chosen, values, fused.size)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                replicate = sum_wy / sum_w
+        else:
+            picks = [rng.integers(bayes.draw_bands[i].shape[1]) for i in drawn]
+            split = [bayes.draw_bands[i][:, k] for i, k in zip(drawn, picks)]
+            replicate = _bayes_fuse(chosen, drawn, split, bayes, fused.size)
+        out.append(np.where(np.isfinite(replicate), replicate, fused))
     return out
 
 
-def _interval(grid, parts, fused, stretches, segment_m, n_segments, options, rng):
+def _interval(grid, parts, bayes, fused, stretches, segment_m, n_segments, options, rng):
     """(low, high) quantiles of the replicates' segment IRIs."""
     replicates = np.empty((options["n_bootstrap"], n_segments))
     done = 0
     while done < options["n_bootstrap"]:
         count = min(_BLOCK, options["n_bootstrap"] - done)
-        block = _replicate_profiles(parts, fused, grid.size, rng, count)
+        block = _replicate_profiles(parts, bayes, fused, grid[1] - grid[0], rng, count)
         _, _, values = _segments_iri(grid, block, stretches, segment_m)
         for k, v in enumerate(values):
             replicates[done + k] = v if v.size == n_segments else np.nan
@@ -402,6 +510,7 @@ def fuse_drives(
     *,
     n_bootstrap: int = 200,
     confidence: float = 0.95,
+    fusion: str = "bayes",
     seed=None,
 ) -> FleetResult:
     """Fuse aligned drives into one profile and its IRI per segment (the module docstring).
@@ -419,6 +528,10 @@ def fuse_drives(
         Bootstrap replicates of the interval (default 200).
     confidence : float
         Interval level (default 0.95).
+    fusion : {"bayes", "inverse-variance"}
+        ``"bayes"`` (default): the prior-corrected fusion per waveband when every drive
+        has posterior draws, else the inverse-variance average; ``"inverse-variance"``:
+        always the average (the module docstring).
     seed : int, SeedSequence, Generator or None
         The bootstrap's randomness (:func:`hcobs._validation.seed_sequence`).
 
@@ -445,6 +558,11 @@ def fuse_drives(
     with np.errstate(invalid="ignore", divide="ignore"):
         fused = np.where(sum_w > 0, sum_wy / sum_w, np.nan)
         std = np.where(sum_w > 0, np.sqrt(sum_w2s2) / sum_w, np.nan)
+    bayes = _bayes_terms(parts, dx) if check_choice("fusion", fusion, FUSIONS) == "bayes" else None
+    if bayes is not None:
+        split = [_bands(np.where(p.taper > 0, p.mean, np.nan), dx) for p in parts]
+        corrected = _bayes_fuse(parts, range(len(parts)), split, bayes, n)
+        fused = np.where(np.isfinite(fused), corrected, np.nan)
     grid = x0 + np.arange(n) * dx
     stretches = _stretches(np.isfinite(fused), dx, options["segment_m"])
     if not stretches:
@@ -455,7 +573,7 @@ def fuse_drives(
     starts, ends, (values,) = _segments_iri(grid, [fused], stretches, options["segment_m"])
     seq, recorded = seed_sequence(seed)
     low, high = _interval(
-        grid, parts, fused, stretches, options["segment_m"], values.size, options,
+        grid, parts, bayes, fused, stretches, options["segment_m"], values.size, options,
         np.random.default_rng(seq),
     )  # fmt: skip
     count = np.zeros(n, dtype=int)
@@ -474,5 +592,6 @@ def fuse_drives(
         drive_names=tuple(d.name for d, _ in pairs), dx_m=dx,
         segment_m=options["segment_m"], confidence=options["confidence"],
         n_bootstrap=options["n_bootstrap"],
-        posterior_samples=all(p.samples is not None for p in parts), seed=recorded,
+        posterior_samples=all(p.samples is not None for p in parts),
+        fusion="inverse-variance" if bayes is None else "bayes", seed=recorded,
     )  # fmt: skip
