@@ -302,6 +302,8 @@ def _bands(values: np.ndarray, dx: float) -> list[np.ndarray]:
         for a, b in true_runs(finite):
             if b - a > 4 * round(edge_m / dx):
                 low[..., a:b] = sosfiltfilt(sos, values[..., a:b], axis=-1)
+            else:  # too short for the filter: its level is the long wave, the rest shorter
+                low[..., a:b] = np.mean(values[..., a:b], axis=-1, keepdims=True)
         lows.append(low)
     pieces = [lows[0]] + [lows[k] - lows[k - 1] for k in range(1, len(lows))]
     return [*pieces, values - lows[-1]]
