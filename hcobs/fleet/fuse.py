@@ -36,7 +36,12 @@ median over drives), ``K(c) = Σ_j t_j``; the denominator is kept at least the b
 single drive's precision (a fleet knows at least what its best drive knows). Summed
 over the bands: ``ŷ = Σ_b ŷ_b``. The standard deviation reported is still the
 inverse-variance combination's. With ``fusion="inverse-variance"`` (or a drive
-without draws) the plain average is the fused profile.
+without draws) the plain average is the fused profile. Measured with
+``python -m analysis.fleet_accuracy --seeds 10 --drives 6 --length 800`` (20 fleets of 6
+drives at 30–100 km/h, 140 segments of 100 m, 20 draws per drive): segment IRI error
+median +0.6 % (the average: −2.3 %), the 95 % interval holding the truth in 77 % of
+segments (the average: 13 %): the draws are rougher than the truth at short waves at
+high speed, where the estimator's posterior is not calibrated.
 
 **IRI per segment.** The Golden Car (:func:`hcobs.roads.roughness.iri`) runs once
 over each unbroken stretch of the fused profile, ``segment_state="continuous"``
