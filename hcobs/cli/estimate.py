@@ -318,7 +318,7 @@ def _add_interval_options(p) -> None:
 
 
 def register(subparsers) -> None:
-    from hcobs.cli.import_export import add_export_options
+    from hcobs.cli.import_export import add_drive_input
     from hcobs.pipeline.options import EstimateOptions
 
     defaults = EstimateOptions()
@@ -329,15 +329,7 @@ def register(subparsers) -> None:
         "RTS smoother on the augmented model of the vehicle: the profile under each tyre "
         f"and of the wheel path every {defaults.dx_m:g} m, with standard deviations, and its IRI.",
     )
-    p.add_argument(
-        "recording",
-        help="recording CSV (t_s,acc_mps2,gyro_radps,speed_mps) or a phone export (zip, "
-        "folder or file)",
-    )
-    add_export_options(p)
-    p.add_argument(
-        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
-    )
+    add_drive_input(p)
     p.add_argument(
         "--location",
         type=float,

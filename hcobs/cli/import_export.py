@@ -100,6 +100,21 @@ def _import(args) -> int:
     return 0
 
 
+def add_drive_input(p) -> None:
+    """The positional ``recording`` (an hcobs recording or any export), the export options
+    (:func:`add_export_options`) and ``--vehicle``: the input of the commands that
+    estimate from one drive (``hcobs estimate``, ``hcobs tune-noise``)."""
+    p.add_argument(
+        "recording",
+        help="recording CSV (t_s,acc_mps2,gyro_radps,speed_mps) or a phone export (zip, "
+        "folder or file)",
+    )
+    add_export_options(p)
+    p.add_argument(
+        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
+    )
+
+
 def add_export_options(p) -> None:
     """``--app``, ``--columns``, ``--mount``, ``--speed-kmh``: how a phone export is read.
 

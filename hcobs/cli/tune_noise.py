@@ -107,7 +107,7 @@ def add_lags_option(p) -> None:
 
 
 def register(subparsers) -> None:
-    from hcobs.cli.import_export import add_export_options
+    from hcobs.cli.import_export import add_drive_input
     from hcobs.constants import DEFAULT_LOCATION_M
 
     p = subparsers.add_parser(
@@ -118,15 +118,7 @@ def register(subparsers) -> None:
         "and gyro sensors per sample, and the road's Gd(n0) and ISO 8608 class, each "
         "flagged where the record does not determine it.",
     )
-    p.add_argument(
-        "recording",
-        help="recording CSV (t_s,acc_mps2,gyro_radps,speed_mps) or a phone export (zip, "
-        "folder or file)",
-    )
-    add_export_options(p)
-    p.add_argument(
-        "--vehicle", default="table3", help="preset (table3, table6, ...) or a vehicle TOML file"
-    )
+    add_drive_input(p)
     p.add_argument(
         "--location",
         type=float,
