@@ -31,6 +31,7 @@ COMMAND_MODULES = (
     "import_export",
     "estimate",
     "calibrate",
+    "fleet",
 )
 
 
