@@ -105,7 +105,8 @@ def test_segments_csv_and_geojson(two_workers):
         "start_m", "end_m", "start_latitude_deg", "start_longitude_deg", "end_latitude_deg",
         "end_longitude_deg", "n_drives", "iri_m_per_km", "iri_low_m_per_km", "iri_high_m_per_km",
     ]  # fmt: skip
-    table = np.array([[float(v) for v in row.split(",")] for row in rows])
+    table = np.genfromtxt(outdir / "segments.csv", delimiter=",", skip_header=1, ndmin=2)
+    assert table.shape == (len(rows), 10)
     assert np.all(np.diff(table[:, 0]) > 0) and np.allclose(table[:, 1] - table[:, 0], SEGMENT_M)
     assert np.all(np.isfinite(table[:, 2:6]))  # positions on every row
     fused = table[:, 6] > 0
@@ -231,7 +232,9 @@ def test_a_given_client_is_used_and_left_open(inputs, tmp_path):
     _, good, _ = inputs
     with local_cluster(1) as cluster, Client(cluster) as client:
         # BLAS and OpenMP at one thread in the worker processes.
-        threads = client.run(os.environ.get, "OMP_NUM_THREADS")
+        # (A lambda, pickled by value and run there: os.environ.get would carry this
+        # process's environ object along.)
+        threads = client.run(lambda: __import__("os").environ.get("OMP_NUM_THREADS"))
         assert list(threads.values()) == ["1"]
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         run = run_fleet(good[:2], "table3", 1.8, tmp_path, segment_m=SEGMENT_M, client=client)
@@ -242,3 +245,27 @@ def test_a_given_client_is_used_and_left_open(inputs, tmp_path):
 
 
 _OMP_AT_IMPORT = os.environ.get("OMP_NUM_THREADS")
+
+
+def test_a_busy_port_8787_is_no_warning(tmp_path):
+    """distributed's scheduler serves HTTP on 8787 by default and warns when it is taken
+    (a failure under filterwarnings = error): local_cluster must not try it."""
+    import socket
+    import warnings
+
+    from distributed import Client
+
+    holder = socket.socket()
+    try:
+        try:
+            holder.bind(("127.0.0.1", 8787))
+            holder.listen()
+        except OSError:
+            pass  # already taken by someone else: the case under test all the same
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with local_cluster(1) as cluster, Client(cluster) as client:
+                assert client.submit(sum, [1, 2]).result() == 3
+                assert cluster.scheduler.http_server.port != 8787
+    finally:
+        holder.close()

@@ -179,6 +179,7 @@ def drive_rows(run) -> list[dict]:
             )
         if alignment is not None and alignment.accepted and fused:
             row["status"] = "ok"
+            row["reason"] = None if alignment.reason == "ok" else alignment.reason  # "reference"
         else:
             row["status"] = "rejected"
             row["reason"] = alignment.reason if alignment is not None else "not aligned"

@@ -52,6 +52,7 @@ import hashlib
 import json
 import os
 import time
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -397,7 +398,8 @@ def read_cache(cache_dir: Path, key: str, path: str) -> DriveOutcome | None:
         "str": str,
     }
     try:
-        with np.load(file, allow_pickle=False) as data:
+        # An open handle of our own: np.load leaks the one it opens when a zip is broken.
+        with file.open("rb") as handle, np.load(handle, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             values = {
                 name: None if kind == "none" else convert[kind](data[f"profile.{name}"])
@@ -407,7 +409,7 @@ def read_cache(cache_dir: Path, key: str, path: str) -> DriveOutcome | None:
         profile = DriveProfile(**values)
         iri_value = float(meta["iri_m_per_km"])
         codes = tuple(str(code) for code in meta["warnings"])
-    except (OSError, ValueError, KeyError, TypeError, EOFError):
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
         return None  # a damaged or older entry: computed again and rewritten
     return DriveOutcome(path, profile, iri_value, warnings=codes, cached=True)
 
@@ -447,6 +449,10 @@ def local_cluster(n_workers: int, *, dashboard_address: str | None = None):
     """
     from distributed import LocalCluster
 
+    # The scheduler serves HTTP (health, metrics; the dashboard if asked) on 8787 by
+    # default, and warns when it is taken (a second cluster); without a dashboard its
+    # server listens on a free port of the loopback interface instead.
+    http = {} if dashboard_address else {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
     with _single_thread_blas():
         return LocalCluster(
             n_workers=n_workers,
@@ -455,6 +461,7 @@ def local_cluster(n_workers: int, *, dashboard_address: str | None = None):
             dashboard_address=dashboard_address,
             scheduler_port=0,
             worker_dashboard_address=None,
+            scheduler_kwargs=http,
         )
 
 
@@ -542,17 +549,20 @@ def _submit(client, paths, pending: dict, options, cache_dir, phase: _Phase) -> 
     futures = client.map(
         drive_task,
         [paths[pending[key][1][0]] for key in keys],
+        [options] * len(keys),
         [pending[key][0] for key in keys],
-        options=options,
         key=[f"hcobs-drive-{key[:32]}" for key in keys],
         pure=False,
     )
     by_future = {future.key: key for future, key in zip(futures, keys)}
-    for future, outcome in as_completed(futures, with_results=True, raise_errors=False):
+    for future in as_completed(futures):
         key = by_future[future.key]
-        if isinstance(outcome, BaseException):  # the task's worker died under it
-            outcome = DriveFailure(paths[pending[key][1][0]], f"worker lost: {_one_line(outcome)}")
         phase.misses += 1
+        if future.status == "error":  # the task could not run (e.g. its worker died)
+            path = paths[pending[key][1][0]]
+            outcome = DriveFailure(path, f"task failed: {_one_line(future.exception())}")
+        else:
+            outcome = future.result()
         if isinstance(outcome, DriveOutcome) and cache_dir is not None:
             write_cache(cache_dir, key, outcome)
         for index in pending[key][1]:
