@@ -48,11 +48,10 @@ def write_drives(folder: Path, n_drives: int, road_m: float, seed: int) -> list[
 
 def run_once(paths, workers: int, folder: Path):
     """``(timing, segment IRI)`` of one run without the cache."""
-    from hcobs.fleet.outputs import segment_columns
     from hcobs.fleet.run import run_fleet
 
     run = run_fleet(paths, "table3", 1.8, folder / f"out-{workers}", workers=workers, cache=False)
-    iri = segment_columns(run.result)["iri_m_per_km"] if run.result is not None else None
+    iri = run.result.iri_m_per_km if run.result is not None else None
     return run.timing, iri
 
 

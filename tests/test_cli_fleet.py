@@ -135,7 +135,7 @@ window.addEventListener('load', function () {
     colours: segs.map(function (s) { return getComputedStyle(s).stroke; }),
     info: document.getElementById('info').textContent,
     scale: document.querySelector('#scale-bar rect').getBBox().width,
-    map: [box.width, box.height]
+    map: [svg.width.baseVal.value, svg.height.baseVal.value]
   });
   document.body.appendChild(out);
 });

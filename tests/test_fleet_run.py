@@ -132,8 +132,6 @@ def test_one_and_two_workers_give_identical_files(inputs, two_workers, tmp_path)
 def test_a_rerun_reuses_the_cache(inputs, two_workers, tmp_path):
     import shutil
 
-    from hcobs.fleet.outputs import segment_columns
-
     paths, good, _ = inputs
     outdir, first = two_workers
     assert first.cache_hits == 0 and first.cache_misses == len(paths)
@@ -151,7 +149,7 @@ def test_a_rerun_reuses_the_cache(inputs, two_workers, tmp_path):
     assert cached.cache_hits == N_GOOD and cached.cache_misses == 0
     assert cached.engine == "none" and cached.timing["setup_s"] == 0.0
     assert first.result is not None and cached.result is not None
-    a, b = segment_columns(first.result), segment_columns(cached.result)
+    a, b = first.result.segment_columns(), cached.result.segment_columns()
     assert all(np.array_equal(a[name], b[name], equal_nan=True) for name in a)
 
 

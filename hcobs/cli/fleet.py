@@ -35,7 +35,7 @@ def summary(run, args) -> dict:
     """The JSON summary of a FleetRun (``docs/json.md`` style: plain data, no NaN)."""
     import math
 
-    from hcobs.fleet.outputs import drive_rows, segment_columns
+    from hcobs.fleet.outputs import drive_rows
 
     rows = drive_rows(run)
     for row in rows:
@@ -43,7 +43,7 @@ def summary(run, args) -> dict:
             if isinstance(value, float) and not math.isfinite(value):
                 row[name] = None
     statuses = [row["status"] for row in rows]
-    n_segments = 0 if run.result is None else len(segment_columns(run.result)["start_m"])
+    n_segments = 0 if run.result is None else run.result.n_segments
     return {
         "outdir": args.output,
         "engine": run.engine,

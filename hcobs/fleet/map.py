@@ -147,7 +147,7 @@ class _Frame:
         self.px_per_m = inner / max(span_x, span_y * 1.6)
         self.width = _WIDTH_PX
         self.height = int(max(span_y * self.px_per_m, inner * 0.35) + 2 * _MARGIN_PX + 30)
-        self.span_m = span_x
+        self.span_m = inner / self.px_per_m  # the drawing's width in metres
 
     def pixels(self, lon, lat) -> tuple[np.ndarray, np.ndarray]:
         x, y = local_projection(lon, lat, self.lon0, self.lat0)
@@ -315,9 +315,9 @@ def map_html(run, *, tiles: str | None = None, attribution: str | None = None) -
     attribution : str, optional
         The tiles' attribution text, shown under the map.
     """
-    from hcobs.fleet.outputs import segment_columns, segment_tracks
+    from hcobs.fleet.outputs import segment_tracks
 
-    columns = segment_columns(run.result)
+    columns = run.result.segment_columns()
     tracks = segment_tracks(run.result)
     esc = html.escape
     out = [

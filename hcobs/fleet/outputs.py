@@ -2,10 +2,11 @@
 
 :func:`write_outputs` writes, all or none:
 
-- ``segments.csv``: one row per fused segment, :data:`SEGMENT_COLUMNS` (positions of
-  both ends on every row; empty where unknown);
-- ``profile.csv``: the fused profile, ``distance_m,elevation_m,std_m`` (and the
-  drive count and positions where the fusion gives them);
+- ``segments.csv``: one row per fused segment, the columns of
+  :data:`hcobs.fleet.fuse.SEGMENT_COLUMNS` (positions of both ends on every row);
+- ``profile.csv``: the fused profile,
+  ``distance_m,elevation_m,std_m,n_drives,latitude_deg,longitude_deg``
+  (:meth:`hcobs.fleet.fuse.FleetResult.profile_columns`; empty fields where unknown);
 - ``drives.csv``: one row per input, :data:`DRIVE_COLUMNS`: ``status`` is ``ok``
   (fused), ``rejected`` (estimated, but the alignment refused it: ``reason``) or
   ``failed`` (not estimated: ``reason``, one line);
@@ -30,31 +31,17 @@ from pathlib import Path
 
 import numpy as np
 
+from hcobs.fleet.fuse import SEGMENT_COLUMNS
+
 __all__ = [
     "DRIVE_COLUMNS",
     "OUTPUT_FILES",
-    "SEGMENT_COLUMNS",
     "drive_rows",
-    "profile_columns",
-    "segment_columns",
     "segment_tracks",
     "segments_geojson",
     "write_outputs",
 ]
 
-#: The columns of ``segments.csv``, in order.
-SEGMENT_COLUMNS = (
-    "start_m",
-    "end_m",
-    "start_latitude_deg",
-    "start_longitude_deg",
-    "end_latitude_deg",
-    "end_longitude_deg",
-    "n_drives",
-    "iri_m_per_km",
-    "iri_low_m_per_km",
-    "iri_high_m_per_km",
-)
 #: The columns of ``drives.csv``, in order.
 DRIVE_COLUMNS = (
     "file",
@@ -75,20 +62,6 @@ _DIGITS = 10
 _TRACK_STEP_M = 5.0
 
 
-def segment_columns(result) -> dict[str, np.ndarray]:
-    """The :data:`SEGMENT_COLUMNS` of a FleetResult, as float arrays (NaN: unknown)."""
-    segments = result.segments
-    return {name: np.asarray(getattr(segments, name), dtype=float) for name in SEGMENT_COLUMNS}
-
-
-def profile_columns(result) -> dict[str, np.ndarray]:
-    """The fused profile's columns: distance, elevation, std, then what else it has."""
-    profile = result.profile
-    names = ["distance_m", "elevation_m", "std_m"]
-    names += [n for n in ("n_drives", "latitude_deg", "longitude_deg") if hasattr(profile, n)]
-    return {name: np.asarray(getattr(profile, name), dtype=float) for name in names}
-
-
 def segment_tracks(result) -> list[np.ndarray]:
     """Each segment's track, ``(k, 2)`` longitude, latitude in degrees (``k = 0``: unknown).
 
@@ -96,8 +69,8 @@ def segment_tracks(result) -> list[np.ndarray]:
     both ends (interpolated linearly in distance), so a LineString follows the road's
     curves; the segment's end positions alone where the profile has none.
     """
-    columns = segment_columns(result)
-    profile = profile_columns(result)
+    columns = result.segment_columns()
+    profile = result.profile_columns()
     distance = profile["distance_m"]
     nan = np.full(distance.shape, np.nan)
     lat, lon = profile.get("latitude_deg", nan), profile.get("longitude_deg", nan)
@@ -136,7 +109,7 @@ def segments_geojson(result) -> dict:
     """The segments as a GeoJSON FeatureCollection (RFC 7946), one LineString each."""
     from hcobs.fleet.map import iri_class
 
-    columns = segment_columns(result)
+    columns = result.segment_columns()
     features = []
     for i, track in enumerate(segment_tracks(result)):
         properties = {name: _number(float(columns[name][i])) for name in SEGMENT_COLUMNS}
@@ -223,8 +196,8 @@ def write_outputs(outdir, run, *, map_tiles: str | None = None) -> list[str]:
     folder = Path(outdir)
     result = run.result
     contents = {
-        "segments.csv": _table_chunks(segment_columns(result)),
-        "profile.csv": _table_chunks(profile_columns(result)),
+        "segments.csv": _table_chunks(result.segment_columns()),
+        "profile.csv": _table_chunks(result.profile_columns()),
         "drives.csv": [_drives_csv(run)],
         "segments.geojson": [json.dumps(segments_geojson(result), allow_nan=False) + "\n"],
         "map.html": [map_html(run, tiles=map_tiles)],

@@ -35,7 +35,9 @@ cached (they are cheap to find again, and a failure may not be the file's fault)
 
 Determinism: the posterior samples of a drive are drawn from a seed taken from its
 content hash (:func:`drive_seed`), so a drive gives the same samples whichever
-worker runs it and in whatever order; 1 and N workers give identical results.
+worker runs it and in whatever order, and the fusion's bootstrap seed is taken from
+the drives' cache keys (:func:`fusion_seed`); 1 and N workers give identical results,
+and so does a rerun from the cache.
 
 Workers use one BLAS thread each (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``,
 ``MKL_NUM_THREADS`` set to 1 before the local worker processes are spawned): the
@@ -80,6 +82,7 @@ __all__ = [
     "default_workers",
     "drive_seed",
     "drive_task",
+    "fusion_seed",
     "local_cluster",
     "read_cache",
     "run_fleet",
@@ -401,7 +404,7 @@ def read_cache(cache_dir: Path, key: str, path: str) -> DriveOutcome | None:
         # An open handle of our own: np.load leaks the one it opens when a zip is broken.
         with file.open("rb") as handle, np.load(handle, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
-            values = {
+            values: dict[str, Any] = {
                 name: None if kind == "none" else convert[kind](data[f"profile.{name}"])
                 for name, kind in meta["manifest"].items()
             }
@@ -498,6 +501,7 @@ class _Phase:
     """The per-drive phase as it goes: outcomes by input index, counts, times."""
 
     outcomes: list
+    keys: list
     hits: int = 0
     misses: int = 0
     setup_s: float = 0.0
@@ -521,7 +525,7 @@ def _look_up(paths, options: DriveOptions, cache_dir: Path | None, phase: _Phase
         except InputError as exc:
             phase.done(index, DriveFailure(path, _one_line(exc)))
             continue
-        key = cache_key(digest, options)
+        key = phase.keys[index] = cache_key(digest, options)
         cached = None if cache_dir is None else read_cache(cache_dir, key, path)
         if cached is not None:
             phase.hits += 1
@@ -572,7 +576,7 @@ def _submit(client, paths, pending: dict, options, cache_dir, phase: _Phase) -> 
 def _drive_phase(paths, options, cache_dir, engine_args: dict, progress: bool) -> _Phase:
     from hcobs._progress import ProgressBar
 
-    phase = _Phase(outcomes=[None] * len(paths))
+    phase = _Phase(outcomes=[None] * len(paths), keys=[None] * len(paths))
     if progress:
         phase.bar = ProgressBar("hcobs fleet: drives", len(paths), noun="drive")
     pending = _look_up(paths, options, cache_dir, phase)
@@ -586,18 +590,30 @@ def _drive_phase(paths, options, cache_dir, engine_args: dict, progress: bool) -
     return phase
 
 
-def _fuse(outcomes, segment_m: float, route):
+def fusion_seed(keys: Sequence[str]) -> int:
+    """The fusion's bootstrap seed: 63 bits of the SHA-256 of the drives' cache keys, in order.
+
+    The same drives under the same options give the same interval, run after run and
+    whatever the number of workers; another set of drives, another draw.
+    """
+    digest = hashlib.sha256("\n".join(keys).encode()).hexdigest()
+    return int(digest[:16], 16) >> 1
+
+
+def _fuse(phase: _Phase, segment_m: float, route):
     """``(alignments, FleetResult or None)`` of the estimated drives, in input order."""
     from hcobs.fleet.align import align_drives
     from hcobs.fleet.fuse import fuse_drives
 
-    profiles = [o.profile for o in outcomes if isinstance(o, DriveOutcome)]
-    if not profiles:
+    done = [(o, k) for o, k in zip(phase.outcomes, phase.keys) if isinstance(o, DriveOutcome)]
+    if not done:
         return (), None
+    profiles = [o.profile for o, _ in done]
     alignments = tuple(align_drives(profiles, route=route))
     if not any(a.accepted for a in alignments):
         return alignments, None
-    return alignments, fuse_drives(profiles, list(alignments), segment_m=segment_m)
+    seed = fusion_seed([k for _, k in done])
+    return alignments, fuse_drives(profiles, list(alignments), segment_m=segment_m, seed=seed)
 
 
 def _outdir(outdir) -> Path:
@@ -707,7 +723,7 @@ def run_fleet(
     )
     drives_s = time.monotonic() - started_s - phase.setup_s
     started_s = time.monotonic()
-    alignments, result = _fuse(phase.outcomes, segment_m, route)
+    alignments, result = _fuse(phase, segment_m, route)
     fusion_s = time.monotonic() - started_s
     run = FleetRun(
         outcomes=tuple(phase.outcomes),
