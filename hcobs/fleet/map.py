@@ -120,16 +120,16 @@ def local_projection(lon_deg, lat_deg, lon0_deg: float, lat0_deg: float):
 
 
 def scale_bar_m(span_m: float) -> float:
-    """A round length (1, 2 or 5 times a power of ten, m) near a fifth of ``span_m``.
+    """The longest round length (1, 2 or 5 times a power of ten, m) up to a fifth of ``span_m``.
 
     Examples
     --------
     >>> scale_bar_m(4300.0), scale_bar_m(600.0), scale_bar_m(90.0)
-    (1000.0, 100.0, 20.0)
+    (500.0, 100.0, 10.0)
     """
     target = max(span_m, 1e-9) / 5
     power = 10 ** math.floor(math.log10(target))
-    return max(m * power for m in (1, 2, 5) if m * power <= target)
+    return float(max(m * power for m in (1, 2, 5) if m * power <= target))
 
 
 class _Frame:
