@@ -126,7 +126,7 @@ _PROBE = """<script>
 window.addEventListener('load', function () {
   var segs = Array.from(document.querySelectorAll('polyline.seg'));
   segs[0].dispatchEvent(new MouseEvent('mouseover', {bubbles: true}));
-  var box = document.getElementById('map').getBoundingClientRect();
+  var svg = document.getElementById('map');
   var out = document.createElement('pre');
   out.id = 'hcobs-probe';
   out.textContent = JSON.stringify({

@@ -67,6 +67,7 @@ h1 { font-size: 1.5em; border-bottom: 2px solid #444; }
 svg { border: 1px solid #bbb; background: #fbfbf8; display: block; }
 .seg { fill: none; stroke-width: 7; stroke-linecap: round; cursor: pointer; }
 .seg:hover, .seg.active { stroke-width: 12; }
+.tick { fill: #fff; stroke: #333; stroke-width: 1; pointer-events: none; }
 #info { min-height: 1.5em; margin: 0.5em 0; padding: 0.4em 0.6em; background: #f3f3f3;
         border-left: 4px solid #888; font-size: 0.95em; }
 .legend span { display: inline-block; margin-right: 1.2em; font-size: 0.9em; }
@@ -140,20 +141,30 @@ class _Frame:
         self.lon0 = float(np.mean([points[:, 0].min(), points[:, 0].max()]))
         self.lat0 = float(np.mean([points[:, 1].min(), points[:, 1].max()]))
         x, y = local_projection(points[:, 0], points[:, 1], self.lon0, self.lat0)
-        self.x_min, self.y_max = float(x.min()), float(y.max())
         span_x, span_y = max(float(np.ptp(x)), 1.0), max(float(np.ptp(y)), 1.0)
         inner = _WIDTH_PX - 2 * _MARGIN_PX
-        # A straight road's thin extent still gets a readable height.
+        # A road that runs north-south is not drawn taller than 1.6 times the width's
+        # height budget, and an east-west one still gets a readable height.
         self.px_per_m = inner / max(span_x, span_y * 1.6)
         self.width = _WIDTH_PX
-        self.height = int(max(span_y * self.px_per_m, inner * 0.35) + 2 * _MARGIN_PX + 30)
+        drawn_px = max(span_y * self.px_per_m, inner * 0.35)
+        self.height = int(drawn_px + 2 * _MARGIN_PX + 30)
+        # The track centred in the drawing (projection centre at the middle).
+        self.centre_px = (_WIDTH_PX / 2, _MARGIN_PX + drawn_px / 2)
         self.span_m = inner / self.px_per_m  # the drawing's width in metres
 
     def pixels(self, lon, lat) -> tuple[np.ndarray, np.ndarray]:
         x, y = local_projection(lon, lat, self.lon0, self.lat0)
+        return self.centre_px[0] + x * self.px_per_m, self.centre_px[1] - y * self.px_per_m
+
+    def lonlat(self, px: float, py: float) -> tuple[float, float]:
+        """The inverse of :meth:`pixels` (for the tiles' extent)."""
+        x_m = (px - self.centre_px[0]) / self.px_per_m
+        y_m = (self.centre_px[1] - py) / self.px_per_m
+        scale = EARTH_RADIUS_M * math.cos(math.radians(self.lat0))
         return (
-            _MARGIN_PX + (x - self.x_min) * self.px_per_m,
-            _MARGIN_PX + (self.y_max - y) * self.px_per_m,
+            self.lon0 + math.degrees(x_m / scale),
+            self.lat0 + math.degrees(y_m / EARTH_RADIUS_M),
         )
 
 
@@ -171,7 +182,7 @@ def _segment_text(columns: dict, i: int) -> str:
 
 
 def _segment_lines(frame: _Frame, tracks, columns) -> list[str]:
-    out = []
+    out, ticks = [], []
     for i, track in enumerate(tracks):
         if not len(track):
             continue
@@ -183,7 +194,9 @@ def _segment_lines(frame: _Frame, tracks, columns) -> list[str]:
             f'<polyline class="seg" tabindex="0" points="{points}" stroke="{colour}" '
             f'data-info="{text}"><title>{text}</title></polyline>'
         )
-    return out
+        # A tick at the segment's start, so that segments of one class stay apart.
+        ticks.append(f'<circle class="tick" cx="{px[0]:.1f}" cy="{py[0]:.1f}" r="2.5"/>')
+    return out + ticks
 
 
 def _scale_and_north(frame: _Frame) -> list[str]:
@@ -216,14 +229,7 @@ def _tiles(frame: _Frame, template: str) -> list[str]:
     m_per_px = 1 / frame.px_per_m
     zoom = int(np.clip(round(math.log2(156543.03 * math.cos(math.radians(frame.lat0)) / m_per_px)),
                        0, 19))  # fmt: skip
-    corners = [(0, 0), (frame.width, frame.height)]
-    lonlat = [
-        (frame.lon0 + math.degrees((px - _MARGIN_PX) / frame.px_per_m + frame.x_min)
-         / (EARTH_RADIUS_M * math.cos(math.radians(frame.lat0))),
-         frame.lat0 + math.degrees((frame.y_max - (py - _MARGIN_PX) / frame.px_per_m)
-                                   / EARTH_RADIUS_M))
-        for px, py in corners
-    ]  # fmt: skip
+    lonlat = [frame.lonlat(0, 0), frame.lonlat(frame.width, frame.height)]
     (x0, y0), (x1, y1) = (_tile_index(lon, lat, zoom) for lon, lat in lonlat)
     xs, ys = range(math.floor(x0), math.floor(x1) + 1), range(math.floor(y0), math.floor(y1) + 1)
     out: list[str] = []

@@ -52,6 +52,7 @@ import contextlib
 import dataclasses
 import hashlib
 import json
+import logging
 import os
 import time
 import zipfile
@@ -91,8 +92,11 @@ __all__ = [
 
 #: Version of the cache entries' layout; a change makes every old entry a miss.
 CACHE_FORMAT = 1
-#: Posterior sample profiles drawn per drive (the fusion's interval needs them).
-DEFAULT_POSTERIOR_SAMPLES = 100
+#: Posterior sample profiles drawn per drive (the fusion's bootstrap takes one of a drive's
+#: samples per replicate; the drives' resampling dominates the interval's spread, so a few
+#: tens suffice, as for the single-drive interval of ``hcobs estimate --iri-intervals``).
+#: Each costs ``8 n_grid`` bytes in the cache (30 of them: 0.48 MB per 100 m at 5 cm).
+DEFAULT_POSTERIOR_SAMPLES = 30
 #: The thread-count variables of the BLAS and OpenMP libraries numpy and scipy load.
 BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 _READ_BLOCK = 1 << 20
@@ -465,6 +469,8 @@ def local_cluster(n_workers: int, *, dashboard_address: str | None = None):
             scheduler_port=0,
             worker_dashboard_address=None,
             scheduler_kwargs=http,
+            # Its own log lines (a slow worker killed at close, ...) are not the user's news.
+            silence_logs=logging.ERROR,
         )
 
 
