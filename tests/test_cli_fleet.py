@@ -164,3 +164,60 @@ def test_map_draws_in_headless_chromium(fused, tmp_path):
     assert seen["info"].startswith(f"{float(first[0]):.0f}–{float(first[1]):.0f} m: IRI ")
     assert "95 % interval" in seen["info"]
     assert seen["scale"] > 0 and seen["map"][0] == 900
+
+
+def synthetic_run(iri_m_per_km, *, positions: bool = True):
+    """A FleetRun around a FleetResult built by hand: segments of 100 m going north-east
+    from 48° N 11° E (1e-3° per 100 m), the given IRI (NaN: no drive), intervals ±10 %."""
+    import numpy as np
+
+    from hcobs.fleet.fuse import FleetResult
+    from hcobs.fleet.run import FleetRun
+
+    iri = np.asarray(iri_m_per_km, dtype=float)
+    n = iri.size
+    distance = np.arange(0, 100 * n + 0.5, 0.5)
+    nan = np.full(distance.shape, np.nan)
+    result = FleetResult(
+        distance_m=distance, elevation_m=np.zeros_like(distance),
+        std_m=np.full_like(distance, 1e-3),
+        n_drives_m=np.full(distance.shape, 2),
+        latitude_deg=48 + distance * 1e-5 if positions else nan,
+        longitude_deg=11 + distance * 1e-5 if positions else nan,
+        segment_start_m=100.0 * np.arange(n), segment_end_m=100.0 * np.arange(1, n + 1),
+        segment_n_drives=np.where(np.isfinite(iri), 2, 0), iri_m_per_km=iri,
+        iri_low_m_per_km=0.9 * iri, iri_high_m_per_km=1.1 * iri, drive_names=("a", "b"),
+        dx_m=0.5, segment_m=100.0, confidence=0.95, n_bootstrap=10, posterior_samples=False,
+        seed=1,
+    )  # fmt: skip
+    return FleetRun(outcomes=(), alignments=(), result=result, timing={}, cache_hits=0,
+                    cache_misses=0, engine="none")  # fmt: skip
+
+
+def test_map_colours_are_the_cfr_classes():
+    # 23 CFR 490.313(b)(1): good < 95 in/mi (1.4994 m/km), fair 95-170, poor > 170 in/mi.
+    from hcobs.fleet.map import IRI_CLASSES, map_html
+
+    assert IRI_CLASSES[0][2] == pytest.approx(1.4994, abs=1e-4)
+    assert IRI_CLASSES[1][2] == pytest.approx(2.6831, abs=1e-4)
+    page = map_html(synthetic_run([1.2, 2.0, 3.5, float("nan")]))
+    strokes = re.findall(r'<polyline class="seg"[^>]*stroke="(#[0-9a-f]{6})"', page)
+    assert strokes == ["#1a9850", "#f39c12", "#d73027", "#9e9e9e"]
+    assert "0–100 m: IRI 1.20 m/km (95 % interval 1.08–1.32), 2 drive(s), good" in page
+    assert "300–400 m: IRI – m/km (95 % interval –––), 0 drive(s), unknown" in page
+    # North-east: the last point lies right of and above the first (SVG y grows down).
+    first = re.search(r'points="([^"]+)"', page).group(1).split()
+    (x0, y0), (x1, y1) = (map(float, p.split(",")) for p in (first[0], first[-1]))
+    assert x1 > x0 and y1 < y0
+
+
+def test_map_without_positions_says_so_and_tiles_only_on_request():
+    from hcobs.fleet.map import map_html
+
+    page = map_html(synthetic_run([2.0, 2.1], positions=False))
+    assert "No segment has GPS positions" in page and "<polyline" not in page
+    plain = map_html(synthetic_run([2.0, 2.1]))
+    assert "<image" not in plain and "tile" not in plain.lower().replace("title", "")
+    tiled = map_html(synthetic_run([2.0, 2.1]), tiles="https://tiles.example/{z}/{x}/{y}.png")
+    urls = re.findall(r'<image href="https://tiles.example/(\d+)/(\d+)/(\d+).png"', tiled)
+    assert 1 <= len(urls) <= 64 and len({z for z, _, _ in urls}) == 1
