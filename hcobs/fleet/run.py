@@ -6,8 +6,9 @@
    connected to a scheduler address (``tcp://…``), or a ``LocalCluster`` of worker
    processes started here (:func:`local_cluster`: ``n_workers`` processes of one
    thread each, the dashboard off, every port chosen by the system). The three are
-   one code path: only where the client comes from differs. No engine is started
-   when every drive is in the cache.
+   one code path: only where the client comes from differs. Every worker then
+   imports the estimate's libraries (:func:`warm_up`). No engine is started when
+   every drive is in the cache.
 2. **Per-drive phase** (``timing.drives_s``): each drive is one task,
    :func:`drive_task`, sent by ``client.map`` and collected with ``as_completed``.
    The task gets the *path* (never arrays) and reads it like ``hcobs import`` (an
@@ -87,6 +88,7 @@ __all__ = [
     "local_cluster",
     "read_cache",
     "run_fleet",
+    "warm_up",
     "write_cache",
 ]
 
@@ -579,6 +581,28 @@ def _submit(client, paths, pending: dict, options, cache_dir, phase: _Phase) -> 
             phase.done(index, _named(outcome, paths[index]))
 
 
+def warm_up() -> None:
+    """Import what a drive's task needs (run on every worker as the engine starts).
+
+    The estimate imports python-control, SciPy and matplotlib on first use: about 5 s
+    of CPU in a fresh process here, six times one drive's estimate. Paid while the
+    engine starts (``timing.setup_s``, all workers at once), it is not charged to the
+    first drive of each worker in the per-drive phase.
+    """
+    import importlib
+
+    for name in (
+        "control",
+        "scipy.signal",
+        "hcobs.estimation.kalman",
+        "hcobs.fleet.profiles",
+        "hcobs.phone.convert",
+        "hcobs.pipeline.estimate",
+        "hcobs.roads.roughness",
+    ):
+        importlib.import_module(name)
+
+
 def _drive_phase(paths, options, cache_dir, engine_args: dict, progress: bool) -> _Phase:
     from hcobs._progress import ProgressBar
 
@@ -589,6 +613,7 @@ def _drive_phase(paths, options, cache_dir, engine_args: dict, progress: bool) -
     if pending:
         started_s = time.monotonic()
         with _engine(n_tasks=len(pending), **engine_args) as (client, engine):
+            client.run(warm_up)
             phase.setup_s, phase.engine = time.monotonic() - started_s, engine
             _submit(client, paths, pending, options, cache_dir, phase)
     if phase.bar is not None:
