@@ -47,12 +47,13 @@ def write_drives(folder: Path, n_drives: int, road_m: float, seed: int) -> list[
 
 
 def run_once(paths, workers: int, folder: Path):
-    """``(timing, segment IRI)`` of one run without the cache."""
-    from hcobs.fleet.run import run_fleet
+    """``(timing, segment IRI, drives estimated, drives fused)`` of one run without the cache."""
+    from hcobs.fleet.run import DriveOutcome, run_fleet
 
     run = run_fleet(paths, "table3", 1.8, folder / f"out-{workers}", workers=workers, cache=False)
     iri = run.result.iri_m_per_km if run.result is not None else None
-    return run.timing, iri
+    estimated = sum(isinstance(o, DriveOutcome) for o in run.outcomes)
+    return run.timing, iri, estimated, run.n_fused
 
 
 def main(argv=None) -> None:
@@ -70,12 +71,14 @@ def main(argv=None) -> None:
         results = {}
         for round_ in range(args.repeat):
             for workers in (1, 2) if round_ % 2 == 0 else (2, 1):
-                timing, iri = run_once(paths, workers, folder)
+                timing, iri, estimated, fused = run_once(paths, workers, folder)
                 drives_s[workers].append(timing["drives_s"])
                 results[workers] = iri
                 print(
                     f"  {workers} worker(s): setup {timing['setup_s']:.2f} s, drives "
-                    f"{timing['drives_s']:.2f} s, fusion {timing['fusion_s']:.2f} s"
+                    f"{timing['drives_s']:.2f} s, fusion {timing['fusion_s']:.2f} s, close "
+                    f"{timing['close_s']:.2f} s; "
+                    f"{estimated} of {len(paths)} estimated, {fused} fused"
                 )
     one, two = statistics.median(drives_s[1]), statistics.median(drives_s[2])
     same = results[1] is not None and np.array_equal(results[1], results[2], equal_nan=True)

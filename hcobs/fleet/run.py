@@ -191,7 +191,9 @@ class FleetRun:
         :func:`hcobs.fleet.fuse.fuse_drives`'s result; None when no drive was fused.
     timing : dict
         ``setup_s``, ``drives_s``, ``fusion_s`` (wall times of the engine's start, of
-        the per-drive phase and of alignment + fusion, s) and ``write_s``.
+        the per-drive phase and of alignment + fusion, s), ``close_s`` (the engine's
+        shutdown, when started here: a local cluster's processes take a second or two
+        to stop) and ``write_s`` (the outputs).
     cache_hits, cache_misses : int
     engine : str
         ``"local N workers"``, the scheduler's address, or ``"none"`` (all cached).
@@ -513,6 +515,7 @@ class _Phase:
     hits: int = 0
     misses: int = 0
     setup_s: float = 0.0
+    close_s: float = 0.0
     engine: str = "none"
     bar: Any = None
 
@@ -553,11 +556,21 @@ def _named(outcome, path: str):
     return dataclasses.replace(outcome, path=path, profile=profile)
 
 
+def _size_bytes(path: str) -> int:
+    """A drive's size: its file's bytes, or its folder's files' bytes."""
+    root = Path(path)
+    if root.is_dir():
+        return sum(p.stat().st_size for p in root.rglob("*") if p.is_file())
+    return root.stat().st_size
+
+
 def _submit(client, paths, pending: dict, options, cache_dir, phase: _Phase) -> None:
     """The tasks of the drives not cached, collected as they finish (cached on success)."""
     from distributed import as_completed
 
-    keys = list(pending)
+    # Longest drives first (by their bytes): the last tasks to start are the short ones,
+    # so the workers finish close together (longest-processing-time-first ordering).
+    keys = sorted(pending, key=lambda key: -_size_bytes(paths[pending[key][1][0]]))
     futures = client.map(
         drive_task,
         [paths[pending[key][1][0]] for key in keys],
@@ -616,6 +629,8 @@ def _drive_phase(paths, options, cache_dir, engine_args: dict, progress: bool) -
             client.run(warm_up)
             phase.setup_s, phase.engine = time.monotonic() - started_s, engine
             _submit(client, paths, pending, options, cache_dir, phase)
+            closing_s = time.monotonic()
+        phase.close_s = time.monotonic() - closing_s
     if phase.bar is not None:
         phase.bar.close()
     return phase
@@ -752,7 +767,7 @@ def run_fleet(
         engine_args,
         progress,
     )
-    drives_s = time.monotonic() - started_s - phase.setup_s
+    drives_s = time.monotonic() - started_s - phase.setup_s - phase.close_s
     started_s = time.monotonic()
     alignments, result = _fuse(phase, segment_m, route)
     fusion_s = time.monotonic() - started_s
@@ -760,7 +775,12 @@ def run_fleet(
         outcomes=tuple(phase.outcomes),
         alignments=alignments,
         result=result,
-        timing={"setup_s": phase.setup_s, "drives_s": drives_s, "fusion_s": fusion_s},
+        timing={
+            "setup_s": phase.setup_s,
+            "drives_s": drives_s,
+            "fusion_s": fusion_s,
+            "close_s": phase.close_s,
+        },
         cache_hits=phase.hits,
         cache_misses=phase.misses,
         engine=phase.engine,
