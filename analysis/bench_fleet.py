@@ -9,7 +9,10 @@ machine's load hurts both alike). Reported: ``timing.drives_s`` (the per-drive p
 hashing, tasks, results) of each run, the engine's start (``setup_s``), the median
 ratio 1-worker / 2-worker drives_s, whether the fused segments were identical, and
 the load average before and after (``os.getloadavg``). Only the ratio is
-meaningful (the machine is shared); the target on 2 cores is 1.7 or more.
+meaningful (the machine is shared); the target on 2 cores is 1.7 or more. A drive's
+estimate takes about 0.5 s of CPU per 100 s of recording, so the default phase lasts
+only a few seconds and another process's burst moves the ratio; ``--drives 16
+--road-m 3000`` gives a steadier one.
 
 Run::
 
