@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     "estimate",
     "tune_noise",
     "calibrate",
+    "fleet",
 )
 
 
