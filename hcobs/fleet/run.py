@@ -274,15 +274,8 @@ def drive_seed(digest: str) -> int:
 
 
 def _estimate_options(options: DriveOptions, seed: int) -> EstimateOptions:
-    """The estimate's options with posterior sampling, where the estimate offers it.
-
-    Posterior sampling (``EstimateOptions.posterior_samples`` and ``seed``) comes with
-    the estimate's forward-filtering backward-sampling; until it is there the drives
-    carry no samples (``DriveProfile.samples_m`` None) and the fusion works from the
-    posterior standard deviations.
-    """
-    names = {f.name for f in dataclasses.fields(options.estimate)}
-    if "posterior_samples" not in names or options.posterior_samples == 0:
+    """The estimate's options with the drive's posterior draws (none when 0 are asked)."""
+    if options.posterior_samples == 0:
         return options.estimate
     return options.estimate.replace(posterior_samples=options.posterior_samples, seed=seed)
 

@@ -6,10 +6,26 @@ from hcobs.simulation.drive import (
     DriveSimulation,
     simulate_drive,
 )
+from hcobs.simulation.fleet import (
+    FleetDrive,
+    FleetRoad,
+    SimulatedFleet,
+    alignment_residuals_m,
+    simulate_fleet,
+    true_segment_iri,
+)
 from hcobs.simulation.hump import (
     APPROACH_RANGE_M,
     HumpDriveSimulation,
     simulate_hump_drive,
+)
+from hcobs.simulation.phone import (
+    CRAWL_SPEED_MPS,
+    GRAVITY_MPS2,
+    PhoneSimulation,
+    drive_with_still_start,
+    simulate_phone_export,
+    still_start_speed_profile,
 )
 from hcobs.simulation.speed import (
     SpeedProfile,
@@ -18,10 +34,22 @@ from hcobs.simulation.speed import (
 
 __all__ = [
     "APPROACH_RANGE_M",
+    "CRAWL_SPEED_MPS",
+    "GRAVITY_MPS2",
     "DriveSimulation",
+    "FleetDrive",
+    "FleetRoad",
     "HumpDriveSimulation",
+    "PhoneSimulation",
+    "SimulatedFleet",
     "SpeedProfile",
+    "alignment_residuals_m",
+    "drive_with_still_start",
     "read_speed_profile",
     "simulate_drive",
+    "simulate_fleet",
     "simulate_hump_drive",
+    "simulate_phone_export",
+    "still_start_speed_profile",
+    "true_segment_iri",
 ]
