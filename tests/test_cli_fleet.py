@@ -188,7 +188,7 @@ def synthetic_run(iri_m_per_km, *, positions: bool = True):
         segment_n_drives=np.where(np.isfinite(iri), 2, 0), iri_m_per_km=iri,
         iri_low_m_per_km=0.9 * iri, iri_high_m_per_km=1.1 * iri, drive_names=("a", "b"),
         dx_m=0.5, segment_m=100.0, confidence=0.95, n_bootstrap=10, posterior_samples=False,
-        seed=1,
+        fusion="inverse-variance", seed=1,
     )  # fmt: skip
     return FleetRun(outcomes=(), alignments=(), result=result, timing={}, cache_hits=0,
                     cache_misses=0, engine="none")  # fmt: skip
