@@ -66,10 +66,11 @@ Standard errors
 ---------------
 For the linearised (unconstrained) estimator ``θ = D⁺ b̂``, two ways:
 
-``"batch"`` (:func:`als`, the default when the record holds at least
-:data:`MIN_BATCHES` blocks of ``4 N`` samples)
-    The record is cut into ``B = min(MAX_BATCHES, n_samples // 4N)`` consecutive
-    blocks; each gives ``θ_b = D⁺ b̂_b`` and ``se = std_b(θ_b) / √B``. Assumes a
+``"batch"``
+    The default of :func:`als` when the record holds at least :data:`MIN_BATCHES`
+    blocks of ``4 N`` samples. The record is cut into
+    ``B = min(MAX_BATCHES, n_samples // 4N)`` consecutive blocks; each gives
+    ``θ_b = D⁺ b̂_b`` and ``se = std_b(θ_b) / √B``. Assumes a
     stationary record and blocks much longer than the innovations' correlation time
     (nearly independent blocks). On the papers' example it follows the spread over
     repeated records within 10 %; on a simulated 12-state road model (200 lags) it
