@@ -20,6 +20,7 @@ HEAVY = (
     "dask",
     "distributed",
     "hcobs.estimation",
+    "hcobs.fleet",
 )
 
 

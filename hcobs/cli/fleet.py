@@ -149,7 +149,10 @@ def _add_engine_options(p) -> None:
 
 def register(subparsers) -> None:
     from hcobs.cli.import_export import add_export_options
-    from hcobs.fleet.run import DEFAULT_POSTERIOR_SAMPLES
+
+    # the pipeline's options module, not hcobs.fleet: building the parser must not import
+    # the fleet's modules (the fleet's default number of draws is this one)
+    from hcobs.pipeline.options import INTERVAL_DRAWS as DEFAULT_POSTERIOR_SAMPLES
 
     p = subparsers.add_parser(
         "fleet",

@@ -65,6 +65,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hcobs._validation import InputError
+from hcobs.pipeline.options import INTERVAL_DRAWS
 
 if TYPE_CHECKING:
     from hcobs.fleet.profiles import DriveProfile
@@ -98,7 +99,7 @@ CACHE_FORMAT = 1
 #: samples per replicate; the drives' resampling dominates the interval's spread, so a few
 #: tens suffice, as for the single-drive interval of ``hcobs estimate --iri-intervals``).
 #: Each costs ``8 n_grid`` bytes in the cache (30 of them: 0.48 MB per 100 m at 5 cm).
-DEFAULT_POSTERIOR_SAMPLES = 30
+DEFAULT_POSTERIOR_SAMPLES = INTERVAL_DRAWS
 #: The thread-count variables of the BLAS and OpenMP libraries numpy and scipy load.
 BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 _READ_BLOCK = 1 << 20
