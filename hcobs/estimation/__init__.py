@@ -2,53 +2,108 @@
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 # ``als`` itself is not re-exported here: the name would hide the module
 # ``hcobs.estimation.als``; it is ``hcobs.als`` (the package top level) and
 # ``hcobs.estimation.als.als``.
-from hcobs.estimation.als import (
-    AlsResult,
-    als_design,
-    als_from_autocovariance,
-    innovation_autocovariance,
-    predictor_innovations,
-)
-from hcobs.estimation.kalman import (
-    DEFAULT_CONVERGENCE_TOLERANCE,
-    CovarianceSequence,
-    FilterResult,
-    SmootherResult,
-    StateEstimate,
-    SteadyStateSolution,
-    estimate_states,
-    kalman_filter,
-    model_matrices,
-    posterior_samples,
-    rts_smoother,
-    steady_state,
-    steady_state_filter,
-    steady_state_response,
-)
-from hcobs.estimation.noise import (
-    DiscreteNoise,
-    ProfileNoise,
-    augmented_process_covariance,
-    default_process_noise,
-    iso8608_rate_intensity,
-    measurement_covariance,
-    measurement_covariance_from_percent,
-    measurement_noise,
-    noise_variances,
-    preparation_gain,
-    process_covariance,
-    profile_noise,
-    van_loan,
-    vehicle_state_labels,
-)
-from hcobs.estimation.whiteness import (
-    NisResult,
-    PortmanteauResult,
-    nis_test,
-    portmanteau_test,
+if TYPE_CHECKING:
+    from hcobs.estimation.als import (
+        AlsResult,
+        als_design,
+        als_from_autocovariance,
+        innovation_autocovariance,
+        predictor_innovations,
+    )
+    from hcobs.estimation.kalman import (
+        DEFAULT_CONVERGENCE_TOLERANCE,
+        CovarianceSequence,
+        FilterResult,
+        SmootherResult,
+        StateEstimate,
+        SteadyStateSolution,
+        estimate_states,
+        kalman_filter,
+        model_matrices,
+        posterior_samples,
+        rts_smoother,
+        steady_state,
+        steady_state_filter,
+        steady_state_response,
+    )
+    from hcobs.estimation.noise import (
+        DiscreteNoise,
+        ProfileNoise,
+        augmented_process_covariance,
+        default_process_noise,
+        iso8608_rate_intensity,
+        measurement_covariance,
+        measurement_covariance_from_percent,
+        measurement_noise,
+        noise_variances,
+        preparation_gain,
+        process_covariance,
+        profile_noise,
+        van_loan,
+        vehicle_state_labels,
+    )
+    from hcobs.estimation.whiteness import (
+        NisResult,
+        PortmanteauResult,
+        nis_test,
+        portmanteau_test,
+    )
+
+#: Public name -> the submodule that defines it.
+_HOME = {
+    "AlsResult": "als",
+    "als_design": "als",
+    "als_from_autocovariance": "als",
+    "innovation_autocovariance": "als",
+    "predictor_innovations": "als",
+    "DEFAULT_CONVERGENCE_TOLERANCE": "kalman",
+    "CovarianceSequence": "kalman",
+    "FilterResult": "kalman",
+    "SmootherResult": "kalman",
+    "StateEstimate": "kalman",
+    "SteadyStateSolution": "kalman",
+    "estimate_states": "kalman",
+    "kalman_filter": "kalman",
+    "model_matrices": "kalman",
+    "posterior_samples": "kalman",
+    "rts_smoother": "kalman",
+    "steady_state": "kalman",
+    "steady_state_filter": "kalman",
+    "steady_state_response": "kalman",
+    "DiscreteNoise": "noise",
+    "ProfileNoise": "noise",
+    "augmented_process_covariance": "noise",
+    "default_process_noise": "noise",
+    "iso8608_rate_intensity": "noise",
+    "measurement_covariance": "noise",
+    "measurement_covariance_from_percent": "noise",
+    "measurement_noise": "noise",
+    "noise_variances": "noise",
+    "preparation_gain": "noise",
+    "process_covariance": "noise",
+    "profile_noise": "noise",
+    "van_loan": "noise",
+    "vehicle_state_labels": "noise",
+    "NisResult": "whiteness",
+    "PortmanteauResult": "whiteness",
+    "nis_test": "whiteness",
+    "portmanteau_test": "whiteness",
+}
+
+#: The package's public submodules.
+_SUBMODULES = frozenset(
+    {
+        "als",
+        "kalman",
+        "noise",
+        "whiteness",
+    }
 )
 
 __all__ = [
@@ -90,3 +145,20 @@ __all__ = [
     "van_loan",
     "vehicle_state_labels",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: a public name (or a submodule) is imported on first use, so that importing
+    # one submodule does not import the whole package (the CLI's start-up, docs/architecture.md).
+    if name in _HOME:
+        value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME) | set(_SUBMODULES))

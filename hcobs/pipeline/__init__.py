@@ -146,6 +146,19 @@ _HOME = {
     "tyres_on_grid": "tyres",
 }
 
+#: The package's public submodules.
+_SUBMODULES = frozenset(
+    {
+        "agreement",
+        "estimate",
+        "options",
+        "quality",
+        "road_noise",
+        "self_calibration",
+        "tyres",
+    }
+)
+
 __all__ = [
     "AGREEMENT_BANDS",
     "AGREEMENT_BAND_CYCLE_PER_M",
@@ -209,12 +222,17 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    if name not in _HOME:
+    # PEP 562: a public name (or a submodule) is imported on first use, so that importing
+    # one submodule does not import the whole package (the CLI's start-up, docs/architecture.md).
+    if name in _HOME:
+        value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_HOME))
+    return sorted(set(globals()) | set(_HOME) | set(_SUBMODULES))
