@@ -132,7 +132,7 @@ def on_grid(
     value.
     """
     keep = np.concatenate([[True], np.diff(position_m) > 0])
-    x, y = position_m[keep], values[keep]
+    x, y = (position_m, values) if keep.all() else (position_m[keep], values[keep])
     inside = (grid_m >= x[0]) & (grid_m <= x[-1])
     if cubic and x.size >= 4 and np.all(np.isfinite(y)):
         out = np.full(grid_m.shape, np.nan)
@@ -150,24 +150,32 @@ def _cubic_in_index(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     The samples of one segment are uniform in time, so a spline in the sample index is
     a cubic spline in time; the grid's fractional index comes linearly from distance
     (the speed changes little within a sample). It costs an IIR pre-filter
-    (:func:`scipy.ndimage.spline_filter1d`) and four weights per grid point, where a
+    (:func:`scipy.ndimage.spline_filter1d`) and one cubic per grid point, where a
     :class:`scipy.interpolate.CubicSpline` in distance solves a system and searches
     every point. The two differ by 8e-6 of a 1.3 m wave sampled every 8 cm at a speed
     varying by 5 %, and both lie within 9e-5 of the wave (away from the ends).
     """
     from scipy.ndimage import spline_filter1d
 
-    coefficients = np.pad(spline_filter1d(values, order=3, mode="mirror"), 1, mode="reflect")
-    i = np.clip(np.floor(index).astype(np.intp), 0, values.size - 2)
+    c = np.pad(spline_filter1d(values, order=3, mode="mirror"), 1, mode="reflect")
+    # Each interval's cubic in the power basis of t (a0 + a1 t + a2 t² + a3 t³), from the
+    # B-spline weights ((1-t)³, 3t³-6t²+4, -3t³+3t²+3t+1, t³) / 6 of its four coefficients:
+    # formed once per sample interval, then one gathered row and Horner per grid point.
+    c0, c1, c2, c3 = c[:-3], c[1:-2], c[2:-1], c[3:]
+    power = np.empty((c0.size, 4))
+    power[:, 0] = (c0 + 4.0 * c1 + c2) / 6.0
+    power[:, 1] = 0.5 * (c2 - c0)
+    power[:, 2] = 0.5 * (c0 + c2) - c1
+    power[:, 3] = (c3 - c0) / 6.0 + 0.5 * (c1 - c2)
+    i = np.minimum(index.astype(np.intp), values.size - 2)  # index >= 0: truncation floors
     t = index - i
-    t2 = t * t
-    t3 = t2 * t
-    return (
-        (1.0 - t) ** 3 * coefficients[i]
-        + (3.0 * t3 - 6.0 * t2 + 4.0) * coefficients[i + 1]
-        + (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * coefficients[i + 2]
-        + t3 * coefficients[i + 3]
-    ) / 6.0
+    rows = np.take(power, i, axis=0)  # np.take: a gather several times faster than power[i]
+    out = rows[:, 3] * t
+    for k in (2, 1):
+        out += rows[:, k]
+        out *= t
+    out += rows[:, 0]
+    return out
 
 
 def state_positions_m(at_m: np.ndarray) -> np.ndarray:
@@ -290,13 +298,16 @@ def segments_on_grid(
     tyres = []
     for i, (name, road_input, ahead) in enumerate(zip(names, road_inputs, ahead_m)):
         at_m = [travel + ahead for travel in travels_m]
+        profile, std = _fill_increasing_grid(
+            grid, at_m, [mean[:, i] for mean in means], [sd[:, i] for sd in stds]
+        )
         tyres.append(
             TyreEstimate(
                 name=name,
                 road_input=road_input,
                 ahead_m=float(ahead),
-                profile_m=fill_grid(grid, at_m, [mean[:, i] for mean in means]),
-                std_m=fill_grid(grid, at_m, [sd[:, i] for sd in stds], cubic=False),
+                profile_m=profile,
+                std_m=std,
                 time_m=np.concatenate([mean[:, i] for mean in means]),
                 time_std_m=np.concatenate([sd[:, i] for sd in stds]),
             )
@@ -321,13 +332,58 @@ def fill_grid(
     between the tyre's first position and its first state's holds the first value, so
     a segment still covers the grid from where the tyre started.
     """
-    out = np.full(grid_m.shape, np.nan)
+    out = None
     for at, value in zip(at_m, values):
         placed = state_positions_m(at)
         segment = on_grid(placed, value, grid_m, cubic=cubic)
         segment[(grid_m >= at[0]) & (grid_m < placed[0])] = value[0]
-        free = np.isnan(out)
-        out[free] = segment[free]
+        if out is None:  # the first segment fills the grid as it is
+            out = segment
+        else:
+            free = np.isnan(out)
+            out[free] = segment[free]
+    return np.full(grid_m.shape, np.nan) if out is None else out
+
+
+def _fill_increasing_grid(grid_m, at_m, means, stds) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fill_grid` of a tyre's profile (cubic) and standard deviation (linear) at
+    once, on an increasing grid: each segment's placement (its samples' fractional index
+    at the grid points it covers, a slice of the grid) is found once for both."""
+    profile = np.full(grid_m.shape, np.nan)
+    std = np.full(grid_m.shape, np.nan)
+    for k, (at, mean, sd) in enumerate(zip(at_m, means, stds)):
+        placed = state_positions_m(at)
+        keep = np.concatenate([[True], np.diff(placed) > 0])
+        if not keep.all():  # a stop: repeated positions keep their first value
+            placed, mean, sd = placed[keep], mean[keep], sd[keep]
+        start, lo, hi = np.searchsorted(grid_m, [at[0], placed[0], placed[-1]], side="left")
+        hi += np.searchsorted(grid_m[hi:], placed[-1], side="right")
+        index = np.interp(grid_m[lo:hi], placed, np.arange(placed.size))
+        if placed.size >= 4 and np.all(np.isfinite(mean)):
+            profile_part = _cubic_in_index(mean, index)
+        else:
+            profile_part = np.interp(grid_m[lo:hi], placed, mean)
+        std_part = _linear_in_index(sd, index, grid_m[lo:hi], placed)
+        for out, part, first in ((profile, profile_part, mean[0]), (std, std_part, sd[0])):
+            if k == 0:  # the first segment fills the grid as it is
+                out[start:lo], out[lo:hi] = first, part
+                continue
+            segment = np.full(grid_m.shape, np.nan)
+            segment[start:lo], segment[lo:hi] = first, part
+            free = np.isnan(out)
+            out[free] = segment[free]
+    return profile, std
+
+
+def _linear_in_index(values, index, grid_m, position_m) -> np.ndarray:
+    """Linear interpolation of ``values`` at ``position_m`` read at ``grid_m``, whose
+    fractional index among the positions is ``index``: np.interp's values (to rounding,
+    ~1e-16 of the values) without its search; np.interp itself if a value is not finite."""
+    if values.size < 2 or not np.all(np.isfinite(values)):
+        return np.interp(grid_m, position_m, values)
+    i = np.minimum(index.astype(np.intp), values.size - 2)
+    out = np.take(values, i)
+    out += (index - i) * (np.take(values, i + 1) - out)
     return out
 
 
