@@ -87,7 +87,11 @@ def prepare_channels(
     sensors = {
         CHANNEL_SOURCES[k][0] for k in channels if CHANNEL_SOURCES[k][1] == 0 or k in integrated
     }
-    passed = {sensor: filtered(_raw(recording, sensor)) for sensor in sorted(sensors)}
+    names = sorted(sensors)  # the sensors high-passed in one call (columns of one filter)
+    passed = {}
+    if names:
+        raws = filtered(np.column_stack([_raw(recording, sensor) for sensor in names]))
+        passed = {sensor: raws[:, j] for j, sensor in enumerate(names)}
     integrals = {}
     if integrated:
         if highpass_hz is None:

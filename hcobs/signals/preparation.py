@@ -277,13 +277,43 @@ def _integrals(y: np.ndarray, powers, fs: float, fc: float, sos, method: str) ->
     n = y.shape[0]
     n_fft = scipy.fft.next_fast_len(2 * n, real=True)
     f = scipy.fft.rfftfreq(n_fft, d=1.0 / fs)
-    _, h = scipy.signal.sosfreqz(sos, worN=f, fs=fs)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        base = np.abs(h) ** 2 / (2j * np.pi * f)
-    base[0] = 0.0
-    op = np.stack([base**p for p in powers], axis=1)
-    Y = scipy.fft.rfft(y, n=n_fft, axis=0) * (op[:, 0] if y.ndim == 1 else op)
+    # 1 / (j 2π f) = -j / (2π f) times the high-pass's gain: its p-th power is the real
+    # gain^p / (2π f)^p times (-j)^p, so each column's operator is one real array and a
+    # factor 1, -j, -1 or j (the products complex arithmetic gave, without complex powers)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the DC bin, set below
+        magnitude = _sos_gain_squared(sos, f, fs) / (2.0 * np.pi * f)
+    magnitude[0] = 0.0
+    Y = scipy.fft.rfft(y, n=n_fft, axis=0)
+    columns = Y[:, None] if y.ndim == 1 else Y
+    for j, p in enumerate(powers):
+        columns[:, j] *= magnitude**p
+        columns[:, j] *= (1.0, -1j, -1.0, 1j)[p % 4]
     return scipy.fft.irfft(Y, n=n_fft, axis=0)[:n]
+
+
+def _sos_gain_squared(sos: np.ndarray, frequency_hz: np.ndarray, fs: float) -> np.ndarray:
+    """``|H(e^{jω})|²`` of second-order sections at ``frequency_hz``, in real arithmetic.
+
+    With ``t = sin²(ω/2)`` (``cos ω = 1 − 2t``, ``cos 2ω = 1 − 8t + 8t²``,
+    ``sin² ω = 4t (1 − t)``) a section's ``|c0 + c1 e^{-jω} + c2 e^{-2jω}|²`` is
+    ``(c0 + c1 + c2 − 2t (c1 + 4 c2) + 8 c2 t²)² + 4t (1 − t) (c1 + 2 c2 − 4 c2 t)²``:
+    one sine per frequency, and a high-pass's zeros at DC come out without the
+    cancellation of ``cos ω`` near 1. ``scipy.signal.sosfreqz`` (complex polynomials)
+    agrees to rounding.
+    """
+    t = np.sin(np.pi * frequency_hz / fs) ** 2
+    gain = np.ones_like(t)
+    for b0, b1, b2, a0, a1, a2 in np.asarray(sos, dtype=float):
+        gain *= _quadratic_squared(b0, b1, b2, t)
+        gain /= _quadratic_squared(a0, a1, a2, t)
+    return gain
+
+
+def _quadratic_squared(c0: float, c1: float, c2: float, t: np.ndarray) -> np.ndarray:
+    """``|c0 + c1 e^{-jω} + c2 e^{-2jω}|²`` at ``t = sin²(ω/2)`` (:func:`_sos_gain_squared`)."""
+    real = (c0 + c1 + c2) - 2.0 * (c1 + 4.0 * c2) * t + 8.0 * c2 * t * t
+    imaginary = (c1 + 2.0 * c2) - 4.0 * c2 * t
+    return real * real + 4.0 * t * (1.0 - t) * imaginary * imaginary
 
 
 def integrate_highpassed(
