@@ -89,3 +89,65 @@ def test_bad_field_after_many_blocks_is_named_by_line(tmp_path, monkeypatch):
     path.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
     with pytest.raises(InputError, match="line 335, column acc_mps2: expected a number"):
         read_recording(path)
+
+
+def _block(rng, n_rows: int, fill: list[float]) -> bytes:
+    """Rows of len(fill) columns, column j filled on a fraction fill[j] of the rows
+    (%.10g, %.17g and exponents mixed), empty elsewhere."""
+    lines = []
+    for i in range(n_rows):
+        fields = []
+        for j, fraction in enumerate(fill):
+            if rng.random() >= fraction:
+                fields.append("")
+                continue
+            value = rng.standard_normal() * 10.0 ** rng.integers(-8, 6)
+            fields.append(f"{value:.10g}" if (i + j) % 3 else f"{value:.17g}")
+        lines.append(",".join(fields))
+    return ("\n".join(lines) + "\n").encode()
+
+
+def test_sparse_columns_parse_as_the_filled_text():
+    """Reference: Python's float of every field (the filled-text parser, `nan` written into
+    the empty fields, agrees with it); sparse and dense columns and an empty column."""
+    rng = np.random.default_rng(8)
+    block = _block(rng, 3000, [1.0, 1.0, 0.01, 0.0, 0.1])
+    sparse = module._parse_sparse_block(block, 5)
+    assert sparse is not None
+    expected = np.array(
+        [
+            [float(f) if f else np.nan for f in line.split(",")]
+            for line in block.decode().splitlines()
+        ]
+    )
+    np.testing.assert_array_equal(sparse, expected)
+    np.testing.assert_array_equal(module._parse_filled_block(block), expected)
+
+
+def test_blocks_the_sparse_parse_refuses_go_to_the_filled_parse():
+    """A column half empty, a row with a field too many, a field that is not a number:
+    None from the sparse parse (the filled parse or the line reader decides)."""
+    rng = np.random.default_rng(9)
+    assert module._parse_sparse_block(_block(rng, 200, [1.0, 0.5]), 2) is None
+    assert module._parse_sparse_block(b"1,2\n3,4,5\n6,7\n", 2) is None
+    assert module._parse_sparse_block(b"1,2\n3,\n4,5e\n" + b"6,\n" * 30, 2) is None
+    assert module._parse_sparse_block(b"1,2\n3,\n4,x\n" + b"6,\n" * 30, 2) is None
+    assert module._parse_sparse_block(b"1,2\n3,\n4,nan\n" + b"6,\n" * 30, 2) is None
+    half = _block(rng, 200, [1.0, 0.5])
+    np.testing.assert_array_equal(
+        module._parse_block(half, 2),
+        [
+            [float(f) if f else np.nan for f in line.split(",")]
+            for line in half.decode().splitlines()
+        ],
+    )
+
+
+def test_a_bad_gps_fix_is_named_by_line(tmp_path, monkeypatch):
+    monkeypatch.setattr(module, "_BLOCK_CHARS", 512)
+    rows = _rows(400)
+    rows[300] = rows[300] + "x"  # row 300 holds a fix: "8x"
+    path = tmp_path / "drive.csv"
+    path.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match="line 302, column speed_mps: expected a number"):
+        read_recording(path)

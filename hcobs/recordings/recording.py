@@ -536,7 +536,7 @@ def _plain_rows(handle, n_fields: int, kept: list[int]):
         block = block if block.endswith(b"\n") else block + b"\n"
         if block.startswith(b"\n") or b"\n\n" in block:  # a blank line: numpy would skip it
             return None
-        rows = _parse_block(block)
+        rows = _parse_block(block, n_fields)
         if rows is None or rows.shape != (block.count(b"\n"), n_fields):
             return None
         for column, j in zip(columns, kept):
@@ -545,20 +545,78 @@ def _plain_rows(handle, n_fields: int, kept: list[int]):
     return [column[:n_rows] for column in columns]
 
 
-def _parse_block(block: bytes) -> np.ndarray | None:
+def _parse_block(block: bytes, n_fields: int) -> np.ndarray | None:
+    """The rows of a block of plain lines as floats (empty fields NaN), or None."""
+    rows = _parse_sparse_block(block, n_fields)
+    return _parse_filled_block(block) if rows is None else rows
+
+
+#: Bytes of the fields :func:`_parse_sparse_block` reads with ``float``: within them
+#: ``float`` and numpy's ``loadtxt`` accept the same numbers and give the same values.
+_NUMBER_BYTES = b"0123456789+-.eE"
+#: A column read field by field holds at most this fraction of values (GPS fixes: 1 %).
+_SPARSE_FRACTION = 0.125
+
+
+def _parse_sparse_block(block: bytes, n_fields: int) -> np.ndarray | None:
+    """:func:`_parse_filled_block`'s rows when the empty fields lie in sparse columns, or None.
+
+    The columns without an empty field are parsed by ``np.loadtxt`` (``usecols``: no
+    ``nan`` written into the text, whose replacement passes cost as much as a third of
+    the parse); each column with empty fields (GPS fixes on one row in a hundred) is
+    read field by field. None when a row does not have ``n_fields`` fields, when such a
+    column is fuller than :data:`_SPARSE_FRACTION` or a field holds other bytes than
+    :data:`_NUMBER_BYTES`, or when a field is not a number.
+    """
+    buf = np.frombuffer(block, dtype=np.uint8)
+    ends = np.flatnonzero((buf == ord(",")) | (buf == ord("\n")))  # where each field ends
+    if ends.size % n_fields:
+        return None
+    line_ends = (buf[ends] == ord("\n")).reshape(-1, n_fields)
+    if not line_ends[:, -1].all() or line_ends[:, :-1].any():
+        return None
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    filled = (ends > starts).reshape(line_ends.shape)
+    n_filled = filled.sum(axis=0)
+    n_rows = filled.shape[0]
+    if np.any((n_filled < n_rows) & (n_filled > _SPARSE_FRACTION * n_rows)):
+        return None
+    rows = np.full(filled.shape, np.nan)
+    dense = np.flatnonzero(n_filled == n_rows)
+    try:
+        if dense.size:
+            rows[:, dense] = _load_text(block, usecols=dense)
+        for j in np.flatnonzero((n_filled < n_rows) & (n_filled > 0)):
+            at = np.flatnonzero(filled[:, j]) * n_fields + j
+            fields = [block[a:b] for a, b in zip(starts[at].tolist(), ends[at].tolist())]
+            if b"".join(fields).translate(None, _NUMBER_BYTES):
+                return None
+            rows[at // n_fields, j] = [float(field) for field in fields]
+    except ValueError:
+        return None
+    return rows
+
+
+def _load_text(block: bytes, usecols=None) -> np.ndarray:
+    """``np.loadtxt`` of comma-separated plain lines (ValueError for a bad field)."""
+    return np.loadtxt(
+        io.StringIO(block.decode("ascii")),
+        delimiter=",",
+        comments=None,
+        ndmin=2,
+        dtype=float,
+        usecols=usecols,
+    )
+
+
+def _parse_filled_block(block: bytes) -> np.ndarray | None:
     """The rows of a block of plain lines as floats (empty fields NaN), or None."""
     # Empty fields become "nan" for numpy's parser (two passes fill runs of commas).
     filled = block.replace(b",,", b",nan,").replace(b",,", b",nan,")
     filled = filled.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
     filled = b"nan" + filled if filled.startswith(b",") else filled
     try:
-        return np.loadtxt(
-            io.StringIO(filled.decode("ascii")),
-            delimiter=",",
-            comments=None,
-            ndmin=2,
-            dtype=float,
-        )
+        return _load_text(filled)
     except ValueError:
         return None
 
