@@ -136,9 +136,14 @@ def _band_bins(values: np.ndarray, padded: int, inside: np.ndarray) -> np.ndarra
     highest = int(inside[-1])
     phases = max(p for p in range(1, _MAX_PHASES + 1) if padded % p == 0 and p * highest < padded)
     size = padded // phases
-    grid = np.zeros(padded)
-    grid[: values.size] = values
-    spectra = fft.rfft(grid.reshape(size, phases), axis=0).T  # row r: values[r::phases]
+    # row r holds values[r::phases], zero-padded to ``size``: each transform reads one
+    # contiguous row (transforms along the columns of a (size, phases) grid took ~2x)
+    per_phase = -(-values.size // phases)  # samples of the longest component
+    whole = np.zeros(per_phase * phases)
+    whole[: values.size] = values
+    components = np.zeros((phases, size))
+    components[:, :per_phase] = whole.reshape(per_phase, phases).T
+    spectra = fft.rfft(components, axis=-1)
     first, half = int(inside[0]), size // 2
     # the bins are contiguous: those above size / 2 are conjugates of bins below it
     # (real input, Y(k) = conj(Y(size - k))), read backwards
