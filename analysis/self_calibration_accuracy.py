@@ -89,6 +89,8 @@ SPEED_KNOT_S, SPEED_WANDER = 10.0, 0.25
 TARGET_PERCENT = {"front": 3.0, "rear": 3.0, "track": 2.5}
 TRUTH_TARGET_PERCENT = 2.0
 HIGH_SPEED_MARGIN_POINTS = 1.0
+#: How the fits choose each drive's band (``self_calibrate``'s ``band``; ``--band``).
+BAND = "noise"
 #: "A 1000 m drive in well under a minute": the longest single-drive fit must stay below.
 FIT_SECONDS_TARGET = 60.0
 
@@ -238,7 +240,9 @@ def _parameters(result, truth: VehicleModel) -> dict[str, dict]:
     for name, fit in result.parameters.items():
         true = float(getattr(truth, name))
         std = None if fit.std is None else float(fit.std)
+        noise_std = None if fit.noise_std is None else float(fit.noise_std)
         z = None if not std else (float(fit.after) - true) / std
+        z_noise = None if not noise_std else (float(fit.after) - true) / noise_std
         rows[name] = {
             "truth": true,
             "before": float(fit.before),
@@ -249,6 +253,9 @@ def _parameters(result, truth: VehicleModel) -> dict[str, dict]:
             "after_error_percent": round(100 * (float(fit.after) / true - 1), 2),
             "z": None if z is None else round(z, 2),
             "within_2_std": None if z is None else abs(z) <= 2.0,
+            "noise_std": noise_std,
+            "z_noise": None if z_noise is None else round(z_noise, 2),
+            "within_2_noise_std": None if z_noise is None else abs(z_noise) <= 2.0,
         }
     return rows
 
@@ -285,6 +292,7 @@ def run_case(
         location_m=LOCATION_M,
         options=fit_drives[0].options(),
         max_evaluations=max_evaluations,
+        band=BAND,
     )
     seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
     cars = {"before": nominal, "after": result.vehicle, "true": preset(TRUE_CAR)}
@@ -296,6 +304,7 @@ def run_case(
         "parameters": _parameters(result, cars["true"]),
         "criterion_before": float(result.criterion_before),
         "criterion_after": float(result.criterion_after),
+        "bands_cycle_per_m": [list(d.band_cycle_per_m) for d in result.drives],
         "fisher_eigenvalues": [float(e) for e in np.linalg.eigvalsh(result.fisher)],
         "evaluations": int(result.evaluations),
         "seconds": round(seconds, 2),
@@ -490,6 +499,7 @@ def _parameter_coverage(rows: Sequence[dict]) -> dict:
             "judged": len(judged),
             "not_identifiable": sum(not f["identifiable"] for f in fits),
             "largest_abs_z": max((abs(f["z"]) for f in judged), default=None),
+            "within_2_noise_std": sum(bool(f.get("within_2_noise_std")) for f in judged),
         }
     return out
 
@@ -601,6 +611,7 @@ def _setup(length_m: float) -> dict:
         "road_length_m": length_m, "dx_m": DX_M, "noise_seed": "1000 road_seed + speed_kmh",
         "iri_error": "compare_profiles: Eq. 60 over windows of 200 m every 10 m",
         "targets_percent": TARGET_PERCENT, "truth_target_percent": TRUTH_TARGET_PERCENT,
+        "band": BAND,
     }  # fmt: skip
 
 
@@ -631,7 +642,11 @@ def main(argv=None) -> dict:
     )
     parser.add_argument("--seeds", help="road seeds, e.g. 1,2,3 (default: each part's own)")
     parser.add_argument("--quick", action="store_true", help="one capped fit on a 400 m road")
+    parser.add_argument(
+        "--band", default=BAND, choices=["noise", "speed"], help="how a drive's band is chosen"
+    )
     args = parser.parse_args(argv)
+    globals()["BAND"] = args.band
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     length_m = QUICK_LENGTH_M if args.quick else LENGTH_M

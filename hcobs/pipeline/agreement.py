@@ -62,12 +62,16 @@ from hcobs.pipeline.quality import AGREEMENT_BAND_CYCLE_PER_M
 __all__ = [
     "AGREEMENT_BANDS",
     "AGREEMENT_MAX_HZ",
+    "MAX_NOISE_DISAGREEMENT",
     "MIN_BINS_PER_BAND",
+    "MIN_COMPARED_BANDS",
     "BandResiduals",
     "agreement_band",
     "agreement_band_edges",
     "band_residuals",
     "front_rear_disagreement",
+    "noise_disagreement",
+    "signal_to_noise_band",
 ]
 
 # The band compared is the front/rear quality check's (one home, hcobs.pipeline.quality):
@@ -85,6 +89,14 @@ AGREEMENT_BANDS = 12
 #: Each band must hold at least this many Fourier bins (over all runs): the lowest of
 #: the default bands, 0.0142 cycle/m wide, needs about 140 m of agreeing profile.
 MIN_BINS_PER_BAND = 2
+
+#: A band is compared only while the disagreement that the model's own sensor noise
+#: predicts in it (:func:`noise_disagreement`) stays at most this (a twentieth of the
+#: 2 of unrelated profiles; :func:`signal_to_noise_band`).
+MAX_NOISE_DISAGREEMENT = 0.1
+
+#: The signal-to-noise cut keeps at least this many of the default bands.
+MIN_COMPARED_BANDS = 3
 
 
 @dataclass(frozen=True)
@@ -286,6 +298,95 @@ def band_residuals(
         bins_per_band=bins,
         edges_cycle_per_m=edges,
     )
+
+
+def noise_disagreement(
+    front_m,
+    rear_m,
+    noise_front_m,
+    noise_rear_m,
+    dx_m: float,
+    *,
+    band_cycle_per_m=AGREEMENT_BAND_CYCLE_PER_M,
+    n_bands: int = AGREEMENT_BANDS,
+) -> np.ndarray:
+    """Per band, the disagreement the estimate's own noise explains, ``n_bands`` values.
+
+    ``Σ_{k∈b} |N_k − M_k|² / ( ½ Σ_{k∈b} (|F_k|² + |R_k|²) )`` with ``N, M`` the Fourier
+    coefficients of ``noise_front_m, noise_rear_m`` (the same estimator run on sensor
+    noise alone, drawn from the ``R`` the filter assumes: the model's own error model)
+    and ``F, R`` those of the estimates, over the rows where the estimates are finite
+    (the module docstring's runs). Where the model is right and the rear follows the
+    front, the estimates' disagreement is that of their errors: this is its sensor-noise
+    part, which is near 2 where the band holds noise only.
+
+    Examples
+    --------
+    Noise of a tenth of the signal's amplitude, independent at the two tyres, explains
+    about ``2 × 0.1² = 0.02``:
+
+    >>> rng = np.random.default_rng(1)
+    >>> x = np.arange(0.0, 2000.0, 0.05)
+    >>> road = np.cumsum(rng.standard_normal(x.size)) * 1e-3
+    >>> n, m = (0.1 * np.std(np.diff(road)) * rng.standard_normal(x.size) for _ in "nm")
+    >>> d = noise_disagreement(road, road, np.cumsum(n), np.cumsum(m), 0.05, n_bands=2)
+    >>> bool(np.all(np.abs(d - 0.02) < 0.01))
+    True
+    """
+    front, rear, dx = _check_profiles(front_m, rear_m, dx_m)
+    noise_front, noise_rear, _ = _check_profiles(noise_front_m, noise_rear_m, dx)
+    if noise_front.shape != front.shape:
+        raise InputError(
+            f"noise_front_m must lie on the estimates' grid {front.shape}, got {noise_front.shape}"
+        )
+    edges = agreement_band_edges(band_cycle_per_m, n_bands)
+    runs = _agreeing_runs(front, rear)
+    n = edges.size - 1
+    power, noise = np.zeros(n), np.zeros(n)
+    signal = _run_spectra(front, rear, runs, dx, edges)
+    for (band, F, R), (_, N, M) in zip(
+        signal, _run_spectra(noise_front, noise_rear, runs, dx, edges)
+    ):
+        power += np.bincount(band, 0.5 * (np.abs(F) ** 2 + np.abs(R) ** 2), minlength=n)
+        noise += np.bincount(band, np.abs(N - M) ** 2, minlength=n)
+    return np.where(power > 0, noise / np.where(power > 0, power, np.inf), np.inf)
+
+
+def signal_to_noise_band(
+    front_m,
+    rear_m,
+    noise_front_m,
+    noise_rear_m,
+    dx_m: float,
+    speed_mps: float,
+    *,
+    max_noise_disagreement: float = MAX_NOISE_DISAGREEMENT,
+) -> tuple[float, float]:
+    """The band a drive compares, cut where the estimate's signal stops dominating its noise.
+
+    Of the default bands (:func:`agreement_band_edges`), the lowest run whose
+    :func:`noise_disagreement` is at most ``max_noise_disagreement``, at least
+    :data:`MIN_COMPARED_BANDS` of them, and never above :func:`agreement_band`'s
+    temporal cut. In such bands the criterion's minimum is set by the car, not by how
+    a model shapes its own noise (measured, Table 3 car and model, 1 km of class C,
+    10 % noise: the noise explains at most 0.02 per band up to 1 cycle/m at 30 km/h and
+    0.07 at 50 km/h, but 0.17 and 0.42 in the top two bands at 70 km/h, 1.1 at
+    100 km/h and 1.8 at 130 km/h, where the true car's own disagreement is 0.7-2.3).
+
+    Returns
+    -------
+    (float, float)
+        The band, cycle/m.
+    """
+    low, high = agreement_band(speed_mps)
+    edges = agreement_band_edges()
+    ratio = noise_disagreement(front_m, rear_m, noise_front_m, noise_rear_m, dx_m)
+    failing = np.flatnonzero(
+        ratio > check_positive("max_noise_disagreement", max_noise_disagreement)
+    )
+    first_bad = int(failing[0]) if failing.size else ratio.size
+    top = float(edges[max(first_bad, MIN_COMPARED_BANDS)])
+    return low, min(high, top)
 
 
 def front_rear_disagreement(

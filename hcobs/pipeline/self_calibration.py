@@ -94,7 +94,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hcobs._validation import InputError
-from hcobs.pipeline.agreement import BandResiduals, agreement_band, band_residuals
+from hcobs.pipeline.agreement import (
+    BandResiduals,
+    agreement_band,
+    band_residuals,
+    signal_to_noise_band,
+)
 from hcobs.pipeline.options import EstimateOptions
 from hcobs.recordings.recording import Recording
 from hcobs.vehicles.base import VehicleModel
@@ -106,7 +111,10 @@ __all__ = [
     "DIFFERENCE_STEP",
     "IDENTIFIABLE_STD_RATIO",
     "MASS_PREFERENCE",
+    "MASS_PRIOR_RELATIVE_STD",
+    "NOISE_SEED",
     "REAR_SHIFT_STD_FRACTION",
+    "SCALE_MASS",
     "STD_META_SUFFIX",
     "DriveFit",
     "ParameterFit",
@@ -141,6 +149,19 @@ MASS_PREFERENCE = 0.5
 #: wheelbase (a 2 % speed bias) and stays within 5 times it.
 REAR_SHIFT_STD_FRACTION = 0.02
 
+#: Relative std of an axle mass the self-calibration holds (not adapted) where the
+#: nominal's meta gives no ``<mass>_std``: a spec sheet's axle masses are rarely better
+#: than ±10 % (Table 6's front axle is 7.5 % off Table 3's). Only the reported stds use
+#: it. The body mass ``mH`` sets the scale the criterion cannot see: the stds are given
+#: it, unless the meta gives ``mH_std``.
+MASS_PRIOR_RELATIVE_STD = 0.1
+
+#: The mass that sets the scale (considered only with a std in the nominal's meta).
+SCALE_MASS = "mH"
+
+#: Seed of the sensor noise on which a drive's band is judged (:meth:`PreparedDrive.select_band`).
+NOISE_SEED = 0
+
 #: Forward-difference step in the log-parameters (0.1 %).
 DIFFERENCE_STEP = 1e-3
 
@@ -163,14 +184,17 @@ _LF_MARGIN = 0.05
 class ParameterFit:
     """One adapted parameter, in its own unit (``vehicle.parameter_units``).
 
-    ``std`` is the posterior standard deviation (None where not identifiable: then
-    ``after == before``).
+    ``std`` is the reported standard deviation (None where not identifiable: then
+    ``after == before``): the criterion's misfit between bands and the held parameters'
+    uncertainty included (module docstring, "The reported uncertainty");
+    ``noise_std`` the posterior's from the drives' noise alone.
     """
 
     before: float
     after: float
     std: float | None
     identifiable: bool
+    noise_std: float | None = None
 
 
 @dataclass(frozen=True)
@@ -232,7 +256,12 @@ class SelfCalibrationResult:
         return {
             "method": METHOD,
             "parameters": {
-                name: {"before": fit.before, "after": fit.after, "std": fit.std}
+                name: {
+                    "before": fit.before,
+                    "after": fit.after,
+                    "std": fit.std,
+                    "noise_std": fit.noise_std,
+                }
                 for name, fit in self.parameters.items()
             },
             "criterion_before": self.criterion_before,
@@ -292,26 +321,58 @@ class PreparedDrive:
         self.runs = 0
         self._last: tuple[tuple, np.ndarray, np.ndarray] | None = None
 
-    def profiles(self, vehicle: VehicleModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(distance_m, front_m, rear_m)`` of ``vehicle`` on the drive's grid (NaN unknown)."""
+    def profiles(
+        self, vehicle: VehicleModel, segments: Sequence[_Segment] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(distance_m, front_m, rear_m)`` of ``vehicle`` on the drive's grid (NaN unknown),
+        estimated from ``segments`` (default the drive's own)."""
         from hcobs.pipeline.tyres import segments_on_grid, tyre_names
 
+        segments = self.segments if segments is None else segments
         means = [
-            _segment_tyres(vehicle, self.sensor_set, segment, self.options)
-            for segment in self.segments
+            _segment_tyres(vehicle, self.sensor_set, segment, self.options) for segment in segments
         ]
         ahead = [vehicle.wheelbase_m - p for p in vehicle.tyre_positions_m]
         grid, tyres = segments_on_grid(
             tyre_names(vehicle),
             vehicle.road_inputs,
             ahead,
-            [s.travel_m for s in self.segments],
+            [s.travel_m for s in segments],
             means,
             means,  # the criterion needs no standard deviations
             self.options.dx_m,
         )
         by_name = {t.name: t.profile_m for t in tyres}
         return grid, by_name["front"], by_name["rear"]
+
+    def noise_profiles(self, vehicle: VehicleModel, seed: int = NOISE_SEED):
+        """``(front_m, rear_m)`` of ``vehicle`` run on sensor noise alone: each segment's
+        measurements replaced by white noise of the covariance ``R`` the filter assumes
+        (seeded, so a drive's band is reproducible)."""
+        import dataclasses
+
+        rng = np.random.default_rng(seed)
+        noise = [
+            dataclasses.replace(
+                s,
+                measurements=rng.standard_normal(s.measurements.shape) @ np.linalg.cholesky(s.R).T,
+            )
+            for s in self.segments
+        ]
+        _, front, rear = self.profiles(vehicle, noise)
+        return front, rear
+
+    def select_band(self, vehicle: VehicleModel) -> tuple[float, float]:
+        """Set (and return) the compared band by the signal-to-noise ratio of ``vehicle``'s
+        estimates (:func:`hcobs.pipeline.agreement.signal_to_noise_band`; two filter runs)."""
+        _, front, rear = self.profiles(vehicle)
+        noise_front, noise_rear = self.noise_profiles(vehicle)
+        self.runs += 2
+        self.band_cycle_per_m = signal_to_noise_band(
+            front, rear, noise_front, noise_rear, self.options.dx_m, self.mean_speed_mps
+        )
+        self._last = None
+        return self.band_cycle_per_m
 
     def residuals(self, vehicle: VehicleModel, rear_shift_m: float = 0.0) -> BandResiduals:
         """The criterion's residuals for ``vehicle``, the rear moved back by ``rear_shift_m``
@@ -728,19 +789,86 @@ def _free_std(fisher: np.ndarray, prior_std: np.ndarray, flags: np.ndarray) -> n
     return std
 
 
-def _result(problem, drives, u, fisher, flags, before, after, started_s) -> SelfCalibrationResult:
+def _held_mass_prior_std(nominal: VehicleModel, masses: Sequence[str]) -> np.ndarray:
+    """Each held mass's relative std: the nominal's meta ``<mass>_std``, else
+    :data:`MASS_PRIOR_RELATIVE_STD`."""
+    out = []
+    for name in masses:
+        given = nominal.meta.get(name + STD_META_SUFFIX)
+        usable = isinstance(given, (int, float)) and not isinstance(given, bool) and given > 0
+        out.append(
+            float(given) / float(getattr(nominal, name)) if usable else MASS_PRIOR_RELATIVE_STD
+        )
+    return np.array(out, dtype=float)
+
+
+def _band_scores(results: list[BandResiduals], jacobians, variances) -> np.ndarray:
+    """Each drive's and band's score ``G_bᵀ ρ_b / τ²``, one row per (drive, band)."""
+    rows = []
+    for r, G, v in zip(results, jacobians, variances):
+        for b in np.unique(r.band):
+            mine = r.band == b
+            rows.append(G[mine].T @ r.residuals[mine] / v)
+    return np.array(rows)
+
+
+def _robust_covariance(results, jacobians, variances, prior_std, free, held) -> np.ndarray:
+    """Covariance in ``u[free]``: the band-clustered sandwich (never below the noise's
+    posterior) plus the held parameters' (module docstring, "The reported uncertainty")."""
+    information = sum(G.T @ G / v for G, v in zip(jacobians, variances))
+    prior = np.diag(1.0 / prior_std[free] ** 2)
+    posterior = np.linalg.inv(information[np.ix_(free, free)] + prior)
+    scores = _band_scores(results, [G[:, free] for G in jacobians], variances)
+    sandwich = posterior @ (scores.T @ scores + prior) @ posterior
+    # rows and columns of whichever is larger on the diagonal, kept symmetric
+    larger = np.diag(sandwich) >= np.diag(posterior)
+    covariance = np.where(np.outer(larger, larger), sandwich, posterior)
+    sensitivity = posterior @ information[np.ix_(free, held)]
+    return covariance + sensitivity @ np.diag(prior_std[held] ** 2) @ sensitivity.T
+
+
+def _reported_std(problem: _Problem, u, flags) -> np.ndarray:
+    """The reported std in ``u`` of the adapted parameters (NaN where held), at ``u``.
+
+    One more Jacobian, with the held masses as further columns (their prior
+    :func:`_held_mass_prior_std`): the masses and the unidentifiable parameters stay
+    at the nominal, and their uncertainty moves the fitted ones (consider covariance).
+    """
+    p, nominal = len(problem.names), problem.nominal
+    masses = tuple(
+        m
+        for m in nominal.mass_parameters
+        if m not in problem.names
+        and (m != SCALE_MASS or SCALE_MASS + STD_META_SUFFIX in nominal.meta)
+    )
+    prior = np.concatenate([problem.prior_std[:p], _held_mass_prior_std(nominal, masses)])
+    wide = _Problem(problem.drives, nominal, problem.names + masses, prior, None)
+    u_wide = np.concatenate([u[:p], np.zeros(len(masses)), u[p:]])
+    base, jacobians = wide.jacobian(u_wide, list(range(u_wide.size)))
+    kept = np.concatenate([flags, np.zeros(len(masses), bool), np.ones(len(wide.shifts), bool)])
+    free, held = np.flatnonzero(kept), np.flatnonzero(~kept)
+    covariance = _robust_covariance(base, jacobians, _variances(base), wide.prior_std, free, held)
+    std = np.full(u_wide.size, np.nan)
+    std[free] = np.sqrt(np.diag(covariance))
+    return std[:p]
+
+
+def _result(
+    problem, drives, u, fisher, flags, before, after, started_s, reported
+) -> SelfCalibrationResult:
     kept = np.concatenate([flags, np.ones(len(drives), dtype=bool)])
-    std_u = _free_std(fisher, problem.prior_std, kept)[: len(problem.names)]
+    noise_u = _free_std(fisher, problem.prior_std, kept)[: len(problem.names)]
     criteria = (_pooled(before), _pooled(after))
-    car = _adapted_vehicle(problem, u, std_u, flags, criteria, [d.name for d in drives])
+    car = _adapted_vehicle(problem, u, reported, flags, criteria, [d.name for d in drives])
     parameters = {
         name: ParameterFit(
             before=float(theta0),
             after=float(getattr(car, name)),
             std=float(getattr(car, name) * s) if ok else None,
             identifiable=bool(ok),
+            noise_std=float(getattr(car, name) * n) if ok else None,
         )
-        for name, theta0, s, ok in zip(problem.names, problem.theta0, std_u, flags)
+        for name, theta0, s, n, ok in zip(problem.names, problem.theta0, reported, noise_u, flags)
     }
     fits = tuple(
         DriveFit(
@@ -861,6 +989,7 @@ def self_calibrate(
     names: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
     max_evaluations: int | None = None,
+    band: str = "noise",
 ) -> SelfCalibrationResult:
     """Adapt ``nominal``'s parameters to one or more ordinary drives (module docstring).
 
@@ -888,6 +1017,10 @@ def self_calibrate(
     max_evaluations : int, optional
         Rough cap of criterion evaluations of the two searches (default: 30 steps
         each); the final Jacobian comes on top.
+    band : {"noise", "speed"}
+        How each drive's compared band is chosen: by the signal-to-noise ratio of the
+        nominal's estimates (:meth:`PreparedDrive.select_band`, the default), or by the
+        drive's speed alone (:func:`hcobs.pipeline.agreement.agreement_band`).
 
     Returns
     -------
@@ -909,6 +1042,11 @@ def self_calibrate(
     prior_std = _prior_relative_std(prior, adapt_names, nominal)
     drive_names = _drive_names(records, names)
     drives = [prepare_drive(r, nominal, options, name=n) for r, n in zip(records, drive_names)]
+    if band == "noise":
+        for drive in drives:
+            drive.select_band(nominal)
+    elif band != "speed":
+        raise InputError(f"band must be 'noise' or 'speed', got {band!r}")
     problem = _Problem(drives, nominal, adapt_names, prior_std, progress)
     bounds = _log_bounds(adapt_names, nominal) + _shift_bounds(problem)
     every = list(range(problem.prior_std.size))
@@ -924,4 +1062,5 @@ def self_calibrate(
     u2 = _fit(problem, u2, list(np.flatnonzero(kept)), _variances(base), bounds, calls)
     after, jacobians = problem.jacobian(u2, every)
     fisher = problem.fisher(jacobians, _variances(after))
-    return _result(problem, drives, u2, fisher, flags, before, after, started_s)
+    reported = _reported_std(problem, u2, flags)
+    return _result(problem, drives, u2, fisher, flags, before, after, started_s, reported)
