@@ -20,10 +20,13 @@ from hcobs._validation import InputError
 from hcobs.pipeline.agreement import (
     AGREEMENT_BANDS,
     AGREEMENT_MAX_HZ,
+    MIN_COMPARED_BANDS,
     agreement_band,
     agreement_band_edges,
     band_residuals,
     front_rear_disagreement,
+    noise_disagreement,
+    signal_to_noise_band,
 )
 from hcobs.pipeline.estimate import estimate_profile
 from hcobs.pipeline.options import EstimateOptions
@@ -323,3 +326,54 @@ def test_fast_drives_compare_below_the_temporal_cut():
 def test_default_adapt_leaves_the_masses():
     assert not {"mH", "mf", "mr", "L"} & set(DEFAULT_ADAPT)
     assert AGREEMENT_BANDS == 12
+
+
+# ------------------------------------------------- the band by signal-to-noise, the stds
+
+
+def test_noise_disagreement_of_an_opposite_noise_is_four():
+    _, _, front = _band_sinusoids()
+    # noise equal to the estimates at the front and opposite at the rear: |2F|² / |F|²
+    ratio = noise_disagreement(front, front, front, -front, DX_M)
+    np.testing.assert_allclose(ratio, 4.0, rtol=1e-9)
+    assert noise_disagreement(front, front, 0 * front, 0 * front, DX_M).max() == 0.0
+
+
+def test_band_stops_where_the_noise_takes_over():
+    wavenumbers, x, front = _band_sinusoids()
+    # noise of a third of the signal's amplitude in the 8th band and above, opposite at
+    # the tyres: (2/3)² / 1 = 0.44 there, above the 0.1 allowed; none below
+    noise = sum(np.sin(2 * np.pi * n * x) / 3 for n in wavenumbers[7:])
+    edges = agreement_band_edges()
+    band = signal_to_noise_band(front, front, noise, -noise, DX_M, speed_mps=5.0)
+    assert band == (edges[0], pytest.approx(edges[7]))
+    # noise everywhere: the lowest MIN_COMPARED_BANDS stay
+    everywhere = sum(np.sin(2 * np.pi * n * x) for n in wavenumbers)
+    band = signal_to_noise_band(front, front, everywhere, -everywhere, DX_M, speed_mps=5.0)
+    assert band[1] == pytest.approx(edges[MIN_COMPARED_BANDS])
+    # never above the temporal cut: at 130 km/h below 14 Hz / speed
+    band = signal_to_noise_band(front, front, 0 * front, 0 * front, DX_M, speed_mps=130 / 3.6)
+    assert band == agreement_band(130 / 3.6)
+
+
+def test_true_car_band_by_noise_keeps_the_city_band(prepared):
+    # Table 3 on its own drive at 50 km/h: its sensor noise explains under 0.1 per band
+    assert prepared.select_band(preset("table3")) == AGREEMENT_BAND_CYCLE_PER_M
+    assert prepared.runs >= 2
+
+
+def test_reported_std_counts_the_held_axle_masses(short_drive):
+    kwargs = {"location_m": LOCATION_M, "adapt": ["ktf", "Lf"], "max_evaluations": 12}
+    sure = preset("table6").replace(meta={"mf" + STD_META_SUFFIX: 0.001 * 114.0})
+    unsure = preset("table6").replace(meta={"mf" + STD_META_SUFFIX: 0.2 * 114.0})
+    fit_sure = self_calibrate(short_drive, sure, **kwargs).parameters["ktf"]
+    fit_unsure = self_calibrate(short_drive, unsure, **kwargs).parameters["ktf"]
+    assert fit_sure.after == pytest.approx(fit_unsure.after)  # the fit is the same ...
+    # ... its std never below the noise's, and ktf follows mf (ktf / mf is what one drive
+    # sees): a 20 % mf gives a ktf std of the order of 20 % (the sure one keeps the
+    # misfit between bands of a car whose other parameters are held at Table 6's)
+    assert fit_sure.std >= fit_sure.noise_std > 0
+    assert fit_unsure.std > 1.5 * fit_sure.std
+    assert 0.1 < fit_unsure.std / fit_unsure.after < 0.4
+    with pytest.raises(InputError, match="band must be"):
+        self_calibrate(short_drive, sure, band="wide", **kwargs)

@@ -31,6 +31,16 @@ IRI error of the track from 2.3 to 9.3 % at 70 km/h and from 1.6 to 24 % at
 100 km/h; with the 14 Hz cut it gave 2.9 and 6.7 % (the true model's own: 2.7 and
 8.0 %).
 
+The band can also be judged from the drive itself (:func:`signal_to_noise_band`): the
+same estimator run on sensor noise alone, drawn from the ``R`` the filter assumes,
+gives per band the disagreement its own noise explains (:func:`noise_disagreement`,
+``Σ|N − M|² / ½Σ(|F|² + |R|²)``, ``N, M`` the noise run's front and rear). Where the
+model is right the estimates' disagreement is their errors', so this is the part the
+noise predicts; the band stops below the first default band where it exceeds
+:data:`MAX_NOISE_DISAGREEMENT`, and never above the 14 Hz cut. On the true car's
+drives it tracks the true car's own disagreement band by band (e.g. 0.42 against 0.71
+in the top band at 70 km/h, 1.1 against 1.8 at 100 km/h).
+
 Only the rows where both profiles are finite count: each unbroken run of them
 (holes and stops leave NaN; the first and last wheelbase have one tyre only) is
 transformed on its own, never across a NaN, and a band's sums run over the bins of

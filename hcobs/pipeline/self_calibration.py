@@ -74,13 +74,34 @@ scale of all masses, stiffnesses and dampings together leaves every transfer
 function, so the criterion, unchanged; the masses (:data:`DEFAULT_ADAPT` leaves
 them out) stay at their (spec-sheet) values.
 
-The posterior std counts the drives' noise only. The criterion's minimum is not
-exactly the true car: on simulated drives of the true car (Table 3, 1 km of class C,
-10 % noise, phone at 2.0 m, 30 and 50 km/h, three seeds each) starting from the
-truth, ``Iz`` came out 0.6-1.9 % high (std 0.4 %) and ``kf`` up to 3.3 % low (std
-1.3 %), while the IRI errors stayed within 1.0 %. Starting from Table 6, whose
-masses differ from the truth's (``mf`` 114 against 106 kg), the fit compensates
-through the stiffness of that axle's tyre (``ktf`` 8-18 % high, ``ktf/mf`` 1-10 %):
+The reported uncertainty
+------------------------
+The posterior std (``ParameterFit.noise_std``) counts the drives' noise only, as if
+the criterion's minimum were the true car. It is not, and ``ParameterFit.std`` adds
+two terms, evaluated with one more Jacobian at the fit:
+
+- *the misfit between bands* (a sandwich clustered by band): with ``H`` the
+  posterior's information (drives and prior) and ``g_{d,b} = G_{d,b}ᵀ ρ_{d,b} / τ_d²``
+  the score of band ``b`` of drive ``d``, ``V = H⁻¹ (Σ_{d,b} g g ᵀ + Π) H⁻¹`` (``Π``
+  the prior's information). Where the model fits, each band's score is noise and
+  ``V ≈ H⁻¹``; where bands pull the parameters to different places, ``V`` grows. Per
+  parameter the larger of ``V`` and ``H⁻¹`` is kept (rows and columns together);
+- *the held parameters* (a consider covariance): the axle masses (prior
+  :data:`MASS_PRIOR_RELATIVE_STD`, or ``<mass>_std`` in the nominal's meta; the body
+  mass :data:`SCALE_MASS` only with a ``mH_std``, as it sets the scale the criterion
+  cannot see: without one, the stds are given it) and any adapted parameter held as not
+  identifiable. A held ``u_h`` off by ``δ`` moves the fit by ``−H⁻¹ I_{ah} δ``, so
+  ``S Σ_h Sᵀ`` is added, ``S = H⁻¹ I_{ah}``, ``Σ_h`` the held parameters' prior
+  covariance. This is what makes ``ktf`` honest: one drive sees ``ktf / mf``, so a
+  10 % unsure ``mf`` gives ``ktf`` about a 10 % std.
+
+The criterion's minimum is not exactly the true car: on simulated drives of the
+true car (Table 3, 1 km of class C, 10 % noise, phone at 2.0 m, 30 and 50 km/h, three
+seeds each) starting from the truth, ``Iz`` came out 0.6-1.9 % high (noise std 0.4 %)
+and ``kf`` up to 3.3 % low (noise std 1.3 %), while the IRI errors stayed within
+1.0 %. Starting from Table 6, whose masses differ from the truth's (``mf`` 114 against
+106 kg), the fit compensates through the stiffness of that axle's tyre (``ktf`` 8-18 %
+high, ``ktf/mf`` 1-10 %):
 an adapted parameter is the best value given the held ones, not necessarily the
 true one.
 """
@@ -256,12 +277,7 @@ class SelfCalibrationResult:
         return {
             "method": METHOD,
             "parameters": {
-                name: {
-                    "before": fit.before,
-                    "after": fit.after,
-                    "std": fit.std,
-                    "noise_std": fit.noise_std,
-                }
+                name: {"before": fit.before, "after": fit.after, "std": fit.std}
                 for name, fit in self.parameters.items()
             },
             "criterion_before": self.criterion_before,
