@@ -91,6 +91,9 @@ TRUTH_TARGET_PERCENT = 2.0
 HIGH_SPEED_MARGIN_POINTS = 1.0
 #: How the fits choose each drive's band (``self_calibrate``'s ``band``; ``--band``).
 BAND = "noise"
+#: The parameters the fits adapt (``self_calibrate``'s ``adapt``; ``--adapt``): None, its
+#: default.
+ADAPT: str | None = None
 #: "A 1000 m drive in well under a minute": the longest single-drive fit must stay below.
 FIT_SECONDS_TARGET = 60.0
 
@@ -293,6 +296,7 @@ def run_case(
         options=fit_drives[0].options(),
         max_evaluations=max_evaluations,
         band=BAND,
+        adapt=ADAPT,
     )
     seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
     cars = {"before": nominal, "after": result.vehicle, "true": preset(TRUE_CAR)}
@@ -611,7 +615,7 @@ def _setup(length_m: float) -> dict:
         "road_length_m": length_m, "dx_m": DX_M, "noise_seed": "1000 road_seed + speed_kmh",
         "iri_error": "compare_profiles: Eq. 60 over windows of 200 m every 10 m",
         "targets_percent": TARGET_PERCENT, "truth_target_percent": TRUTH_TARGET_PERCENT,
-        "band": BAND,
+        "band": BAND, "adapt": ADAPT,
     }  # fmt: skip
 
 
@@ -645,8 +649,9 @@ def main(argv=None) -> dict:
     parser.add_argument(
         "--band", default=BAND, choices=["noise", "speed"], help="how a drive's band is chosen"
     )
+    parser.add_argument("--adapt", help="parameters to adapt, e.g. cf,cr,kf,kr,ktf,ktr,Iz,Lf,mf,mr")
     args = parser.parse_args(argv)
-    globals()["BAND"] = args.band
+    globals()["BAND"], globals()["ADAPT"] = args.band, args.adapt
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     length_m = QUICK_LENGTH_M if args.quick else LENGTH_M

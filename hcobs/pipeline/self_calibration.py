@@ -811,10 +811,10 @@ def _held_mass_prior_std(nominal: VehicleModel, masses: Sequence[str]) -> np.nda
     out = []
     for name in masses:
         given = nominal.meta.get(name + STD_META_SUFFIX)
-        usable = isinstance(given, (int, float)) and not isinstance(given, bool) and given > 0
-        out.append(
-            float(given) / float(getattr(nominal, name)) if usable else MASS_PRIOR_RELATIVE_STD
-        )
+        relative = MASS_PRIOR_RELATIVE_STD
+        if isinstance(given, (int, float)) and not isinstance(given, bool) and given > 0:
+            relative = float(given) / float(getattr(nominal, name))
+        out.append(relative)
     return np.array(out, dtype=float)
 
 
