@@ -90,7 +90,7 @@ TARGET_PERCENT = {"front": 3.0, "rear": 3.0, "track": 2.5}
 TRUTH_TARGET_PERCENT = 2.0
 HIGH_SPEED_MARGIN_POINTS = 1.0
 #: How the fits choose each drive's band (``self_calibrate``'s ``band``; ``--band``).
-BAND = "noise"
+BAND = "speed"
 #: The parameters the fits adapt (``self_calibrate``'s ``adapt``; ``--adapt``): None, its
 #: default.
 ADAPT: str | None = None

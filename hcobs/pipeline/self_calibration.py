@@ -1005,7 +1005,7 @@ def self_calibrate(
     names: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
     max_evaluations: int | None = None,
-    band: str = "noise",
+    band: str = "speed",
 ) -> SelfCalibrationResult:
     """Adapt ``nominal``'s parameters to one or more ordinary drives (module docstring).
 
@@ -1034,9 +1034,15 @@ def self_calibrate(
         Rough cap of criterion evaluations of the two searches (default: 30 steps
         each); the final Jacobian comes on top.
     band : {"noise", "speed"}
-        How each drive's compared band is chosen: by the signal-to-noise ratio of the
-        nominal's estimates (:meth:`PreparedDrive.select_band`, the default), or by the
-        drive's speed alone (:func:`hcobs.pipeline.agreement.agreement_band`).
+        How each drive's compared band is chosen: by the drive's speed alone
+        (:func:`hcobs.pipeline.agreement.agreement_band`, the default), or by the
+        signal-to-noise ratio of the nominal's estimates
+        (:meth:`PreparedDrive.select_band`). Measured (Table 6 nominal, 1 km of class C,
+        10 % noise, road seeds 1-2 at 70, 100, 130 km/h, 1-3 at 30, 50 km/h): the two
+        give the same band, so the same fit, at 30 and 50 km/h; at 70-130 km/h the
+        noise cut is lower (0.61, 0.47, 0.37 against 0.72, 0.50, 0.39 cycle/m) and the
+        track's IRI error after the fit was not better (largest gap to the true model
+        +2.27 against +1.92 points), so it is not the default.
 
     Returns
     -------
