@@ -186,21 +186,28 @@ class CovarianceSequence:
 
 
 class _SequenceBuilder:
-    """Collects per-step matrices; slot 0 holds the stationary value (if any)."""
+    """Collects per-step matrices in blocks; slot 0 holds the stationary value (if any)."""
 
     def __init__(self, n_steps: int, stationary: np.ndarray | None):
-        self.values = [] if stationary is None else [stationary]
+        self.blocks = [] if stationary is None else [stationary[None]]
+        self.count = len(self.blocks)
         self.index = np.full(n_steps, -1, dtype=np.int64)
 
     def set(self, k: int, value: np.ndarray) -> None:
-        self.index[k] = len(self.values)
-        self.values.append(value)
+        self.set_block(k, value[None])
+
+    def set_block(self, start: int, values: np.ndarray) -> None:
+        """Steps ``start .. start + len(values) - 1`` take ``values`` (shape (len, n, n))."""
+        stop = start + values.shape[0]
+        self.index[start:stop] = np.arange(self.count, self.count + values.shape[0])
+        self.blocks.append(values)
+        self.count += values.shape[0]
 
     def set_stationary(self, start: int, stop: int) -> None:
         self.index[start:stop] = 0
 
     def build(self) -> CovarianceSequence:
-        values = np.array(self.values)
+        values = np.concatenate(self.blocks) if self.blocks else np.empty((0, 0, 0))
         values.flags.writeable = False
         return CovarianceSequence(values=values, index=self.index)
 
@@ -477,6 +484,171 @@ def _runs_start(mask: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(idx) + 1
 
 
+def _sym_stack(P: np.ndarray) -> np.ndarray:
+    """:func:`_sym` of each matrix of a stack of shape (L, n, n)."""
+    return (P.transpose(0, 2, 1).copy() + P) * 0.5
+
+
+def _extend_powers(powers: np.ndarray, filled: int, stop: int) -> None:
+    """Fill ``powers[filled:stop]`` with ``M^filled .. M^(stop-1)``, given ``powers[:filled]``
+    (``M^0 = I``, ``M^1 = M``, .., ``filled >= 2``), by doubling: ``M^(i+f) = M^i M^f``,
+    one batched product per doubling."""
+    while filled < stop:
+        take = min(filled, stop - filled)
+        step = powers[filled - 1] @ powers[1]  # M^filled
+        np.matmul(powers[:take], step, out=powers[filled : filled + take])
+        filled += take
+
+
+#: Block length of the strided scans (:func:`_affine_scan`, :func:`_congruence_scan`).
+_SCAN_BLOCK = 32
+
+
+def _scan_blocks(values: np.ndarray) -> tuple[np.ndarray, int]:
+    """``values`` (L, ...) padded to whole blocks and shaped (blocks, _SCAN_BLOCK, ...); the
+    padding (identity maps are not needed: padded steps come after the last real one)."""
+    L = values.shape[0]
+    blocks = -(-L // _SCAN_BLOCK)
+    padded = np.zeros((blocks * _SCAN_BLOCK, *values.shape[1:]))
+    padded[:L] = values
+    return padded.reshape(blocks, _SCAN_BLOCK, *values.shape[1:]), L
+
+
+def _affine_scan(M: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """``x_i = M_i x_{i-1} + b_i`` for ``i = 0 .. L-1`` from ``x_{-1} = x0``: shape (L, n).
+
+    Strided, not step by step: within blocks of ``_SCAN_BLOCK`` steps the composed maps
+    ``x_{b,r} = Φ_{b,r} x_in + c_{b,r}`` are built batched across the blocks, then the
+    blocks are chained (one product each) and filled in (one batched product): Python
+    work per block, not per step. Equal to the sequential recursion up to rounding.
+    """
+    Mb, L = _scan_blocks(M)
+    cb, _ = _scan_blocks(b)
+    Phi, c = np.empty_like(Mb), np.empty_like(cb)
+    Phi[:, 0], c[:, 0] = Mb[:, 0], cb[:, 0]
+    for r in range(1, _SCAN_BLOCK):
+        np.matmul(Mb[:, r], Phi[:, r - 1], out=Phi[:, r])
+        c[:, r] = (Mb[:, r] @ c[:, r - 1, :, None])[:, :, 0] + cb[:, r]
+    starts = np.empty((Mb.shape[0], M.shape[1]))
+    x = x0
+    for block in range(Mb.shape[0]):
+        starts[block] = x
+        x = Phi[block, -1].dot(x) + c[block, -1]
+    out = (Phi @ starts[:, None, :, None])[..., 0] + c
+    return out.reshape(-1, M.shape[1])[:L]
+
+
+def _congruence_scan(F: np.ndarray, B: np.ndarray, X0: np.ndarray) -> np.ndarray:
+    """``X_i = F_i X_{i-1} F_iᵀ + B_i`` for ``i = 0 .. L-1`` from ``X_{-1} = X0``: (L, n, n).
+
+    Strided as :func:`_affine_scan`: within a block ``X_{b,r} = Φ_{b,r} X_in Φ_{b,r}ᵀ +
+    E_{b,r}`` with ``Φ_{b,r} = F_{b,r} Φ_{b,r-1}``, ``E_{b,r} = F_{b,r} E_{b,r-1} F_{b,r}ᵀ +
+    B_{b,r}``. Equal to the sequential recursion up to rounding.
+    """
+    Fb, L = _scan_blocks(F)
+    Bb, _ = _scan_blocks(B)
+    Phi, E = np.empty_like(Fb), np.empty_like(Bb)
+    Phi[:, 0], E[:, 0] = Fb[:, 0], Bb[:, 0]
+    for r in range(1, _SCAN_BLOCK):
+        np.matmul(Fb[:, r], Phi[:, r - 1], out=Phi[:, r])
+        E[:, r] = Fb[:, r] @ E[:, r - 1] @ Fb[:, r].transpose(0, 2, 1) + Bb[:, r]
+    starts = np.empty((Fb.shape[0], *X0.shape))
+    X = X0
+    for block in range(Fb.shape[0]):
+        starts[block] = X
+        X = Phi[block, -1].dot(X).dot(Phi[block, -1].T) + E[block, -1]
+    out = Phi @ starts[:, None] @ Phi.transpose(0, 1, 3, 2) + E
+    return out.reshape(-1, *X0.shape)[:L]
+
+
+#: Longest batch of closed-form transient steps (memory: ~10 (n, n) stacks of this length).
+_BATCH_STEPS = 4096
+#: Shortest run of complete rows given to the batch (a short run is cheaper in the loop).
+_MIN_BATCH_STEPS = 32
+#: Largest scaled one-step residual of the batched covariances accepted (else the loop).
+_BATCH_RESIDUAL = 1e-11
+#: First batch size; each further batch at most doubles it (log2 batches per transient).
+_FIRST_BATCH = 64
+#: The closed form gives every _STRIDE-th step; the loop's step (batched across those)
+#: the ones between: 1/_STRIDE of the batched 12x12 LU solves (NumPy's batched LU costs
+#: ~50 batched products of the same size).
+_STRIDE = 8
+
+
+def _transient_model(ss: SteadyStateSolution, A, C, inv_scale, stride: int):
+    """``(Ā^m, G_m)`` in coordinates scaled by the stationary standard deviations
+    (``D⁻¹ Ā^m D``, ``D G_m D``; ``m = stride``): the model of :func:`_riccati_transient`
+    for every ``m``-th step."""
+    s = np.sqrt(np.diag(inv_scale))  # 1 / stationary standard deviations
+    closed = (A - ss.predictor_gain @ C) * np.outer(s, 1.0 / s)  # D⁻¹ Ā D
+    W = C.T @ np.linalg.solve(ss.innovation_covariance, C) / inv_scale  # D W D
+    power, G = np.eye(A.shape[0]), np.zeros_like(A)
+    for _ in range(stride):
+        G += power.T @ W @ power
+        power = power @ closed
+    return power, G
+
+
+def _riccati_transient(Pp0, P_ss, closed, W, inv_scale, tol: float, limit: int):
+    """``P(k|k-1)`` of ``k = 0 .. L-1`` steps of complete rows from ``P(0|-1) = Pp0``, in
+    closed form.
+
+    With ``P̄⁻ = P_ss`` the DARE solution, ``S̄ = C P̄⁻ Cᵀ + R``, ``Ā = A (I − K̄ C)`` and
+    ``Δ_k = P(k|k-1) − P̄⁻``, one Riccati step is ``Δ_{k+1} = Ā Δ_k (I + W Δ_k)⁻¹ Āᵀ``
+    (``W = Cᵀ S̄⁻¹ C``, the push-through identity), and by induction::
+
+        Δ_k = Ā^k (I + Δ_0 G_k)⁻¹ Δ_0 (Āᵀ)^k,    G_k = Σ_{j<k} (Āᵀ)^j W Ā^j
+
+    (Kailath, Sayed & Hassibi, *Linear Estimation*, 2000, §14.7). Every ``m``-th step
+    obeys the same form with ``Ā^m`` and ``G_m`` for ``Ā`` and ``W``, so ``closed`` and
+    ``W`` may be those of a stride (:func:`_transient_model`; then "step" below means
+    every ``m``-th step). The powers come by doubling, ``G_k`` by a cumulative sum,
+    ``Δ_k`` from one batched LU solve, all in coordinates scaled by the stationary
+    standard deviations (``closed``, ``W`` given so). Batches grow from
+    ``_FIRST_BATCH`` steps until one holds a step within ``tol`` of ``P̄⁻`` (the loop's
+    test, :func:`_within`): ``L - 1`` is that step, or ``L = limit``.
+
+    Returns the stack of shape (L, n, n) (row 0 is ``Pp0``), or None when a solve is
+    singular or a value not finite (the caller falls back to the loop).
+    """
+    n = P_ss.shape[0]
+    D0 = (Pp0 - P_ss) * inv_scale
+    powers, G, Pp = (np.empty((limit, n, n)) for _ in range(3))
+    powers[0], G[0], Pp[0] = np.eye(n), 0.0, Pp0
+    if limit > 1:
+        powers[1] = closed
+    rate = float(np.max(np.abs(np.linalg.eigvals(closed)))) ** 2  # of the distance
+    filled, size = 1, min(_FIRST_BATCH, limit)
+    while filled < limit:
+        _extend_powers(powers, max(filled, 2), size)
+        block = powers[filled - 1 : size - 1]
+        G[filled:size] = G[filled - 1] + np.cumsum(block.transpose(0, 2, 1) @ W @ block, axis=0)
+        try:
+            M = np.linalg.solve(np.eye(n) + D0 @ G[filled:size], D0)
+        except np.linalg.LinAlgError:
+            return None
+        block = powers[filled:size]
+        Pp[filled:size] = _sym_stack(P_ss + (block @ M @ block.transpose(0, 2, 1)) / inv_scale)
+        if not np.isfinite(Pp[filled:size]).all():
+            return None
+        distance = np.max(np.abs(Pp[filled:size] - P_ss) * inv_scale, axis=(1, 2))
+        hits = np.flatnonzero(distance <= tol)
+        if hits.size:
+            return Pp[: filled + int(hits[0]) + 1]
+        filled, size = size, _next_size(size, float(distance[-1]), tol, rate, limit)
+    return Pp
+
+
+def _next_size(size: int, distance: float, tol: float, rate: float, limit: int) -> int:
+    """The next batch's end: the step where ``distance · rate^j`` reaches ``tol`` (the
+    asymptotic decay, ``rate`` = spectral radius² of the closed loop), 5 % + 2 steps
+    beyond, at most twice the batch so far."""
+    if 0.0 < rate < 1.0 and distance > tol > 0.0:
+        ahead = np.log(tol / distance) / np.log(rate)
+        return min(size + int(1.05 * ahead) + 2, 2 * size, limit)
+    return min(2 * size, limit)
+
+
 # --------------------------------------------------------------------------- stationary
 
 
@@ -619,6 +791,7 @@ class _FilterPass:
         tol: float,
         method: str,
         lean: bool = False,
+        batched: bool = True,
     ):
         N, m = Y.shape
         n = A.shape[0]
@@ -646,6 +819,9 @@ class _FilterPass:
         self.logdiag: list[np.ndarray] = []
         self.n_obs = 0
         self.rhs = np.empty((m, n + 1))  # [C P(k|k-1), e(k)] for a complete row
+        # tol = 0 is the pure loop (module docstring): no batch either
+        self.batched = batched and ss is not None and not self.fixed_gain and tol > 0
+        self.loop_until = 0  # after a refused batch: loop steps up to here
         if ss is not None:
             self._setup_stationary(ss)
 
@@ -719,6 +895,105 @@ class _FilterPass:
             w = rows_times(e, self.whitening_ss).ravel()
             total += float(w.dot(w))
         return total
+
+    def batch_from(self, k: int) -> bool:
+        """Whether step ``k`` starts a transient for :meth:`transient_run` (complete rows)."""
+        return (
+            self.batched and k >= self.loop_until and int(self.next_gap[k]) - k >= _MIN_BATCH_STEPS
+        )
+
+    def transient_run(self, k: int, xp: np.ndarray, Pp: np.ndarray):
+        """Steps ``k ..`` of complete rows before the covariance converges, batched.
+
+        The covariances come in closed form (:meth:`_transient_covariances`), the gains
+        and filtered covariances (Joseph form, as :meth:`update`) as stacks, so only the
+        mean ``x(k|k) = (I − K_k C) A x(k−1|k−1) + K_k u(k)`` is stepped in Python (one
+        product per step). When the batch is refused the caller runs the loop up to the
+        next gap. Returns ``(next step, x(end-1|end-1), P(end-1|end-1))`` or None.
+        """
+        gap = int(self.next_gap[k])
+        batch = self._transient_covariances(Pp, min(gap, k + _BATCH_STEPS) - k)
+        if batch is None:
+            self.loop_until = gap
+            return None
+        Pp_all, S, L_S, K, Pf = batch
+        end = k + Pp_all.shape[0]
+        self._transient_means(k, end, xp, K)
+        for sequence, values in ((self.pcov, Pp_all), (self.icov, S), (self.cov, Pf)):
+            sequence.set_block(k, values)
+        pm, e = self.pmean[k:end], self.innov[k:end]
+        pm[0] = xp
+        rows_times(self.mean[k : end - 1], self.At, out=pm[1:])
+        rows_times(pm, self.Ct, out=e)
+        np.subtract(self.Y[k:end], e, out=e)
+        quadratic = np.einsum("ki,ki->k", e, np.linalg.solve(S, e[:, :, None])[:, :, 0])
+        self.quad.extend(quadratic.tolist())
+        self.logdiag.append(np.diagonal(L_S, axis1=1, axis2=2).ravel())
+        self.n_obs += e.size
+        return end, self.mean[end - 1], Pf[-1]
+
+    def _transient_covariances(self, Pp0: np.ndarray, limit: int):
+        """``(P(k|k-1), S, chol S, K, P(k|k))`` stacks of at most ``limit`` steps, up to the
+        first within tol of ``P̄⁻`` (excluded: it is stationary), or None if refused.
+
+        Every ``_STRIDE``-th predicted covariance comes from :func:`_riccati_transient`,
+        the ones between from the loop's step ``P(k+1|k) = A P(k|k) Aᵀ + Q``, batched
+        across the strides. The batch is refused when a solve fails or the closed form
+        disagrees with the loop's step from the step before it by more than
+        ``_BATCH_RESIDUAL`` (scaled as the convergence test).
+        """
+        m, n = _STRIDE, self.A.shape[0]
+        if self.ss is None:
+            return None
+        closed, W = _transient_model(self.ss, self.A, self.C, self.inv_scale, m)
+        anchors = _riccati_transient(
+            Pp0, self.Pp_ss, closed, W, self.inv_scale, self.tol, -(-limit // m)
+        )
+        if anchors is None:
+            return None
+        Pp = np.empty((anchors.shape[0], m, n, n))
+        Pp[:, 0] = anchors
+        columns = []
+        for r in range(m):
+            gains = self._gains(Pp[:, r])
+            if gains is None:
+                return None
+            columns.append(gains)
+            if r + 1 < m:
+                Pp[:, r + 1] = _sym_stack(self.A @ gains[3] @ self.At + self.Q)
+        step = _sym_stack(self.A @ columns[-1][3][:-1] @ self.At + self.Q)
+        if not np.max(np.abs(step - anchors[1:]) * self.inv_scale, initial=0.0) <= _BATCH_RESIDUAL:
+            return None
+        Pp = Pp.reshape(-1, n, n)
+        distance = np.max(np.abs(Pp[1:] - self.Pp_ss) * self.inv_scale, axis=(1, 2))
+        hits = np.flatnonzero(distance <= self.tol)
+        stop = int(hits[0]) + 1 if hits.size else min(Pp.shape[0], limit)
+        stacks = [np.stack(part, axis=1) for part in zip(*columns)]
+        return (Pp[:stop], *(x.reshape(-1, *x.shape[2:])[:stop] for x in stacks))
+
+    def _gains(self, Pp: np.ndarray):
+        """``(S, chol S, K, P(k|k))`` of a stack of predicted covariances (Joseph form), or
+        None if an ``S`` is not positive definite."""
+        CPp = self.C @ Pp
+        S = _sym_stack(CPp @ self.Ct + self.R)
+        try:
+            L_S = np.linalg.cholesky(S)
+        except np.linalg.LinAlgError:
+            return None
+        K = np.linalg.solve(S, CPp).transpose(0, 2, 1)
+        IKC = self.eye - K @ self.C
+        Pf = _sym_stack(IKC @ Pp @ IKC.transpose(0, 2, 1) + K @ self.R @ K.transpose(0, 2, 1))
+        return S, L_S, K, Pf
+
+    def _transient_means(self, k: int, end: int, xp: np.ndarray, K: np.ndarray) -> None:
+        """``x(j|j)`` of the batch into ``self.mean[k:end]`` (:func:`_affine_scan` of
+        ``x(j|j) = (I − K_j C) A x(j−1|j−1) + K_j u(j)``; the first from ``x(k|k-1)``)."""
+        Y, C = self.Y[k:end], self.C
+        forced = (K @ Y[:, :, None])[:, :, 0]  # K_j u(j)
+        IKC = self.eye - K @ C
+        transition = IKC @ self.A
+        transition[0] = IKC[0]  # step k starts from x(k|k-1), not from x(k-1|k-1)
+        self.mean[k:end] = _affine_scan(transition, forced, xp)
 
     def update(self, k: int, xp: np.ndarray, Pp: np.ndarray, p_stationary: bool):
         """One loop step (Eq. 35-39, Joseph form); returns ``(x(k|k), P(k|k))``."""
@@ -804,9 +1079,21 @@ class _FilterPass:
 
 
 def _run_filter(
-    A, C, Q, R, Y, x0, P0, ss: SteadyStateSolution | None, tol: float, method: str, lean=False
+    A,
+    C,
+    Q,
+    R,
+    Y,
+    x0,
+    P0,
+    ss: SteadyStateSolution | None,
+    tol: float,
+    method: str,
+    lean=False,
+    batched=True,
 ) -> FilterResult:
-    run = _FilterPass(A, C, Q, R, Y, ss, tol, method, lean)
+    """The filter pass; ``batched=False`` runs every transient step in the loop."""
+    run = _FilterPass(A, C, Q, R, Y, ss, tol, method, lean, batched)
     x = P = None
     filtered_stationary = False
     k = 0
@@ -815,6 +1102,11 @@ def _run_filter(
         if p_stationary and run.full[k]:
             k = run.stationary_run(k, xp)
             x, filtered_stationary = run.mean[k - 1], True
+            continue
+        batch = run.transient_run(k, xp, Pp) if not p_stationary and run.batch_from(k) else None
+        if batch is not None:
+            k, x, P = batch
+            filtered_stationary = False
             continue
         x, P = run.update(k, xp, Pp, p_stationary)
         filtered_stationary = False
@@ -989,6 +1281,7 @@ class _SmootherPass:
             self.constant[:-1] = True if fixed_gain else filtered.stationary[:-1]
         self.cov_stat = self.constant & filtered.stationary
         self.const_start = _runs_start(self.constant)
+        self.varying_start = _runs_start(~self.constant)
         self.cov_start = _runs_start(self.cov_stat)
         self.A, self.xf, self.xp, self.tol = (
             filtered.transition_matrix,
@@ -1013,22 +1306,30 @@ class _SmootherPass:
 
     def varying_run(self, k: int) -> int:
         """Steps ``k, k-1, ..`` with their own gains ``F(k)`` (Eq. 48-51), down to the next
-        constant-gain step; returns it (or -1)."""
-        A, xs, xf, xp, constant = self.A, self.xs, self.xf, self.xp, self.constant
-        Pf_vals, Pf_idx, Pp_vals, Pp_idx = self.Pf_vals, self.Pf_idx, self.Pp_vals, self.Pp_idx
-        Ps_next = self.Ps_next
-        while k >= 0 and not constant[k]:
-            Pf_k, Pp_next = Pf_vals[Pf_idx[k]], Pp_vals[Pp_idx[k + 1]]
-            _, _, Ft, info = _dgesv(Pp_next, A.dot(Pf_k))  # Fᵀ = P(k+1|k)⁻¹ A P(k|k), LU
-            if info > 0:
-                raise np.linalg.LinAlgError("Singular matrix")
-            F = Ft.T
-            Ps_next = _sym(Pf_k - F.dot(Pp_next - Ps_next).dot(Ft))
-            self.Ps.set(k, Ps_next)
-            xs[k] = xf[k] + F.dot(xs[k + 1] - xp[k + 1])
-            k -= 1
-        self.Ps_next = Ps_next
-        return k
+        constant-gain step; returns it (or -1).
+
+        The gains and the data-free terms come as stacks (``_BATCH_STEPS`` at most at a
+        time): ``Fᵀ = P(j+1|j)⁻¹ A P(j|j)`` (batched LU), ``B_j = P(j|j) − F P(j+1|j) Fᵀ``
+        and ``c_j = x(j|j) − F x(j+1|j)``, so each step is ``P̂(j) = B_j + F P̂(j+1) Fᵀ``,
+        ``x̂(j) = c_j + F x̂(j+1)`` (Eq. 49-51 regrouped), two strided scans
+        (:func:`_congruence_scan`, :func:`_affine_scan`; symmetrised as a stack after).
+        """
+        lo = max(int(self.varying_start[k]), k - _BATCH_STEPS + 1)
+        Pf = self.Pf_vals[self.Pf_idx[lo : k + 1]]
+        Pp = self.Pp_vals[self.Pp_idx[lo + 1 : k + 2]]
+        try:
+            Ft = np.linalg.solve(Pp, self.A @ Pf)  # Fᵀ = P(j+1|j)⁻¹ A P(j|j), LU
+        except np.linalg.LinAlgError:
+            raise np.linalg.LinAlgError("Singular matrix") from None
+        F = Ft.transpose(0, 2, 1)
+        B = Pf - F @ Pp @ Ft
+        c = self.xf[lo : k + 1] - (F @ self.xp[lo + 1 : k + 2, :, None])[:, :, 0]
+        # backwards in time: the scans run over the reversed stacks
+        self.xs[lo : k + 1] = _affine_scan(F[::-1], c[::-1], self.xs[k + 1])[::-1]
+        Ps = _sym_stack(_congruence_scan(F[::-1], B[::-1], self.Ps_next)[::-1])
+        self.Ps.set_block(lo, Ps)
+        self.Ps_next = Ps[0]
+        return lo - 1
 
     def constant_run(self, k: int) -> int:
         """The run ``a..k`` of constant gain, means in compiled code; returns ``a - 1``."""
@@ -1036,11 +1337,14 @@ class _SmootherPass:
         self.recursion.run(self.xf[a : k + 1], self.xs[k + 1], out=self.xs[a : k + 1], reverse=True)
         j = k
         while j >= a:
-            if self.cov_stat[j] and _within(self.Ps_next, self.Ps_ss, self.inv_scale, self.tol):
-                start = max(int(self.cov_start[j]), a)
-                self.Ps.set_stationary(start, j + 1)
-                self.Ps_next = self.Ps_ss
-                j = start - 1
+            if self.cov_stat[j]:
+                if _within(self.Ps_next, self.Ps_ss, self.inv_scale, self.tol):
+                    start = max(int(self.cov_start[j]), a)
+                    self.Ps.set_stationary(start, j + 1)
+                    self.Ps_next = self.Ps_ss
+                    j = start - 1
+                else:
+                    j = self._stationary_transient(max(int(self.cov_start[j]), a), j)
                 continue
             Pp_next = self.Pp_vals[self.Pp_idx[j + 1]]
             Ps = self.Pf_vals[self.Pf_idx[j]] - self.F_ss.dot(Pp_next - self.Ps_next).dot(
@@ -1050,6 +1354,35 @@ class _SmootherPass:
             self.Ps.set(j, self.Ps_next)
             j -= 1
         return a - 1
+
+    def _stationary_transient(self, start: int, j: int) -> int:
+        """``P̂`` of steps ``j, j-1, .. >= start`` (stationary filter covariances) until it is
+        within tol of ``P̂ss``, in closed form; returns the next step down.
+
+        There Eq. 49 reads ``P̂(i) = P̄ − F (P̄⁻ − P̂(i+1)) Fᵀ``, whose fixed point is
+        ``P̂ss``, so ``P̂(j+1-i) − P̂ss = F^i (P̂(j+1) − P̂ss) (Fᵀ)^i``: the powers by
+        doubling, the convergence test per step as the loop's (batches double as in
+        :func:`_riccati_transient`).
+        """
+        limit = min(j - start + 1, _BATCH_STEPS)
+        n = self.F_ss.shape[0]
+        E0 = self.Ps_next - self.Ps_ss
+        powers = np.empty((limit + 1, n, n))
+        powers[0], powers[1] = np.eye(n), self.F_ss
+        filled, size = 1, min(_FIRST_BATCH, limit) + 1
+        while True:
+            _extend_powers(powers, max(filled, 2), size)
+            block = powers[filled:size]
+            Ps = _sym_stack(self.Ps_ss + block @ E0 @ block.transpose(0, 2, 1))
+            distance = np.max(np.abs(Ps - self.Ps_ss) * self.inv_scale, axis=(1, 2))
+            hits = np.flatnonzero(distance <= self.tol)
+            stop = filled + int(hits[0]) + 1 if hits.size else size
+            self.Ps.set_block(j - (stop - 1 - filled), Ps[: stop - filled][::-1])
+            j -= stop - filled
+            self.Ps_next = Ps[stop - filled - 1]
+            if hits.size or size > limit:
+                return j
+            filled, size = size, min(2 * size - 1, limit + 1)
 
 
 def _smooth(filtered: FilterResult, tol: float, in_place: bool = False) -> _SmootherPass:
