@@ -194,7 +194,10 @@ class _SequenceBuilder:
         self.index = np.full(n_steps, -1, dtype=np.int64)
 
     def set(self, k: int, value: np.ndarray) -> None:
-        self.set_block(k, value[None])
+        # one matrix is kept 2-D (a (1, n, n) view would be a second object per loop step)
+        self.index[k] = self.count
+        self.blocks.append(value)
+        self.count += 1
 
     def set_block(self, start: int, values: np.ndarray) -> None:
         """Steps ``start .. start + len(values) - 1`` take ``values`` (shape (len, n, n))."""
@@ -207,7 +210,19 @@ class _SequenceBuilder:
         self.index[start:stop] = 0
 
     def build(self) -> CovarianceSequence:
-        values = np.concatenate(self.blocks) if self.blocks else np.empty((0, 0, 0))
+        blocks: list[np.ndarray] = []
+        singles: list[np.ndarray] = []  # a run of loop steps' matrices, stacked at once
+        for block in self.blocks:
+            if block.ndim == 2:
+                singles.append(block)
+                continue
+            if singles:
+                blocks.append(np.array(singles))
+                singles = []
+            blocks.append(block)
+        if singles:
+            blocks.append(np.array(singles))
+        values = np.concatenate(blocks) if blocks else np.empty((0, 0, 0))
         values.flags.writeable = False
         return CovarianceSequence(values=values, index=self.index)
 
@@ -883,6 +898,8 @@ class _FilterPass:
     def _innovations(self, k: int, end: int) -> float:
         """Predictions and innovations of the run ``k..end-1`` in row blocks, stored unless
         lean; returns ``Σ e S⁻¹ eᵀ``. ``x(j|j-1) = A x(j-1|j-1)`` after the run's first row."""
+        if self.lean:
+            return self._lean_quadratic(k, end)
         total, step = 0.0, 2048
         for a in range(k, end, step):
             b = min(a + step, end)
@@ -895,6 +912,17 @@ class _FilterPass:
             w = rows_times(e, self.whitening_ss).ravel()
             total += float(w.dot(w))
         return total
+
+    def _lean_quadratic(self, k: int, end: int) -> float:
+        """``Σ e S⁻¹ eᵀ`` of the run ``k..end-1`` with nothing stored: after the run's first
+        row ``e(j) = u(j) − (C A) x(j-1|j-1)``, one product with ``C A`` (m columns) instead
+        of the prediction's n and the innovation's m."""
+        e = np.empty((end - k, self.Y.shape[1]))
+        e[0] = self.Y[k] - self.C.dot(self.pmean[k])
+        rows_times(self.mean[k : end - 1], (self.C @ self.A).T, out=e[1:])
+        np.subtract(self.Y[k + 1 : end], e[1:], out=e[1:])
+        w = rows_times(e, self.whitening_ss).ravel()
+        return float(w.dot(w))
 
     def batch_from(self, k: int) -> bool:
         """Whether step ``k`` starts a transient for :meth:`transient_run` (complete rows)."""
