@@ -515,6 +515,29 @@ def _extend_powers(powers: np.ndarray, filled: int, stop: int) -> None:
         filled += take
 
 
+def _lower_inverse(L: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of lower-triangular matrices (b, n, n), by halves:
+    ``[[L11, 0], [L21, L22]]⁻¹ = [[L11⁻¹, 0], [−L22⁻¹ L21 L11⁻¹, L22⁻¹]]`` (batched products
+    only: NumPy's batched LU solve of 12x12 matrices costs ~50 batched products)."""
+    n = L.shape[-1]
+    if n == 1:
+        return 1.0 / L
+    h = n // 2
+    top, bottom = _lower_inverse(L[:, :h, :h]), _lower_inverse(L[:, h:, h:])
+    out = np.zeros_like(L)
+    out[:, :h, :h], out[:, h:, h:] = top, bottom
+    out[:, h:, :h] = -(bottom @ L[:, h:, :h] @ top)
+    return out
+
+
+def _spd_solve(P: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``P⁻¹ B`` for a stack of symmetric positive definite ``P`` (b, n, n): Cholesky
+    ``P = L Lᵀ`` (raises ``numpy.linalg.LinAlgError`` if not positive definite), then
+    ``L⁻ᵀ (L⁻¹ B)`` with :func:`_lower_inverse`."""
+    inverse = _lower_inverse(np.linalg.cholesky(P))
+    return inverse.transpose(0, 2, 1) @ (inverse @ B)
+
+
 #: Block length of the strided scans (:func:`_affine_scan`, :func:`_congruence_scan`).
 _SCAN_BLOCK = 32
 
@@ -898,8 +921,6 @@ class _FilterPass:
     def _innovations(self, k: int, end: int) -> float:
         """Predictions and innovations of the run ``k..end-1`` in row blocks, stored unless
         lean; returns ``Σ e S⁻¹ eᵀ``. ``x(j|j-1) = A x(j-1|j-1)`` after the run's first row."""
-        if self.lean:
-            return self._lean_quadratic(k, end)
         total, step = 0.0, 2048
         for a in range(k, end, step):
             b = min(a + step, end)
@@ -912,17 +933,6 @@ class _FilterPass:
             w = rows_times(e, self.whitening_ss).ravel()
             total += float(w.dot(w))
         return total
-
-    def _lean_quadratic(self, k: int, end: int) -> float:
-        """``Σ e S⁻¹ eᵀ`` of the run ``k..end-1`` with nothing stored: after the run's first
-        row ``e(j) = u(j) − (C A) x(j-1|j-1)``, one product with ``C A`` (m columns) instead
-        of the prediction's n and the innovation's m."""
-        e = np.empty((end - k, self.Y.shape[1]))
-        e[0] = self.Y[k] - self.C.dot(self.pmean[k])
-        rows_times(self.mean[k : end - 1], (self.C @ self.A).T, out=e[1:])
-        np.subtract(self.Y[k + 1 : end], e[1:], out=e[1:])
-        w = rows_times(e, self.whitening_ss).ravel()
-        return float(w.dot(w))
 
     def batch_from(self, k: int) -> bool:
         """Whether step ``k`` starts a transient for :meth:`transient_run` (complete rows)."""
@@ -954,7 +964,8 @@ class _FilterPass:
         rows_times(self.mean[k : end - 1], self.At, out=pm[1:])
         rows_times(pm, self.Ct, out=e)
         np.subtract(self.Y[k:end], e, out=e)
-        quadratic = np.einsum("ki,ki->k", e, np.linalg.solve(S, e[:, :, None])[:, :, 0])
+        whitened = (_lower_inverse(L_S) @ e[:, :, None])[:, :, 0]  # L⁻¹ e: e S⁻¹ eᵀ = |L⁻¹ e|²
+        quadratic = np.einsum("ki,ki->k", whitened, whitened)
         self.quad.extend(quadratic.tolist())
         self.logdiag.append(np.diagonal(L_S, axis1=1, axis2=2).ravel())
         self.n_obs += e.size
@@ -1008,7 +1019,8 @@ class _FilterPass:
             L_S = np.linalg.cholesky(S)
         except np.linalg.LinAlgError:
             return None
-        K = np.linalg.solve(S, CPp).transpose(0, 2, 1)
+        inverse = _lower_inverse(L_S)  # S⁻¹ C P = L⁻ᵀ L⁻¹ C P
+        K = (inverse.transpose(0, 2, 1) @ (inverse @ CPp)).transpose(0, 2, 1)
         IKC = self.eye - K @ self.C
         Pf = _sym_stack(IKC @ Pp @ IKC.transpose(0, 2, 1) + K @ self.R @ K.transpose(0, 2, 1))
         return S, L_S, K, Pf
@@ -1328,6 +1340,8 @@ class _SmootherPass:
         if ss is not None and self.constant.any():
             self.F_ss, self.Ps_ss = ss.smoother_gain, ss.smoothed_covariance
             self.F_ssT = self.F_ss.T
+            # decay per step of the distance to P̂ss (batch sizes of _stationary_transient)
+            self.rate = float(np.max(np.abs(np.linalg.eigvals(self.F_ss)))) ** 2
             self.inv_scale = _inverse_scale(self.Ps_ss)
             # x̂(k) = F x̂(k+1) + (I − F A) x(k|k), run backwards (reverse=True)
             self.recursion = LinearRecursion(self.F_ss, np.eye(n) - self.F_ss @ self.A)
@@ -1346,9 +1360,9 @@ class _SmootherPass:
         Pf = self.Pf_vals[self.Pf_idx[lo : k + 1]]
         Pp = self.Pp_vals[self.Pp_idx[lo + 1 : k + 2]]
         try:
-            Ft = np.linalg.solve(Pp, self.A @ Pf)  # Fᵀ = P(j+1|j)⁻¹ A P(j|j), LU
+            Ft = _spd_solve(Pp, self.A @ Pf)  # Fᵀ = P(j+1|j)⁻¹ A P(j|j), Cholesky
         except np.linalg.LinAlgError:
-            raise np.linalg.LinAlgError("Singular matrix") from None
+            Ft = np.linalg.solve(Pp, self.A @ Pf)  # LU: "Singular matrix" if it is
         F = Ft.transpose(0, 2, 1)
         B = Pf - F @ Pp @ Ft
         c = self.xf[lo : k + 1] - (F @ self.xp[lo + 1 : k + 2, :, None])[:, :, 0]
@@ -1389,7 +1403,7 @@ class _SmootherPass:
 
         There Eq. 49 reads ``P̂(i) = P̄ − F (P̄⁻ − P̂(i+1)) Fᵀ``, whose fixed point is
         ``P̂ss``, so ``P̂(j+1-i) − P̂ss = F^i (P̂(j+1) − P̂ss) (Fᵀ)^i``: the powers by
-        doubling, the convergence test per step as the loop's (batches double as in
+        doubling, the convergence test per step as the loop's (batches grow as in
         :func:`_riccati_transient`).
         """
         limit = min(j - start + 1, _BATCH_STEPS)
@@ -1410,7 +1424,8 @@ class _SmootherPass:
             self.Ps_next = Ps[stop - filled - 1]
             if hits.size or size > limit:
                 return j
-            filled, size = size, min(2 * size - 1, limit + 1)
+            last = float(distance[-1])
+            filled, size = size, _next_size(size, last, self.tol, self.rate, limit + 1)
 
 
 def _smooth(filtered: FilterResult, tol: float, in_place: bool = False) -> _SmootherPass:
