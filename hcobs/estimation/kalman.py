@@ -77,6 +77,26 @@ it costs no Python-level matrix loop per sample.
 At a missing sample the filter returns to the exact loop and switches back once
 the covariance has re-converged. The smoother does the same backwards with the
 stationary smoother gain and the stationary smoothed covariance.
+
+Batched transients
+------------------
+Before the switch, a run of at least 32 complete rows (from step 0, or after a
+gap) is not stepped one matrix at a time either: with ``Ā = A (I − K̄ C)``,
+``W = Cᵀ S̄⁻¹ C`` and ``Δ_k = P(k|k-1) − P̄⁻`` the Riccati difference equation has the
+closed form ``Δ_k = Ā^k (I + Δ_0 G_k)⁻¹ Δ_0 (Āᵀ)^k``, ``G_k = Σ_{j<k} (Āᵀ)^j W Ā^j``
+(Kailath, Sayed & Hassibi 2000, §14.7), evaluated for every 8th step by doubling and
+one batched solve; the steps between, the gains, the Joseph-form filtered
+covariances and the log-likelihood terms are batched products, and the mean is a
+strided scan. The batch ends at the step the loop would switch at (the same test on
+the same matrices), and is refused (the loop runs instead) when the closed form
+misses the loop's own step ``P(k+1|k) = A P(k|k) Aᵀ + Q`` by more than 1e-11
+stationary standard deviations squared, or a solve fails. The smoother's transients
+are batched the same way: its time-varying run as strided scans of
+``P̂(k) = B_k + F_k P̂(k+1) F_kᵀ`` and ``x̂(k) = c_k + F_k x̂(k+1)``, its end transient in
+closed form, ``P̂(k) − P̂ss = F^i (P̂(k+i) − P̂ss) (Fᵀ)^i``. Results equal the
+step-by-step loop to rounding (on the 12-state model of a 13 km drive: means 2e-12
+std, covariances 3e-11 std², the same switch steps; ``tests/test_kalman_transient.py``).
+``convergence_tolerance=0`` keeps the filter a pure loop.
 ``convergence_tolerance=0`` disables the switch (exact equality only): a pure loop.
 The cost in accuracy is bounded by the tolerance: covariances are off by at most
 ``~tol`` stationary standard deviations squared, and means by a similar relative
