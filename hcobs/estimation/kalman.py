@@ -859,8 +859,11 @@ class _FilterPass:
         self.ss, self.tol, self.method = ss, tol, method
         self.fixed_gain = method == "steady-state"
         self.observed = ~np.isnan(Y)
-        self.full = self.observed.all(axis=1)
-        self.any_obs = self.observed.any(axis=1)
+        # per-row reductions over a short axis run row by row (61 ms on 156 001 x 4; the
+        # transposed copy's column reductions are elementwise: 1.6 ms)
+        observed_t = np.ascontiguousarray(self.observed.T)
+        self.full: np.ndarray = np.logical_and.reduce(observed_t, axis=0)
+        self.any_obs: np.ndarray = np.logical_or.reduce(observed_t, axis=0)
         self.next_gap = _next_false(self.full)
         self.mean = np.empty((N, n))
         # lean: the stationary runs store neither predictions (but a run's first) nor
