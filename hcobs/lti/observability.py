@@ -215,20 +215,21 @@ def _scale(A: np.ndarray, C: np.ndarray):
     import scipy.linalg
 
     n, p = A.shape[0], C.shape[0]
-    rows, rhs = [], []
-    for i, j in zip(*np.nonzero(A), strict=True):
-        if i != j:
-            rows.append((j, i))
-            rhs.append(-np.log(abs(A[i, j])))
-    for i, j in zip(*np.nonzero(C), strict=True):
-        rows.append((j, n + i))
-        rhs.append(-np.log(abs(C[i, j])))
-    if rows:
-        M = np.zeros((len(rows), n + p))
-        for k, (plus, minus) in enumerate(rows):
-            M[k, plus] += 1.0
-            M[k, minus] -= 1.0
-        z = np.linalg.lstsq(M, np.array(rhs), rcond=None)[0]
+    # One row per non-zero off-diagonal a_ij (+1 at state j, -1 at state i) and per
+    # non-zero c_ij (+1 at state j, -1 at output i), in row-major order of A, then C.
+    a_i, a_j = np.nonzero(A)
+    off = a_i != a_j
+    a_i, a_j = a_i[off], a_j[off]
+    c_i, c_j = np.nonzero(C)
+    plus = np.concatenate([a_j, c_j])
+    minus = np.concatenate([a_i, n + c_i])
+    rhs = -np.log(np.abs(np.concatenate([A[a_i, a_j], C[c_i, c_j]])))
+    if plus.size:
+        M = np.zeros((plus.size, n + p))
+        rows = np.arange(plus.size)
+        M[rows, plus] = 1.0
+        M[rows, minus] = -1.0
+        z = np.linalg.lstsq(M, rhs, rcond=None)[0]
     else:  # pragma: no cover - C has a non-zero entry (checked by the caller)
         z = np.zeros(n + p)
     d, e = np.exp(z[:n]), np.exp(z[n:])
@@ -281,41 +282,75 @@ def _check_pair(sys):
     return A, C, state_names, output_names
 
 
-def _cluster(A_s, C_s, eigenvalues, group, *, cluster_rtol, spectral_radius, rtol, state_names):
+def _norm2(matrix: np.ndarray) -> float:
+    """The spectral norm (largest singular value): ``numpy.linalg.norm(matrix, 2)`` without
+    its axis handling, the same LAPACK call and hence the same number."""
+    return float(np.linalg.svd(matrix, compute_uv=False)[0])
+
+
+class _Scaled:
+    """The scaled pair of :func:`observability` and what every cluster reads of it.
+
+    ``schur`` and ``vectors`` are one complex Schur form ``A_s = Z T Z^H``, unsorted: each
+    cluster reorders it (LAPACK ``trsen``) instead of recomputing it. That is what
+    ``scipy.linalg.schur(..., sort=...)`` does inside LAPACK ``gees`` (Schur form, then
+    ``trsen`` on the selected eigenvalues), so the cluster's basis is the same, to the bit.
+    A plain class: a dataclass would cost more to create at import than it saves here.
+    """
+
+    __slots__ = ("A", "C", "norm_A", "norm_C", "schur", "vectors")
+
+    def __init__(self, A_s: np.ndarray, C_s: np.ndarray, norm_C: float):
+        import scipy.linalg
+
+        self.A, self.C, self.norm_C = A_s, C_s, norm_C
+        self.norm_A = max(_norm2(A_s), np.finfo(float).tiny)
+        self.schur, self.vectors = scipy.linalg.schur(A_s.astype(complex), output="complex")
+
+
+def _cluster_schur(scaled: _Scaled, center: complex, margin: float):
+    """The Schur form and vectors reordered so that the eigenvalues within ``margin`` of
+    ``center`` lead, and how many lead (``trsen`` with ``job='N'``, as ``gees`` calls it)."""
+    from scipy.linalg import lapack
+
+    select = np.abs(np.diag(scaled.schur) - center) <= margin
+    T, Z, _, sdim, _, _, info = lapack.ztrsen(
+        select.astype(np.int32), scaled.schur, scaled.vectors, job="N"
+    )
+    if info != 0:  # pragma: no cover - defensive: LAPACK failed to reorder
+        raise RuntimeError(f"LAPACK ztrsen failed to reorder the Schur form (info {info})")
+    return T, Z, sdim
+
+
+def _cluster(
+    scaled: _Scaled, eigenvalues, group, *, cluster_rtol, spectral_radius, rtol, state_names
+):
     """PBH on one eigenvalue cluster: its :class:`ModeObservability` and unobservable vectors.
 
     The vectors are in the scaled coordinates, as columns of the cluster's Schur basis
     combined by the right singular vectors of its restricted observability stack.
     """
-    import scipy.linalg
-
-    n = A_s.shape[0]
-    norm_A = max(np.linalg.norm(A_s, 2), np.finfo(float).tiny)
-    norm_C = np.linalg.norm(C_s, 2)
+    n = scaled.A.shape[0]
     members = eigenvalues[group]
     center = members.mean()
-    radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * norm_A
+    radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * scaled.norm_A
     # Schur recomputes the eigenvalues: select within a margin of the cluster.
     margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
-    T, Z, sdim = scipy.linalg.schur(
-        A_s.astype(complex),
-        output="complex",
-        sort=lambda z, c=center, r=margin: abs(z - c) <= r,
-    )
+    T, Z, sdim = _cluster_schur(scaled, center, margin)
     m = group.size
     if sdim != m:  # pragma: no cover - defensive: reordering failed to isolate the cluster
         raise RuntimeError(f"Schur reordering isolated {sdim} eigenvalues instead of {m}")
     V = Z[:, :m]
     lam = np.trace(T[:m, :m]) / m
-    scale = max(np.linalg.norm(A_s - lam * np.eye(n), 2), np.finfo(float).tiny)
+    scale = max(_norm2(scaled.A - lam * np.eye(n)), np.finfo(float).tiny)
     N = (T[:m, :m] - lam * np.eye(m)) / scale
     blocks, power = [], np.eye(m)
     for _ in range(m):
-        blocks.append(C_s @ V @ power)
+        blocks.append(scaled.C @ V @ power)
         power = power @ N
     _, sigma, vh = np.linalg.svd(np.vstack(blocks))
     rel = np.zeros(m)
-    rel[: sigma.size] = sigma / norm_C
+    rel[: sigma.size] = sigma / scaled.norm_C
     n_unobs = int(np.count_nonzero(rel <= rtol))
     observable_count = m - n_unobs
     weights = np.abs(V) ** 2 @ np.ones(m)
@@ -385,15 +420,16 @@ def observability(
     A, C, state_names, output_names = _check_pair(sys)
     n = A.shape[0]
     A_s, C_s, d = _scale(A, C)
-    if np.linalg.norm(C_s, 2) == 0:
+    norm_C = _norm2(C_s)
+    if norm_C == 0:
         raise InputError("sys must have a non-zero output matrix C")
     eigenvalues = scipy.linalg.eigvals(A_s)
     spectral_radius = max(np.abs(eigenvalues).max(), np.finfo(float).tiny)
+    scaled = _Scaled(A_s, C_s, norm_C)
     modes, null_vectors = [], []
     for group in _clusters(eigenvalues, cluster_rtol * spectral_radius):
         mode, vectors = _cluster(
-            A_s,
-            C_s,
+            scaled,
             eigenvalues,
             group,
             cluster_rtol=cluster_rtol,

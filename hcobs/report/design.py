@@ -94,11 +94,32 @@ def _analyse(vehicle: VehicleModel, channels, n_states, rtol) -> ObservabilityRe
     return observability(sys, rtol=rtol, words=direction_words(vehicle))
 
 
-def _directions(vehicle, sensor_set, candidates, result, n_states, rtol) -> list[dict]:
+class _Analyses:
+    """The observability of channel sets of one vehicle and model, each set analysed once.
+
+    The design report asks for the same sets twice: the set with one channel added
+    answers which channels remove each unobservable direction, and again as the
+    smallest additions of size 1. Calling it with a tuple of channels returns the
+    :class:`~hcobs.lti.observability.ObservabilityResult` of that set.
+    """
+
+    __slots__ = ("_done", "_n_states", "_rtol", "_vehicle")
+
+    def __init__(self, vehicle: VehicleModel, n_states: int | None, rtol: float):
+        self._vehicle, self._n_states, self._rtol = vehicle, n_states, rtol
+        self._done: dict[tuple[Channel, ...], ObservabilityResult] = {}
+
+    def __call__(self, channels: tuple[Channel, ...]) -> ObservabilityResult:
+        if channels not in self._done:
+            self._done[channels] = _analyse(self._vehicle, channels, self._n_states, self._rtol)
+        return self._done[channels]
+
+
+def _directions(analyse: _Analyses, sensor_set, candidates, result) -> list[dict]:
     """Each unobservable direction in words, with the single added channels that remove it."""
     if result.observable:
         return []
-    extended = {c: _analyse(vehicle, (*sensor_set, c), n_states, rtol) for c in candidates}
+    extended = {c: analyse((*sensor_set.channels, c)) for c in candidates}
     return [
         {
             "description": direction.description,
@@ -113,14 +134,14 @@ def _directions(vehicle, sensor_set, candidates, result, n_states, rtol) -> list
     ]
 
 
-def _smallest_additions(vehicle, sensor_set, candidates, result, n_states, rtol) -> list[list]:
+def _smallest_additions(analyse: _Analyses, sensor_set, candidates, result) -> list[list]:
     """The smallest sets of added channels that make the whole state observable."""
     smallest: list[list[str]] = []
     if result.observable:
         return smallest
     for size in range(1, len(candidates) + 1):
         for combo in itertools.combinations(candidates, size):
-            if _analyse(vehicle, sensor_set.channels + combo, n_states, rtol).observable:
+            if analyse(sensor_set.channels + combo).observable:
                 smallest.append([c.label for c in combo])
         if smallest:
             break
@@ -205,9 +226,10 @@ def design_report(
     """
     sensor_set = parse_sensors(sensors, location_m=location_m, vehicle=vehicle)
     modal = modal_analysis(vehicle)
-    result = _analyse(vehicle, sensor_set.channels, n_states, rtol)
+    analyse = _Analyses(vehicle, n_states, rtol)
+    result = analyse(sensor_set.channels)
     candidates = _candidates(vehicle, sensor_set, location_m)
-    found = (vehicle, sensor_set, candidates, result, n_states, rtol)
+    found = (analyse, sensor_set, candidates, result)
     return {
         "vehicle": vehicle.to_dict(),
         "sensors": list(sensor_set.labels),
