@@ -13,7 +13,9 @@ ratios are printed again from CPU time (a second table; the issue's contract is 
 first):
 
 - *start-up*: the median wall time of three ``hcobs design --sensors acc,gyro`` runs, and
-  ``python -c "import control"`` (median of three) as the floor of any command;
+  ``python -c "import control"`` (median of three) as the floor of any command; the two
+  run in turns (control, design, control, ...), so that a change of the machine's load
+  during the runs weighs on both alike;
 - *filterpy*: ``KalmanFilter.batch_filter`` + ``rts_smoother`` (the setup of
   ``analysis/bench_kalman.py``) on the estimate's model (Table 3 half-car, 12 states,
   channels acc, gyro, disp, angle at 1.8 m) and as many samples as the drive has
@@ -29,6 +31,20 @@ The commands: ``hcobs estimate`` of a 13 km drive at 30 km/h (156 000 samples at
 1-hour 200 Hz Sensor Logger export (:func:`hcobs.phone.sensor_logger.write` of a
 synthetic :class:`~hcobs.phone.export.PhoneExport`). The inputs are made in a
 temporary folder before any timing.
+
+Bytecode. The commands are measured as a user runs them after ``pip install``, which
+compiles every module of the package into ``__pycache__``. A development checkout
+(an editable install, or ``PYTHONPATH``) has no bytecode of hcobs until Python writes
+it, and with ``PYTHONDONTWRITEBYTECODE`` set (as on some machines and in some
+containers) it never does: every process then compiles the sources of all the hcobs
+modules it imports again (about 0.3 s for the ``design`` command's 65 modules), while
+numpy, scipy and control, installed by pip, load theirs. The start-up ratio would then
+measure the checkout, not the package. So, before making the inputs, the benchmark
+compiles the sources of the hcobs package that the commands import (asked of a
+process started as they are, :func:`precompile_package`) into its ``__pycache__``
+(``compileall``; Python reads that bytecode whatever ``PYTHONDONTWRITEBYTECODE``
+says), and prints how many modules it compiled and why. Only missing or stale
+bytecode is written, as ``compileall`` checks each source's time stamp.
 
 It prints the measurements, then one table of the ratios that issue #14 asks for,
 each beside its target with PASS or FAIL. Run::
@@ -61,9 +77,11 @@ __all__ = [
     "cpu_ratio_rows",
     "filterpy_seconds",
     "filterpy_times",
+    "interleaved_medians",
     "main",
     "make_inputs",
     "measure",
+    "precompile_package",
     "ratio_rows",
     "ratio_table",
     "run_commands",
@@ -179,14 +197,84 @@ def measure(argv: list[str], *, cwd: Path, stdout_name: str = os.devnull) -> Mea
     return Measured(wall_s=float(wall_s), peak_mib=int(maxrss_kib) / 1024.0, cpu_s=float(cpu_s))
 
 
-def median_of(argv: list[str], *, cwd: Path, repeats: int) -> Measured:
-    """The median wall time (and the median peak) of ``repeats`` runs of ``argv``."""
-    runs = [measure(argv, cwd=cwd) for _ in range(repeats)]
+def _median(runs: list[Measured]) -> Measured:
+    """The median wall time, peak and CPU time of ``runs`` (each its own median)."""
     return Measured(
         wall_s=statistics.median(run.wall_s for run in runs),
         peak_mib=statistics.median(run.peak_mib for run in runs),
         cpu_s=statistics.median(run.cpu_s for run in runs),
     )
+
+
+def interleaved_medians(commands: dict[str, list[str]], *, cwd: Path, repeats: int) -> dict:
+    """``repeats`` rounds of every command in turn: name -> the median :class:`Measured`.
+
+    Baseline and command take turns (a, b, a, b, ...), so that a load that rises or
+    falls during the runs weighs on both alike, not on whichever ran second.
+    """
+    runs: dict[str, list[Measured]] = {name: [] for name in commands}
+    for _ in range(repeats):
+        for name, argv in commands.items():
+            runs[name].append(measure(argv, cwd=cwd))
+    return {name: _median(measured) for name, measured in runs.items()}
+
+
+def _stale_sources(folder: Path) -> list[Path]:
+    """The ``.py`` files under ``folder`` without up-to-date ``__pycache__`` bytecode.
+
+    Up to date as ``compileall`` and the import system judge it: the bytecode's header
+    holds this Python's magic number and the source's modification time.
+    """
+    import importlib.util
+    import struct
+
+    stale = []
+    for source in sorted(folder.rglob("*.py")):
+        cached = Path(importlib.util.cache_from_source(str(source)))
+        mtime = int(source.stat().st_mtime) & 0xFFFF_FFFF
+        expect = struct.pack("<4sLL", importlib.util.MAGIC_NUMBER, 0, mtime)
+        if not cached.is_file() or cached.read_bytes()[:12] != expect:
+            stale.append(source)
+    return stale
+
+
+def precompile_package(cwd: Path, *, say: Callable[[str], None] = print) -> int:
+    """Compile the hcobs package the commands import into its ``__pycache__``, as pip does.
+
+    The package is the one a process started like the commands (this interpreter, in
+    ``cwd``, this environment) imports. Returns how many of its modules had missing or
+    stale bytecode (now compiled); see the module docstring for why.
+    """
+    import compileall
+
+    where = subprocess.run(
+        [sys.executable, "-c", "import hcobs; print(hcobs.__file__)"],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    package = Path(where.stdout.strip()).parent
+    sources = list(package.rglob("*.py"))
+    stale = _stale_sources(package)
+    flag = os.environ.get("PYTHONDONTWRITEBYTECODE")
+    why = (
+        f"PYTHONDONTWRITEBYTECODE={flag} is set, so each command would compile them again "
+        "at every start, which a package installed by pip never does"
+        if flag
+        else "the first command to import them would compile them inside its measurement, "
+        "which pip does at installation"
+    )
+    if not stale:
+        say(f"bytecode of hcobs ({package}): all {len(sources)} modules up to date")
+        return 0
+    if not compileall.compile_dir(package, quiet=1) or _stale_sources(package):
+        raise RuntimeError(f"compileall could not write the bytecode of {package}")
+    say(
+        f"bytecode of hcobs ({package}): compiled {len(stale)} of {len(sources)} modules "
+        f"into __pycache__ before measuring ({why})"
+    )
+    return len(stale)
 
 
 def _setup(argv: list[str], cwd: Path) -> None:
@@ -329,14 +417,11 @@ def commands(sizes: Sizes) -> dict[str, tuple[list[str], str]]:
 
 def run_commands(cwd: Path, sizes: Sizes, *, say: Callable[[str], None] = print) -> dict:
     """Baselines and commands, measured: name -> :class:`Measured`."""
-    results = {
-        "import control": median_of(
-            [sys.executable, "-c", "import control"], cwd=cwd, repeats=sizes.repeats
-        ),
-        "start-up": median_of(
-            hcobs("design", "--sensors", "acc,gyro"), cwd=cwd, repeats=sizes.repeats
-        ),
+    baselines = {
+        "import control": [sys.executable, "-c", "import control"],
+        "start-up": hcobs("design", "--sensors", "acc,gyro"),
     }
+    results = interleaved_medians(baselines, cwd=cwd, repeats=sizes.repeats)
     for name, (argv, stdout_name) in commands(sizes).items():
         say(f"  {name}: {' '.join(argv[2:])}")
         results[name] = measure(argv, cwd=cwd, stdout_name=stdout_name)
@@ -493,6 +578,7 @@ def _load() -> str:
 
 
 def _benchmark(cwd: Path, sizes: Sizes) -> None:
+    precompile_package(cwd)
     make_inputs(cwd, sizes)
     print(f"measuring (one process per command; {_load()}) ...")
     results = run_commands(cwd, sizes)

@@ -8,6 +8,7 @@ a known buffer (200 MiB of touched bytes) against one that holds nothing.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,6 +100,39 @@ def test_the_table_has_one_line_per_ratio_with_its_verdict():
     for line, row in zip(lines[1:], rows):
         assert line.startswith(row.name) and line.endswith("PASS" if row.passed else "FAIL")
         assert row.target in line
+
+
+def test_the_baseline_and_the_command_take_turns(tmp_path):
+    """Each run appends its letter to a log: the order is a, b, a, b, a, b."""
+
+    def letter(text):
+        return [sys.executable, "-S", "-c", f"open('log', 'a').write({text!r})"]
+
+    medians = bench_cli.interleaved_medians(
+        {"a": letter("a"), "b": letter("b")}, cwd=tmp_path, repeats=3
+    )
+    assert (tmp_path / "log").read_text() == "ababab"
+    assert list(medians) == ["a", "b"]
+    assert all(m.wall_s > 0 and m.peak_mib > 0 and m.cpu_s >= 0 for m in medians.values())
+
+
+def test_the_package_the_commands_import_is_compiled_once(tmp_path):
+    """A stand-in package ``hcobs`` in the commands' folder (first on their path): its two
+    modules get bytecode that the import system accepts, and a second call has none to do."""
+    import importlib.util
+
+    package = tmp_path / "hcobs"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "part.py").write_text("VALUE = 1\n")
+    said = []
+    assert bench_cli.precompile_package(tmp_path, say=said.append) == 2
+    assert "compiled 2 of 2 modules" in said[-1] and str(package) in said[-1]
+    for source in ("__init__.py", "part.py"):
+        cached = Path(importlib.util.cache_from_source(str(package / source)))
+        assert cached.read_bytes()[:4] == importlib.util.MAGIC_NUMBER
+    assert bench_cli.precompile_package(tmp_path, say=said.append) == 0
+    assert "all 2 modules up to date" in said[-1]
 
 
 TINY = Sizes(  # the shortest drives the estimate takes (a segment of 13.3 s at least)
