@@ -308,42 +308,45 @@ class _Scaled:
         self.schur, self.vectors = scipy.linalg.schur(A_s.astype(complex), output="complex")
 
 
-def _cluster_schur(scaled: _Scaled, center: complex, margin: float):
-    """The Schur form and vectors reordered so that the eigenvalues within ``margin`` of
-    ``center`` lead, and how many lead (``trsen`` with ``job='N'``, as ``gees`` calls it)."""
+def _cluster_schur(scaled: _Scaled, members: np.ndarray, *, cluster_rtol, spectral_radius):
+    """The cluster's mean eigenvalue, and the leading block ``T`` and the columns ``V`` of
+    the Schur form reordered so that the cluster leads (``A_s V = V T``).
+
+    The reordering is LAPACK ``trsen`` with ``job='N'``, as ``gees`` calls it.
+    """
     from scipy.linalg import lapack
 
+    center = members.mean()
+    radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * scaled.norm_A
+    # The Schur form holds its own eigenvalues: select within a margin of the cluster.
+    margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
     select = np.abs(np.diag(scaled.schur) - center) <= margin
     T, Z, _, sdim, _, _, info = lapack.ztrsen(
         select.astype(np.int32), scaled.schur, scaled.vectors, job="N"
     )
-    if info != 0:  # pragma: no cover - defensive: LAPACK failed to reorder
-        raise RuntimeError(f"LAPACK ztrsen failed to reorder the Schur form (info {info})")
-    return T, Z, sdim
+    m = members.size
+    if info != 0 or sdim != m:  # pragma: no cover - defensive: reordering failed
+        raise RuntimeError(f"Schur reordering isolated {sdim} eigenvalues instead of {m}")
+    return center, T[:m, :m], Z[:, :m]
 
 
-def _cluster(
-    scaled: _Scaled, eigenvalues, group, *, cluster_rtol, spectral_radius, rtol, state_names
-):
+def _shift_norms(A_s: np.ndarray, shifts: np.ndarray) -> np.ndarray:
+    """``||A_s - lambda I||_2`` for each ``lambda`` of ``shifts`` (at least the tiniest
+    float): one batched SVD, each matrix's the same LAPACK call as alone."""
+    shifted = A_s - shifts[:, None, None] * np.eye(A_s.shape[0])
+    return np.maximum(np.linalg.svd(shifted, compute_uv=False)[:, 0], np.finfo(float).tiny)
+
+
+def _cluster(scaled: _Scaled, center, T, V, lam, scale, *, rtol, state_names):
     """PBH on one eigenvalue cluster: its :class:`ModeObservability` and unobservable vectors.
 
-    The vectors are in the scaled coordinates, as columns of the cluster's Schur basis
-    combined by the right singular vectors of its restricted observability stack.
+    ``T`` and ``V`` are the cluster's block of the reordered Schur form, ``lam`` its mean
+    eigenvalue in it and ``scale`` the norm ``||A_s - lam I||``. The vectors are in the
+    scaled coordinates, as columns of ``V`` combined by the right singular vectors of the
+    restricted observability stack.
     """
-    n = scaled.A.shape[0]
-    members = eigenvalues[group]
-    center = members.mean()
-    radius = np.abs(members - center).max() + 1e3 * np.finfo(float).eps * scaled.norm_A
-    # Schur recomputes the eigenvalues: select within a margin of the cluster.
-    margin = max(radius, 0.5 * cluster_rtol * spectral_radius)
-    T, Z, sdim = _cluster_schur(scaled, center, margin)
-    m = group.size
-    if sdim != m:  # pragma: no cover - defensive: reordering failed to isolate the cluster
-        raise RuntimeError(f"Schur reordering isolated {sdim} eigenvalues instead of {m}")
-    V = Z[:, :m]
-    lam = np.trace(T[:m, :m]) / m
-    scale = max(_norm2(scaled.A - lam * np.eye(n)), np.finfo(float).tiny)
-    N = (T[:m, :m] - lam * np.eye(m)) / scale
+    m = T.shape[0]
+    N = (T - lam * np.eye(m)) / scale
     blocks, power = [], np.eye(m)
     for _ in range(m):
         blocks.append(scaled.C @ V @ power)
@@ -355,15 +358,14 @@ def _cluster(
     observable_count = m - n_unobs
     weights = np.abs(V) ** 2 @ np.ones(m)
     order = np.argsort(weights)[::-1]
+    dominant = order[weights[order] >= 0.25 * weights[order[0]]]
     mode = ModeObservability(
         eigenvalue=complex(center),
         multiplicity=int(m),
         unobservable_dimension=n_unobs,
         singular_values=rel,
         degree=float(rel[observable_count - 1]) if observable_count else 0.0,
-        dominant_states=tuple(
-            state_names[i] for i in order if weights[i] >= 0.25 * weights[order[0]]
-        ),
+        dominant_states=tuple(state_names[i] for i in dominant),
     )
     return mode, [V @ vh[k].conj() for k in range(observable_count, m)]
 
@@ -426,16 +428,17 @@ def observability(
     eigenvalues = scipy.linalg.eigvals(A_s)
     spectral_radius = max(np.abs(eigenvalues).max(), np.finfo(float).tiny)
     scaled = _Scaled(A_s, C_s, norm_C)
+    clusters = [
+        _cluster_schur(
+            scaled, eigenvalues[group], cluster_rtol=cluster_rtol, spectral_radius=spectral_radius
+        )
+        for group in _clusters(eigenvalues, cluster_rtol * spectral_radius)
+    ]
+    lams = np.array([np.trace(T) / T.shape[0] for _, T, _ in clusters])
     modes, null_vectors = [], []
-    for group in _clusters(eigenvalues, cluster_rtol * spectral_radius):
+    for (center, T, V), lam, scale in zip(clusters, lams, _shift_norms(A_s, lams), strict=True):
         mode, vectors = _cluster(
-            scaled,
-            eigenvalues,
-            group,
-            cluster_rtol=cluster_rtol,
-            spectral_radius=spectral_radius,
-            rtol=rtol,
-            state_names=state_names,
+            scaled, center, T, V, lam, scale, rtol=rtol, state_names=state_names
         )
         modes.append(mode)
         null_vectors += [d * v for v in vectors]  # back to the model's coordinates
