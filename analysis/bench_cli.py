@@ -37,7 +37,7 @@ compiles every module of the package into ``__pycache__``. A development checkou
 (an editable install, or ``PYTHONPATH``) has no bytecode of hcobs until Python writes
 it, and with ``PYTHONDONTWRITEBYTECODE`` set (as on some machines and in some
 containers) it never does: every process then compiles the sources of all the hcobs
-modules it imports again (about 0.3 s for the ``design`` command's 65 modules), while
+modules it imports again (about 0.3 s of the ``design`` command's start-up), while
 numpy, scipy and control, installed by pip, load theirs. The start-up ratio would then
 measure the checkout, not the package. So, before making the inputs, the benchmark
 compiles the sources of the hcobs package that the commands import (asked of a
