@@ -29,6 +29,17 @@ TRUE_ACC_MPS2 = 0.06
 TRUE_GYRO_RADPS = 0.003
 ROAD_CLASS = "C"
 SPEED_MPS = 30 / 3.6
+#: The vehicle preset and the ALS road window (None: the model's default), set by main().
+SETTINGS = {"vehicle": "table3", "road_window_m": None}
+
+
+def _tune(recording, car, options=None):
+    """``tune_noise`` with the road window of the run (``--road-window-m``)."""
+    from hcobs.pipeline.road_noise import tune_noise
+
+    window = SETTINGS["road_window_m"]
+    extra = {} if window is None else {"road_window_m": window}
+    return tune_noise(recording, car, options, **extra)
 
 
 def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
@@ -37,10 +48,10 @@ def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
     from hcobs.simulation.drive import simulate_drive
     from hcobs.vehicles import preset
 
-    car = preset("table3")
+    car = preset(SETTINGS["vehicle"])
     road = generate_iso8608(
-        length_m=round(speed_mps * duration_s + car.wheelbase_m + 5), road_class=ROAD_CLASS,
-        seed=seed,
+        length_m=round(speed_mps * duration_s + max(car.tyre_positions_m) + 5),
+        road_class=ROAD_CLASS, seed=seed,
     ).profile  # fmt: skip
     recording = simulate_drive(
         car, road, speed_mps=speed_mps, acc_noise_mps2=TRUE_ACC_MPS2,
@@ -55,7 +66,6 @@ def _relative(value, truth) -> float:
 
 def length_table(lengths, seeds) -> list[str]:
     """Mean ± spread (std over seeds) of the relative errors, one row per length."""
-    from hcobs.pipeline.road_noise import tune_noise
     from hcobs.roads.iso8608 import iso8608_gd_n0
 
     gd_true = iso8608_gd_n0(ROAD_CLASS)
@@ -69,7 +79,7 @@ def length_table(lengths, seeds) -> list[str]:
         errors, covered, sampling, sensitive = [], np.zeros(3, int), 0, 0
         for seed in seeds:
             recording, _, car = drive(length, seed)
-            result = tune_noise(recording, car)
+            result = _tune(recording, car)
             covered += _covered(result, truths, result.std_errors)
             sampling += _covered(result, truths, result.diagnostics["sampling_std_errors"])[1]
             sensitive += result.diagnostics["model_sensitive"]["gyro_noise_radps"]
@@ -98,7 +108,6 @@ def _covered(result, truths: dict, errors: dict) -> np.ndarray:
 def whiteness_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
     """Raw channels' NIS and portmanteau before (noise 5x off) and after ALS: pass counts."""
     from hcobs.pipeline.options import EstimateOptions
-    from hcobs.pipeline.road_noise import tune_noise
 
     rows = ["speed_kmh  factor  before NIS/port pass  after NIS/port pass  "
             "after NIS chi2-band pass  after NIS (mean)  after port p (min)"]  # fmt: skip
@@ -109,7 +118,7 @@ def whiteness_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
                 recording, _, car = drive(length_s, seed, kmh / 3.6)
                 assumed = EstimateOptions(acc_noise_mps2=TRUE_ACC_MPS2 * factor,
                                           gyro_noise_radps=TRUE_GYRO_RADPS * factor)  # fmt: skip
-                w = tune_noise(recording, car, assumed).whiteness
+                w = _tune(recording, car, assumed).whiteness
                 counts += [w[k][t]["passed"] for k in ("before", "after")
                            for t in ("nis", "portmanteau")]  # fmt: skip
                 low, high = w["after"]["nis"]["chi2_band"]
@@ -129,7 +138,6 @@ def speed_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
     """Mean ± spread of the relative errors at other speeds (the road moves more per
     sample), how often the truth is within 2 reported standard errors (acc, gyro, Gd)
     and how often each is flagged model-sensitive."""
-    from hcobs.pipeline.road_noise import tune_noise
     from hcobs.roads.iso8608 import iso8608_gd_n0
 
     truths = {"acc_noise_mps2": TRUE_ACC_MPS2, "gyro_noise_radps": TRUE_GYRO_RADPS,
@@ -140,7 +148,7 @@ def speed_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
         errors, lags, covered, flagged = [], 0, np.zeros(3, int), np.zeros(3, int)
         for seed in seeds:
             recording, _, car = drive(length_s, seed, kmh / 3.6)
-            result = tune_noise(recording, car)
+            result = _tune(recording, car)
             lags = result.lags
             covered += _covered(result, truths, result.std_errors)
             flagged += [result.diagnostics["model_sensitive"][key] for key in truths]
@@ -166,7 +174,6 @@ def _iri_error(recording, road, car, options) -> float:
 def iri_table(seeds, length_s: float = 300.0) -> list[str]:
     """Track IRI error with the assumed noise (×1, ×0.2, ×5 the truth) and with the ALS's."""
     from hcobs.pipeline.options import EstimateOptions
-    from hcobs.pipeline.road_noise import tune_noise
 
     rows = ["seed  factor  iri_error_assumed_%  iri_error_als_%  before; after: NIS p (acc NIS p)"]
     for seed in seeds:
@@ -177,7 +184,7 @@ def iri_table(seeds, length_s: float = 300.0) -> list[str]:
                 gyro_noise_radps=TRUE_GYRO_RADPS * factor,
                 road_class=ROAD_CLASS,
             )
-            tuned = tune_noise(recording, car, assumed)
+            tuned = _tune(recording, car, assumed)
             als = assumed.replace(**tuned.estimate_options())
             w = tuned.whiteness
             white = "; ".join(
@@ -199,11 +206,19 @@ def main(argv=None) -> None:
     parser.add_argument("--lengths", type=float, nargs="+", default=[60.0, 300.0, 1200.0])
     parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[15.0, 60.0])
     parser.add_argument("--no-iri", action="store_true", help="skip the IRI table")
+    parser.add_argument("--no-lengths", action="store_true", help="skip the length table")
+    parser.add_argument("--vehicle", default="table3", help="preset (golden-car: quarter-car)")
+    parser.add_argument("--road-window-m", type=float, default=None,
+                        help="the ALS model's road window b (default: the model's)")  # fmt: skip
     args = parser.parse_args(argv)
-    print(f"table3, {SPEED_MPS * 3.6:g} km/h, class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², "
-          f"gyro {TRUE_GYRO_RADPS} rad/s; seeds {args.seeds}")  # fmt: skip
-    print("\n".join(length_table(args.lengths, args.seeds)))
-    print()
+    SETTINGS.update(vehicle=args.vehicle, road_window_m=args.road_window_m)
+    window = args.road_window_m or "default"
+    print(f"{args.vehicle}, road window {window}, {SPEED_MPS * 3.6:g} km/h, "
+          f"class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², gyro {TRUE_GYRO_RADPS} rad/s; "
+          f"seeds {args.seeds}")  # fmt: skip
+    if not args.no_lengths:
+        print("\n".join(length_table(args.lengths, args.seeds)))
+        print()
     print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
     print()
     speeds = sorted({SPEED_MPS * 3.6, *args.speeds_kmh})

@@ -19,6 +19,7 @@ __all__ = [
     "ISO8608_CLASSES",
     "ISO8608_CLASS_A_GD_N0_M3",
     "ISO8608_N0_CYCLE_PER_M",
+    "ROAD_DX_M",
     "iso8608_class_gd_n0",
 ]
 
@@ -46,6 +47,10 @@ HUMP_HEIGHT_M = 0.05
 
 #: ISO 8608 reference spatial frequency n0, cycle/m.
 ISO8608_N0_CYCLE_PER_M = 0.1
+
+#: Spacing of a generated road's samples, m (the paper's 0.05 m; the simulator runs the
+#: road linear between them): the road resolution the ALS road model assumes by default.
+ROAD_DX_M = 0.05
 
 #: ISO 8608 road classes, smoothest first.
 ISO8608_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")

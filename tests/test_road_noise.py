@@ -15,7 +15,13 @@ import pytest
 from hcobs._validation import InputError
 from hcobs.models.sensors import parse_sensors
 from hcobs.pipeline.options import EstimateOptions
-from hcobs.pipeline.road_noise import RESULT_KEYS, road_noise_model, tune_noise
+from hcobs.pipeline.road_noise import (
+    DEFAULT_ROAD_WINDOW_M,
+    RESULT_KEYS,
+    ROAD_LEGENDRE_TERMS,
+    road_noise_model,
+    tune_noise,
+)
 from hcobs.vehicles import preset
 
 ACC_MPS2, GYRO_RADPS, GD_C_M3 = 0.06, 0.003, 256e-6
@@ -56,7 +62,9 @@ def test_model_size_and_delay_line():
     car, model = _model()
     delay = car.wheelbase_m / SPEED_MPS / 0.01  # 34.44 samples
     assert model.delays_samples[1] == pytest.approx(delay)
-    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1
+    # plant, front road, delay line, and the front road's white noise of the last step
+    # (the window 0.0707 m lasts 8.5 ms < dt: one step buffered, 2 pieces x 3 Legendre)
+    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1 + 2 * ROAD_LEGENDRE_TERMS
     # the delay line shifts the front road (state 8) one tap per step
     x = np.zeros(model.n_states)
     x[8] = 1.0
@@ -69,15 +77,54 @@ def test_model_size_and_delay_line():
 def test_rear_road_enters_only_through_its_taps():
     _, model = _model()
     delay = model.delays_samples[1]
-    used = np.flatnonzero(np.any(model.A[:8, 9:] != 0.0, axis=0)) + 9
     taps = int(np.floor(delay))
+    line = model.A[:8, 9 : 9 + taps + 1]  # the delay line's taps 1 … D + 1
+    used = np.flatnonzero(np.any(line != 0.0, axis=0)) + 9
     assert set(used - 8) == {taps - 1, taps, taps + 1}
 
 
 def test_road_basis_is_the_iso_random_walk():
-    # the front road's variance per step per m³: q_w dt with q_w = 2π² n0² V (closed form)
+    # the front road's variance per step per m³ for a window of tau = b / V <= dt:
+    # q_w (dt - tau/3), q_w = 2π² n0² V; its lag-one covariance q_w tau / 6 (closed forms
+    # of the triangular autocorrelation of the windowed random walk's rate)
     _, model = _model()
-    assert model.Q_road[8, 8] == pytest.approx(2 * np.pi**2 * 0.1**2 * SPEED_MPS * 0.01, rel=1e-9)
+    q_w, tau = 2 * np.pi**2 * 0.1**2 * SPEED_MPS, DEFAULT_ROAD_WINDOW_M / SPEED_MPS
+    width = 2 * ROAD_LEGENDRE_TERMS
+    buffer = model.n_states - width
+    now, before = model.G[8, :width], model.A[8, buffer:]  # e[k] and e[k-1] into y_f[k+1]
+    assert q_w * (now @ now + before @ before) == pytest.approx(q_w * (0.01 - tau / 3), rel=1e-9)
+    assert q_w * before @ now == pytest.approx(q_w * tau / 6, rel=1e-9)
+    # the plant part: the rear tyre's road between the samples, its own white noise
+    assert model.Q_road.shape == (width + 8,) * 2
+
+
+def test_a_zero_window_is_van_loans_white_noise_discretisation():
+    # reference: Van Loan's exact covariance of the plant and a random-walk road over a
+    # step, q_w ∫ e^{Ā s} ē ēᵀ e^{Āᵀ s} ds (scipy.linalg.expm of the block matrix)
+    import scipy.linalg
+
+    from hcobs.models.statespace import plant
+
+    car = preset("table3")
+    sensors = parse_sensors("acc,gyro", location_m=1.8, vehicle=car)
+    model = road_noise_model(
+        car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15, road_window_m=0.0
+    )
+    sys = plant(car, sensors)
+    Abar = np.zeros((9, 9))
+    Abar[:8, :8], Abar[:8, 8] = sys.A, np.asarray(sys.B)[:, sys.find_input("yf")]
+    M = np.block([[-Abar, np.outer(np.eye(9)[8], np.eye(9)[8])], [np.zeros((9, 9)), Abar.T]])
+    E = scipy.linalg.expm(M * 0.01)
+    van_loan = E[9:, 9:].T @ E[:9, 9:]
+    q_w = 2 * np.pi**2 * 0.1**2 * SPEED_MPS
+    Q = model.G[:9, :ROAD_LEGENDRE_TERMS] @ model.G[:9, :ROAD_LEGENDRE_TERMS].T * q_w
+    scale = np.sqrt(np.outer(np.diag(van_loan), np.diag(van_loan)))
+    assert np.allclose(Q / q_w, van_loan, atol=2e-4 * scale.max())
+    assert np.all(np.diag(Q) / q_w <= np.diag(van_loan) * (1 + 1e-9))  # a projection
+    # what the channels see of the step's noise: 3 Legendre terms keep 99.9 % of it
+    C = model.C[:, :9]
+    seen, exact = np.diag(C @ Q @ C.T) / q_w, np.diag(C @ van_loan @ C.T)
+    assert np.all(seen >= 0.999 * exact)
 
 
 def test_sensor_bases_match_the_pipelines_measurement_noise(five_minutes):

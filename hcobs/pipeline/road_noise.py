@@ -16,43 +16,81 @@ On a real drive the rear tyre runs the front tyre's road a wheelbase later, and 
 innovations of any predictor show it: fitted with independent roads, the ALS puts the
 unexplained correlation into the wrong intensities (on a simulated drive it made the
 acc noise 8 times too small and the gyro noise 0). The ALS model therefore carries the
-delay, in discrete time at the recording's interval ``dt`` (``h``), with the road
-linear between the samples, at both tyres alike::
+delay, and the road's content between the samples at both tyres.
 
-    y_f[k+1] = y_f[k] + w[k],                E[w²] = q_w h,  q_w = 2π² n0² Gd(n0) V
-    x[k+1]   = Φ x[k] + Γ0 y_f[k] + Γ1 y_f[k+1] + (rear tyre's hold)
-    d_j[k+1] = d_{j−1}[k],   d_0 = y_f,      d_j[k] = y_f[k − j],  j = 1 … D + 1
+**The road a tyre feels.** A tyre does not follow the road below a length ``b``: a
+car tyre's contact patch envelopes it over ≈ 0.1–0.2 m, and the simulated roads are
+linear between samples :data:`hcobs.constants.ROAD_DX_M` apart. The model: the ISO
+8608 road (waviness 2) is a random walk ``W`` in distance, ``E[dW²] = q_x dx`` with
+``q_x = 2π² n0² Gd(n0)``, and the tyre feels its mean over the ``b`` metres before
+it, ``ȳ(x) = (1/b) ∫_{x−b}^{x} W``. In second order (all the ALS uses) this is the
+random walk's knots ``b`` apart joined by straight lines, at a random phase: the
+slope is piecewise constant over ``b``, the PSD ``Gd(n) sinc²(n b)``. At speed ``V``
+the window lasts ``τ = b / V`` and the road's rate ``u = dȳ/dt = (W(t) − W(t − τ)) / τ``
+(``W`` now in time, ``q_w = q_x V``, :func:`hcobs.estimation.noise.iso8608_rate_intensity`)
+has the triangular autocorrelation ``(q_w / τ) max(0, 1 − |r| / τ)``: white as ``τ → 0``
+(a road rough at every scale), smooth below ``τ``.
 
-* ``x`` the vehicle's plant (:func:`hcobs.models.statespace.plant`, 8 states for the
-  half-car), ``Φ = e^{A h}`` and ``Γ0, Γ1`` its first-order hold (input linear over the
-  step) for the front road; ``y_f`` the front road, the ISO 8608 road in time, a random
-  walk of intensity ``q_w`` (:func:`hcobs.estimation.noise.iso8608_rate_intensity`);
-* a tyre ``p`` metres behind the front one runs ``y_f(t − p / V)``: over step ``k`` it
-  crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole, ``0 ≤ α
-  < 1``) at the fraction ``α`` of the step. Its road is piecewise linear through
-  ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D`` (kink at ``α h``),
-  and drives the plant as two first-order holds (:func:`_rear_columns`). The delay line
-  needs ``D ≥ 1`` (the rear tyre at least one sample behind);
-* the channels ``C`` of the plant (no direct term from the road).
+**Front tyre, exact.** With ``s = [x; y_f]`` (the plant :func:`hcobs.models.statespace.plant`,
+8 states for the half-car, and the front road ``y_f = ȳ`` at the front tyre),
+``ds/dt = Ā s + ē u`` (``Ā = [[A, b_f], [0, 0]]``, ``ē = [0; 1]``) and over a step
+``h = dt``::
 
-Why linear between samples at both tyres: the road the car feels is smooth below a few
-centimetres (a tyre's contact patch averages it; the simulated roads are linear between
-samples 5 cm apart). An exact random walk within the step at the front tyre (Van Loan)
-with a linear rear left a noise floor of 0.027 m/s² on a noise-free drive (acc noise
-+15 %, gyro +40 %); random walks within the step at both tyres made the acc noise
-−16 % and ``Gd(n0)`` −15 %; linear at both, the acc noise and ``Gd(n0)`` came out
-within 2 % and the gyro within 8 % (5 min, 30 km/h, ``analysis/als_road_accuracy.py``).
+    s[k+1] = e^{Ā h} s[k] + v[k],     v[k] = ∫ K(t − k h) dW(t),
+    K(σ) = (1/τ) ∫_{[0, h] ∩ [σ, σ + τ]} e^{Ā (h − ρ)} ē dρ,    σ ∈ [−τ, h]
+
+(``τ = 0``: ``K(σ) = e^{Ā (h − σ)} ē`` on ``[0, h]``, Van Loan's white-noise
+discretisation). ``v[k]`` depends on ``W`` over the step and the ``τ`` before it, so
+consecutive ``v`` are correlated over ``m = ⌈(h + τ) / h⌉ − 1`` steps (1 when
+``τ ≤ h``, a knot's slope straddling a sample; more at low speed). Each step's ``dW``
+is expanded on its pieces (the step cut where the window's edge crosses it, at
+``(−τ) mod h``, so that ``K`` is smooth on each) in :data:`ROAD_LEGENDRE_TERMS`
+orthonormal Legendre polynomials: ``e[j]``, white, ``E[e eᵀ] = q_w I``, and
+``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_road_noise_terms`), exact but for the
+truncation (99.9 % of each state's variance kept); ``e[k−1] … e[k−m]`` are states. The
+road's sample sequence ``y_f[k]`` is thereby exact too: its increments have the
+variance ``q_w (h − τ/3)`` (``τ ≤ h``) and the lag-one correlation ``τ / (6h − 2τ)``,
+where the road linear between *time* samples had ``q_w h`` and none.
+
+**Rear tyre.** A tyre ``p`` metres behind runs ``y_f(t − p / V)``: over step ``k`` it
+crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole,
+``0 ≤ α < 1``) at the fraction ``α`` of the step. Its road is taken piecewise linear
+through ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D`` (kink at
+``α h``; two first-order holds, :func:`_rear_columns`) from a delay line of the front
+road's samples, ``d_j[k] = y_f[k − j]``, ``j = 1 … D + 1`` (``D ≥ 1``: the rear tyre
+at least one sample behind), **plus** what the windowed road adds between those
+samples: its effect on the plant over a step has the covariance
+:func:`_rear_detail_covariance` (exact), entered as a white process noise of its own.
+That noise is an approximation: the true detail is the front's, ``D + α`` steps
+later, and is correlated over consecutive steps and with the linear part; carrying it
+exactly would need the front's ``e`` for ``D`` steps (≈ 200 states at 30 km/h). Left
+out, the rear's detail made the acc noise +20 % at 60 km/h (seed 31).
+
+**Which b.** :func:`road_noise_model` and :func:`tune_noise` take ``road_window_m``
+(``b``), by default :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·`` :data:`hcobs.constants.ROAD_DX_M`.
+The simulated road is linear between samples ``dx`` apart, but those samples are not a
+random walk's: they are the ISO harmonic sum up to the Nyquist wavenumber ``1/(2 dx)``,
+with up to ``(π/2)²`` less power near it than a random walk sampled at ``dx``. Linear
+interpolation is a triangular kernel of variance ``dx²/6``; the window ``b`` a
+rectangular one of variance ``b²/12``; they agree, and the two PSDs to second order in
+``n``, at ``b = √2 dx``. The estimate is sensitive to ``b`` (the content the model puts
+between the samples is what is not sensor noise): on the quarter-car at 30 km/h
+(seed 31, 5 min) the acc noise came out −20 %, 0 %, +25 % at ``b`` = 0.05, 0.0707,
+0.10 m. For a real road and tyre ``b`` is the tyre's enveloping length, unknown to
+±50 %; it should then be calibrated, e.g. from drives at two speeds (the sensor
+noise does not change with the speed, the road's content between the samples does).
 
 ``V`` is the segment's mean GPS speed. At 100 Hz the table3 car needs ``D + 1 = 35``
-taps at 30 km/h (44 states in all) and 104 at 10 km/h (113 states): Lyapunov
-equations of that size take milliseconds, so the rate is never reduced.
+taps at 30 km/h and 104 at 10 km/h, plus ``m`` buffered ``e``: Lyapunov equations of
+that size take milliseconds, so the rate is never reduced.
 
 Parameters, all linear in the innovation autocovariances:
 
 ``Q = Gd(n0) · Q_road``
-    ``Q_road = q_w h g gᵀ`` per m³ with ``g = [Γ1; 1]``: the increment ``w`` enters the
-    front road and, through the hold, the car (:attr:`RoadNoiseModel.Q_road`, noise
-    input ``G`` the plant's and the front road's states);
+    ``Q_road = q_w · blockdiag(I, Λ_rear)`` per m³: the front road's white ``e`` and
+    the rear tyres' road between the samples (:attr:`RoadNoiseModel.Q_road`; noise
+    input ``G``: ``Θ_0`` into the plant and front road, the identity into the buffer,
+    the identity into the plant for the rear's detail);
 ``R = σ²_acc · R_acc + σ²_gyro · R_gyro``
     each sensor's white noise carried through each prepared channel's chain
     (high-pass; integrations) as :func:`hcobs.estimation.noise.measurement_noise`
@@ -154,12 +192,14 @@ varies much within the segment (the delay then varies).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hcobs._validation import InputError, check_int
+from hcobs._validation import InputError, check_int, check_positive
+from hcobs.constants import ROAD_DX_M
 
 if TYPE_CHECKING:
     from hcobs.models.sensors import SensorSet
@@ -168,10 +208,12 @@ if TYPE_CHECKING:
     from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
+    "DEFAULT_ROAD_WINDOW_M",
     "LAGS_PAST_DELAY",
     "MIN_LAGS",
     "PASSES",
     "RESULT_KEYS",
+    "ROAD_LEGENDRE_TERMS",
     "WHITENESS_LAGS",
     "RoadNoise",
     "RoadNoiseModel",
@@ -179,6 +221,11 @@ __all__ = [
     "road_noise_model",
     "tune_noise",
 ]
+
+#: The road window ``b`` the model assumes by default, m: the one of the simulated
+#: roads, linear between samples :data:`hcobs.constants.ROAD_DX_M` apart (module
+#: docstring, *Which b*).
+DEFAULT_ROAD_WINDOW_M = float(np.sqrt(2.0) * ROAD_DX_M)
 
 #: The fewest lags of the innovation autocovariances fitted by default (0.6 s at
 #: 100 Hz); the default is the larger of this and the rear tyre's delay plus
@@ -254,6 +301,12 @@ class RoadNoiseModel:
         )
 
 
+def _expm(M: np.ndarray) -> np.ndarray:
+    import scipy.linalg
+
+    return scipy.linalg.expm(M)
+
+
 def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
     """``(Φ, Γ0, Γ1)``: ``z(dt) = Φ z(0) + Γ0 u(0) + Γ1 u(dt)`` for ``u`` linear in time."""
     import scipy.linalg
@@ -267,6 +320,65 @@ def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
     E = scipy.linalg.expm(M * dt)
     Phi, Gamma1, Gamma2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :] / dt
     return Phi, Gamma1 - Gamma2, Gamma2
+
+
+#: Legendre polynomials per piece of a step that carry the road's white noise
+#: (:func:`_road_noise_terms`). The plant's response to a piece is smooth over it
+#: (the fastest mode of the table3 car, ≈ 70 rad/s, turns 0.7 rad in 10 ms), so few
+#: suffice: 3 keep 99.99 % of the step's road-driven covariance of the car (the test).
+ROAD_LEGENDRE_TERMS = 3
+
+
+def _step_integral(Abar: np.ndarray, ebar: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``F(r) = ∫_0^r e^{Ā ρ} ē dρ`` for each ``r`` (rows), by one augmented exponential."""
+    import scipy.linalg
+
+    n = Abar.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n] = Abar, ebar
+    return np.array([scipy.linalg.expm(M * t)[:n, n] for t in np.atleast_1d(r)])
+
+
+def _window_kernel(Abar, ebar, s: np.ndarray, dt: float, window_s: float) -> np.ndarray:
+    """``K(s)`` (rows): the effect on ``[x; y_f]`` at the step's end of the road's white
+    noise ``dW`` at ``s`` (s from the step's start), the road being ``dW`` integrated
+    (a random walk) and averaged over the ``window_s`` before (module docstring)."""
+    import scipy.linalg
+
+    if window_s == 0.0:
+        inside = (s >= 0.0) & (s <= dt)
+        out = np.array([scipy.linalg.expm(Abar * (dt - t)) @ ebar for t in np.clip(s, 0, dt)])
+        return out * inside[:, None]
+    start, end = np.clip(s, 0.0, dt), np.clip(s + window_s, 0.0, dt)
+    inner = _step_integral(Abar, ebar, dt - start) - _step_integral(Abar, ebar, dt - end)
+    return inner / window_s
+
+
+def _road_noise_terms(Abar, ebar, dt: float, window_s: float, terms: int) -> list[np.ndarray]:
+    """``Θ_i`` (i = 0 … m): ``v_k = Σ_i Θ_i e_{k−i}``, the road's effect on ``[x; y_f]``
+    over step ``k`` from the white noise of the steps ``k − i``.
+
+    ``e_j`` holds the Legendre coefficients (``terms`` per piece, orthonormal, so
+    ``E[e eᵀ] = q_w I``) of ``dW`` over the pieces of step ``j``: the step split where
+    the window's edge crosses it (at ``(−window_s) mod dt``), so that every ``K`` is
+    smooth on each piece and a few polynomials carry it.
+    """
+    cut = (-window_s) % dt
+    edges = [0.0, cut, dt] if 1e-9 * dt < cut < (1 - 1e-9) * dt else [0.0, dt]
+    nodes, weights = np.polynomial.legendre.leggauss(4 * terms)
+    steps = int(np.ceil((dt + window_s) / dt - 1e-9))
+    columns: list[list[np.ndarray]] = [[] for _ in range(steps)]
+    for a, b in itertools.pairwise(edges):
+        u = a + (b - a) * (nodes + 1.0) / 2.0
+        w = weights * (b - a) / 2.0
+        basis = [
+            np.sqrt((2 * order + 1) / (b - a)) * np.polynomial.legendre.Legendre.basis(order)(nodes)
+            for order in range(terms)
+        ]
+        for i in range(steps):
+            K = _window_kernel(Abar, ebar, u - i * dt, dt, window_s)
+            columns[i].extend(K.T @ (w * phi) for phi in basis)
+    return [np.column_stack(c) for c in columns]
 
 
 def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dict[int, np.ndarray]:
@@ -289,6 +401,51 @@ def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dic
         taps: ((1.0 - frac) * start + kink + frac * end)[:, 0],
         taps - 1: (1.0 - frac) * end[:, 0],
     }
+
+
+def _ramp(r: np.ndarray, window_s: float) -> np.ndarray:
+    """How much of a road increment at lag ``r`` (s) the windowed road holds: ``r / τ``
+    clipped to [0, 1] (a step at ``τ = 0``)."""
+    if window_s == 0.0:
+        return (r >= 0.0).astype(float)
+    return np.clip(r / window_s, 0.0, 1.0)
+
+
+def _rear_detail_covariance(Az, b, delay: float, dt: float, window_s: float) -> np.ndarray:
+    """Covariance (per unit ``q_w``) of what the road between the samples adds to the
+    plant over a step at a tyre ``delay`` samples behind the front one, beyond the
+    piecewise-linear road through the samples (:func:`_rear_columns`).
+
+    The tyre runs the windowed road ``ȳ(t) = ∫ k(t − s) dW(s)`` (``k`` the
+    :func:`_ramp`) at ``t = σ − delay·dt`` over the step (``σ`` in ``[0, dt]``); the
+    linear road through the samples is ``(1 − θ) ȳ(j dt) + θ ȳ(j dt + dt)``. Their
+    difference is ``∫ κ(σ, s) dW(s)``, ``κ`` nonzero only within a sample interval and
+    the window before it, and its effect on the plant ``∫ K(s) dW(s)`` with ``K(s) =
+    ∫ e^{A(dt − σ)} b κ(σ, s) dσ``: the covariance is ``∫ K Kᵀ ds`` (quadrature).
+    """
+    import scipy.linalg
+
+    taps = int(np.floor(delay))
+    frac = delay - taps
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+    sigma, w_sigma = [], []
+    for a, c in ((0.0, frac * dt), (frac * dt, dt)):
+        if c > a:
+            sigma.append(a + (c - a) * (nodes + 1) / 2)
+            w_sigma.append(weights * (c - a) / 2)
+    sig, w = np.concatenate(sigma), np.concatenate(w_sigma)
+    response = np.array([scipy.linalg.expm(Az * (dt - x)) @ b[:, 0] for x in sig])  # (Nσ, nv)
+    t = sig - delay * dt  # the road time the tyre runs, from the front's sample k
+    left = np.floor(t / dt - 1e-12) * dt
+    theta = (t - left) / dt
+    s = np.linspace((-taps - 1) * dt - window_s, (-taps + 1) * dt, 4001)
+    kappa = (
+        _ramp(t[:, None] - s, window_s)
+        - (1 - theta)[:, None] * _ramp(left[:, None] - s, window_s)
+        - theta[:, None] * _ramp(left[:, None] + dt - s, window_s)
+    )
+    K = (response * w[:, None]).T @ kappa  # (nv, Ns)
+    return np.trapezoid(K[:, None, :] * K[None, :, :], s, axis=2)
 
 
 def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str, np.ndarray]:
@@ -318,6 +475,7 @@ def road_noise_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
+    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
 ) -> RoadNoiseModel:
     """The discrete ALS model of a drive: plant, front road, the other tyres delayed.
 
@@ -350,6 +508,8 @@ def road_noise_model(
     >>> m.n_states, round(m.delays_samples[1], 2)
     (44, 34.44)
     """
+    import scipy.linalg
+
     from hcobs.estimation.noise import iso8608_rate_intensity
     from hcobs.models.statespace import plant
 
@@ -366,21 +526,35 @@ def road_noise_model(
         )
     nv = Ac.shape[0]
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
-    n = nv + 1 + n_taps
+    window_s = float(road_window_m) / speed_mps
+    Abar = np.zeros((nv + 1, nv + 1))
+    Abar[:nv, :nv], Abar[:nv, nv] = Ac, B[:, inputs[front]]
+    ebar = np.eye(nv + 1)[nv]
+    thetas = _road_noise_terms(Abar, ebar, dt_s, window_s, ROAD_LEGENDRE_TERMS)
+    width = thetas[0].shape[1]
+    buffer = nv + 1 + n_taps  # first state of e_{k-1}, …, e_{k-m}
+    n = buffer + width * (len(thetas) - 1)
     A = np.zeros((n, n))
-    Phi, start, end = _foh_terms(Ac, B[:, [inputs[front]]], dt_s)
-    A[:nv, :nv], A[:nv, nv], A[nv, nv] = Phi, (start + end)[:, 0], 1.0
-    # y_f[k+1] = y_f[k] + w[k]: w enters the front road and, through the hold, the car
-    noise = np.append(end[:, 0], 1.0)
+    A[: nv + 1, : nv + 1] = _expm(Abar * dt_s)
+    for i, theta in enumerate(thetas[1:]):
+        A[: nv + 1, buffer + i * width : buffer + (i + 1) * width] = theta
+        if i:
+            block = slice(buffer + i * width, buffer + (i + 1) * width)
+            A[block, buffer + (i - 1) * width : buffer + i * width] = np.eye(width)
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
-    Q_road = q_w * dt_s * np.outer(noise, noise)
+    detail = np.zeros((nv, nv))
     for i in behind:
         for lag, column in _rear_columns(Ac, B[:, [inputs[i]]], delays[i], dt_s).items():
             A[:nv, nv + lag] += column
+        detail += _rear_detail_covariance(Ac, B[:, [inputs[i]]], delays[i], dt_s, window_s)
+    Q_road = q_w * scipy.linalg.block_diag(np.eye(width), detail)
     for lag in range(1, n_taps + 1):
         A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
-    G = np.zeros((n, nv + 1))
-    G[: nv + 1] = np.eye(nv + 1)
+    G = np.zeros((n, width + nv))
+    G[: nv + 1, :width] = thetas[0]
+    G[:nv, width:] = np.eye(nv)  # the rear tyres' road between the samples
+    if len(thetas) > 1:
+        G[buffer : buffer + width, :width] = np.eye(width)
     C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
     return RoadNoiseModel(
         A=A,
@@ -423,6 +597,7 @@ def raw_channel_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
+    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
 ) -> tuple[RoadNoiseModel | None, tuple[int, ...]]:
     """The ALS model on the raw channels of ``sensor_set`` (acc, gyro), observable part.
 
@@ -447,7 +622,14 @@ def raw_channel_model(
     if not columns:
         return None, columns
     raw = SensorSet(tuple(sensor_set.channels[i] for i in columns))
-    model = road_noise_model(vehicle, raw, speed_mps=speed_mps, dt_s=dt_s, highpass_hz=highpass_hz)
+    model = road_noise_model(
+        vehicle,
+        raw,
+        speed_mps=speed_mps,
+        dt_s=dt_s,
+        highpass_hz=highpass_hz,
+        road_window_m=road_window_m,
+    )
     return _observable_part(model), columns
 
 
@@ -641,7 +823,9 @@ def _check_options(options: EstimateOptions) -> float:
     return float(options.highpass_hz)
 
 
-def _prepare(recording, vehicle, options: EstimateOptions, lags: int | None) -> _Prepared:
+def _prepare(
+    recording, vehicle, options: EstimateOptions, lags: int | None, road_window_m: float
+) -> _Prepared:
     """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
     from hcobs.estimation.noise import measurement_noise
     from hcobs.pipeline.estimate import (
@@ -668,7 +852,12 @@ def _prepare(recording, vehicle, options: EstimateOptions, lags: int | None) -> 
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
     ends = int(np.ceil(1.0 / (highpass_hz * dt)))
-    timing = {"speed_mps": _mean_speed_mps(piece), "dt_s": dt, "highpass_hz": highpass_hz}
+    timing = {
+        "speed_mps": _mean_speed_mps(piece),
+        "dt_s": dt,
+        "highpass_hz": highpass_hz,
+        "road_window_m": road_window_m,
+    }
     model = road_noise_model(vehicle, sensor_set, **timing)
     raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing)
     if lags is None:
@@ -905,6 +1094,7 @@ def tune_noise(
     lags: int | None = None,
     passes: int = PASSES,
     solver: str = "CLARABEL",
+    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
     **changes,
 ) -> RoadNoise:
     """Estimate the acc and gyro sensor noise and the road's ``Gd(n0)`` from a drive.
@@ -947,7 +1137,8 @@ def tune_noise(
     if lags is not None:
         lags = check_int("lags", lags, minimum=2)
     passes = check_int("passes", passes, minimum=1)
-    prepared = _prepare(recording, vehicle, options, lags)
+    road_window_m = check_positive("road_window_m", road_window_m, allow_zero=True)
+    prepared = _prepare(recording, vehicle, options, lags, road_window_m)
     lags = prepared.lags
     model = prepared.model
     levels = _nominal_levels(prepared)

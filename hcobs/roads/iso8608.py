@@ -30,6 +30,7 @@ from hcobs.constants import (
     ISO8608_CLASS_A_GD_N0_M3,
     ISO8608_CLASSES,
     ISO8608_N0_CYCLE_PER_M,
+    ROAD_DX_M,
     iso8608_class_gd_n0,
 )
 from hcobs.roads.profile import Profile
@@ -146,7 +147,7 @@ class ISO8608Road:
 def generate_iso8608(
     *,
     length_m: float,
-    dx_m: float = 0.05,
+    dx_m: float = ROAD_DX_M,
     road_class: str | None = None,
     gd_n0_m3: float | None = None,
     waviness: float = 2.0,
