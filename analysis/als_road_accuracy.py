@@ -221,7 +221,7 @@ def main(argv=None) -> None:
         print()
     print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
     print()
-    speeds = sorted({SPEED_MPS * 3.6, *args.speeds_kmh})
+    speeds = sorted({round(SPEED_MPS * 3.6, 9), *args.speeds_kmh})
     print("\n".join(whiteness_table(speeds, args.seeds)))
     if not args.no_iri:
         print()

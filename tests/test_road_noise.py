@@ -274,3 +274,24 @@ def test_integrated_channels_only_have_no_raw_model():
     sensors = parse_sensors("disp,angle", location_m=1.8, vehicle=car)
     raw, columns = raw_channel_model(car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15)
     assert raw is None and columns == ()
+
+
+@pytest.mark.parametrize("delay", [3.0, 3.4])
+def test_rear_road_between_the_samples_is_the_brownian_bridge(delay):
+    # reference: with no window (the road a random walk) the road minus its linear
+    # interpolation is a Brownian bridge on each sample interval, independent between
+    # intervals; through an integrator (A = 0, b = 1) its variance over a step is the
+    # bridge covariance min(s, t) - s t / h integrated over each part (scipy dblquad)
+    from scipy.integrate import dblquad
+
+    from hcobs.pipeline.road_noise import _rear_detail_covariance
+
+    dt, frac = 0.01, delay - np.floor(delay)
+
+    def bridge(a, b):  # on the unit interval
+        return dblquad(lambda s, t: min(s, t) - s * t, a, b, a, b)[0]
+
+    parts = [(0.0, 1.0)] if frac == 0.0 else [(1.0 - frac, 1.0), (0.0, 1.0 - frac)]
+    expected = dt**3 * sum(bridge(a, b) for a, b in parts)
+    got = _rear_detail_covariance(np.zeros((1, 1)), np.ones((1, 1)), delay, dt, 0.0)[0, 0]
+    assert got == pytest.approx(expected, rel=1e-3)

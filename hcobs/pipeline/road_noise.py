@@ -47,10 +47,11 @@ is expanded on its pieces (the step cut where the window's edge crosses it, at
 ``(−τ) mod h``, so that ``K`` is smooth on each) in :data:`ROAD_LEGENDRE_TERMS`
 orthonormal Legendre polynomials: ``e[j]``, white, ``E[e eᵀ] = q_w I``, and
 ``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_road_noise_terms`), exact but for the
-truncation (99.9 % of each state's variance kept); ``e[k−1] … e[k−m]`` are states. The
-road's sample sequence ``y_f[k]`` is thereby exact too: its increments have the
-variance ``q_w (h − τ/3)`` (``τ ≤ h``) and the lag-one correlation ``τ / (6h − 2τ)``,
-where the road linear between *time* samples had ``q_w h`` and none.
+truncation (99.9 % of what the channels see of a step's road noise is kept);
+``e[k−1] … e[k−m]`` are states. The road's sample sequence ``y_f[k]`` is thereby
+exact too: its increments have the variance ``q_w (h − τ/3)`` (``τ ≤ h``) and the
+lag-one correlation ``τ / (6h − 2τ)``, where the road linear between *time* samples
+had ``q_w h`` and none.
 
 **Rear tyre.** A tyre ``p`` metres behind runs ``y_f(t − p / V)``: over step ``k`` it
 crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole,
@@ -146,14 +147,27 @@ two of these standard errors above zero; otherwise it is reported as not identif
 part exceeds the sampling part: a longer drive will then not make it more accurate.
 The model part does not see what every alternative shares (the road linear between
 samples, the high-pass): ``Gd(n0)`` came out +1.4 % ± 0.2 % on 20-minute drives,
-outside two standard errors in 2 of 6 seeds. Measured (``analysis/als_road_accuracy.py``,
-seeds 31–36, 30 km/h): the truth within two standard errors in 6, 6, 6 of 6 drives of
-5 minutes (acc, gyro, ``Gd(n0)``) and 6, 6, 4 of 6 of 20 minutes, the gyro flagged
-model-sensitive in all six 20-minute drives. At 15 and 60 km/h the road model is off
-(the simulated road is linear between samples 5 cm apart, the model's between time
-samples: 4.2 and 16.7 cm; with the road sampled to match, the errors halved or
-vanished): acc −2.5 % / +24 %, ``Gd(n0)`` −12 % / +8 %, covered in none of six drives
-and not flagged, since every alternative shares that road model.
+outside two standard errors in 2 of 6 seeds (figures of the earlier road model, linear
+between time samples). With the road window (``analysis/als_road_accuracy.py
+--seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths --no-iri``, 5-minute drives,
+mean ± spread over seeds 31–33):
+
+=========  ==========  ===========  ==========  ===========================
+speed      acc         gyro         Gd(n0)      truth within 2 s.e. (of 3)
+=========  ==========  ===========  ==========  ===========================
+15 km/h    +3.1 ± 0.4  −7.5 ± 4.7   +6.1 ± 1.3  acc 0, gyro 3, Gd 0
+30 km/h    +5.2 ± 1.0  −13.3 ± 4.8  +5.7 ± 0.1  acc 0, gyro 2, Gd 0
+60 km/h    +4.4 ± 0.5  not ident.   +2.3 ± 0.5  acc 0, Gd 3
+=========  ==========  ===========  ==========  ===========================
+
+(percent; the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
+``Gd(n0)`` at 15 / 60 km/h, within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to be
+near the simulated road's window of 7.1 cm). On the quarter-car, which has no rear
+tyre and so nothing approximated, acc +4.0 / +2.6 / +3.1 % and ``Gd(n0)`` −1.1 / −0.9 /
+−1.0 % (15 / 30 / 60 km/h; the old model: +42 %). The remaining table3 bias (a few
+percent high in acc and ``Gd(n0)``, the gyro low) is the rear tyre's road between the
+samples taken as an independent white noise (*The ALS model*): every alternative fit
+shares it, so it is neither covered nor flagged.
 
 Whiteness
 ---------
@@ -325,7 +339,7 @@ def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
 #: Legendre polynomials per piece of a step that carry the road's white noise
 #: (:func:`_road_noise_terms`). The plant's response to a piece is smooth over it
 #: (the fastest mode of the table3 car, ≈ 70 rad/s, turns 0.7 rad in 10 ms), so few
-#: suffice: 3 keep 99.99 % of the step's road-driven covariance of the car (the test).
+#: suffice: 3 keep 99.9 % of what the channels see of a step's road noise (the test).
 ROAD_LEGENDRE_TERMS = 3
 
 
