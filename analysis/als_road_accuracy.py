@@ -16,7 +16,10 @@ als``), and the whiteness of the innovations.
 Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``
 (a few minutes on one core); the coverage and whiteness figures of the docs:
 ``python analysis/als_road_accuracy.py --seeds 31 32 33 34 35 36 --lengths 300 1200
---speeds-kmh 15 60 --no-iri`` (about 8 minutes).
+--speeds-kmh 15 60 --no-iri`` (about 8 minutes). The speeds table of
+``hcobs.pipeline.road_noise``: ``--seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths
+--no-iri`` (≈ 20 minutes under load); ``--vehicle golden-car`` the quarter-car (no rear
+tyre); ``--road-window-m B`` the ALS model's road window (its sensitivity).
 """
 
 from __future__ import annotations
@@ -30,16 +33,18 @@ TRUE_GYRO_RADPS = 0.003
 ROAD_CLASS = "C"
 SPEED_MPS = 30 / 3.6
 #: The vehicle preset and the ALS road window (None: the model's default), set by main().
-SETTINGS = {"vehicle": "table3", "road_window_m": None}
+VEHICLE = {"preset": "table3"}
+ROAD_WINDOW: dict[str, float | None] = {"m": None}
 
 
 def _tune(recording, car, options=None):
     """``tune_noise`` with the road window of the run (``--road-window-m``)."""
     from hcobs.pipeline.road_noise import tune_noise
 
-    window = SETTINGS["road_window_m"]
-    extra = {} if window is None else {"road_window_m": window}
-    return tune_noise(recording, car, options, **extra)
+    window = ROAD_WINDOW["m"]
+    if window is None:
+        return tune_noise(recording, car, options)
+    return tune_noise(recording, car, options, road_window_m=window)
 
 
 def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
@@ -48,7 +53,7 @@ def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
     from hcobs.simulation.drive import simulate_drive
     from hcobs.vehicles import preset
 
-    car = preset(SETTINGS["vehicle"])
+    car = preset(VEHICLE["preset"])
     road = generate_iso8608(
         length_m=round(speed_mps * duration_s + max(car.tyre_positions_m) + 5),
         road_class=ROAD_CLASS, seed=seed,
@@ -211,7 +216,7 @@ def main(argv=None) -> None:
     parser.add_argument("--road-window-m", type=float, default=None,
                         help="the ALS model's road window b (default: the model's)")  # fmt: skip
     args = parser.parse_args(argv)
-    SETTINGS.update(vehicle=args.vehicle, road_window_m=args.road_window_m)
+    VEHICLE["preset"], ROAD_WINDOW["m"] = args.vehicle, args.road_window_m
     window = args.road_window_m or "default"
     print(f"{args.vehicle}, road window {window}, {SPEED_MPS * 3.6:g} km/h, "
           f"class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², gyro {TRUE_GYRO_RADPS} rad/s; "
