@@ -19,7 +19,8 @@ Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 12
 --speeds-kmh 15 60 --no-iri`` (about 8 minutes). The speeds table of
 ``hcobs.pipeline.road_noise``: ``--seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths
 --no-iri`` (≈ 20 minutes under load); ``--vehicle golden-car`` the quarter-car (no rear
-tyre); ``--road-window-m B`` the ALS model's road window (its sensitivity).
+tyre); ``--road-window-m B`` the ALS model's windowed road (0.0707 for the simulated roads;
+its sensitivity); without it the default model, the road linear between time samples.
 """
 
 from __future__ import annotations

@@ -52,19 +52,24 @@ def five_minutes():
     return _drive(300.0, 1)
 
 
-def _model(speed_mps=SPEED_MPS, dt_s=0.01):
+def _model(speed_mps=SPEED_MPS, dt_s=0.01, road_window_m=None):
     car = preset("table3")
     sensors = parse_sensors("acc,gyro,disp,angle", location_m=1.8, vehicle=car)
-    return car, road_noise_model(car, sensors, speed_mps=speed_mps, dt_s=dt_s, highpass_hz=0.15)
+    return car, road_noise_model(
+        car,
+        sensors,
+        speed_mps=speed_mps,
+        dt_s=dt_s,
+        highpass_hz=0.15,
+        road_window_m=road_window_m,
+    )
 
 
 def test_model_size_and_delay_line():
     car, model = _model()
     delay = car.wheelbase_m / SPEED_MPS / 0.01  # 34.44 samples
     assert model.delays_samples[1] == pytest.approx(delay)
-    # plant, front road, delay line, and the front road's white noise of the last step
-    # (the window 0.0707 m lasts 8.5 ms < dt: one step buffered, 2 pieces x 3 Legendre)
-    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1 + 2 * ROAD_LEGENDRE_TERMS
+    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1
     # the delay line shifts the front road (state 8) one tap per step
     x = np.zeros(model.n_states)
     x[8] = 1.0
@@ -77,17 +82,26 @@ def test_model_size_and_delay_line():
 def test_rear_road_enters_only_through_its_taps():
     _, model = _model()
     delay = model.delays_samples[1]
+    used = np.flatnonzero(np.any(model.A[:8, 9:] != 0.0, axis=0)) + 9
     taps = int(np.floor(delay))
-    line = model.A[:8, 9 : 9 + taps + 1]  # the delay line's taps 1 … D + 1
-    used = np.flatnonzero(np.any(line != 0.0, axis=0)) + 9
     assert set(used - 8) == {taps - 1, taps, taps + 1}
 
 
 def test_road_basis_is_the_iso_random_walk():
+    # the front road's variance per step per m³: q_w dt with q_w = 2π² n0² V (closed form)
+    _, model = _model()
+    assert model.Q_road[8, 8] == pytest.approx(2 * np.pi**2 * 0.1**2 * SPEED_MPS * 0.01, rel=1e-9)
+
+
+def test_windowed_road_increments_have_the_triangular_autocorrelation():
     # the front road's variance per step per m³ for a window of tau = b / V <= dt:
     # q_w (dt - tau/3), q_w = 2π² n0² V; its lag-one covariance q_w tau / 6 (closed forms
     # of the triangular autocorrelation of the windowed random walk's rate)
-    _, model = _model()
+    _, model = _model(road_window_m=DEFAULT_ROAD_WINDOW_M)
+    delay = model.delays_samples[1]
+    # plant, front road, delay line, and the front road's white noise of the last step
+    # (the window 0.0707 m lasts 8.5 ms < dt: one step buffered, 2 pieces x 3 Legendre)
+    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1 + 2 * ROAD_LEGENDRE_TERMS
     q_w, tau = 2 * np.pi**2 * 0.1**2 * SPEED_MPS, DEFAULT_ROAD_WINDOW_M / SPEED_MPS
     width = 2 * ROAD_LEGENDRE_TERMS
     buffer = model.n_states - width

@@ -67,8 +67,16 @@ later, and is correlated over consecutive steps and with the linear part; carryi
 exactly would need the front's ``e`` for ``D`` steps (≈ 200 states at 30 km/h). Left
 out, the rear's detail made the acc noise +20 % at 60 km/h (seed 31).
 
-**Which b.** :func:`road_noise_model` and :func:`tune_noise` take ``road_window_m``
-(``b``), by default :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·`` :data:`hcobs.constants.ROAD_DX_M`.
+**Which model, which b.** :func:`road_noise_model` and :func:`tune_noise` take
+``road_window_m`` (``b``). By default (None) the road is linear between *time* samples
+at both tyres, ``y_f[k+1] = y_f[k] + w[k]``, ``E[w²] = q_w h``, the plant driven by
+first-order holds (:func:`_time_sample_road`): in effect a window ``V h`` locked to the
+samples, right at 30 km/h (``V h`` = 8.3 cm, near the simulated road's 7.1 cm below)
+and off at other speeds (*Standard errors*). It stays the default because the windowed
+model's rear-tyre approximation costs precision at 30 km/h (``Gd(n0)`` +5.7 % against
++1…+2 %; the tests hold the default to 5 %). The windowed model
+(:func:`_windowed_road`) is chosen by giving ``b``; for the simulated roads the right
+value is :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·`` :data:`hcobs.constants.ROAD_DX_M`.
 The simulated road is linear between samples ``dx`` apart, but those samples are not a
 random walk's: they are the ISO harmonic sum up to the Nyquist wavenumber ``1/(2 dx)``,
 with up to ``(π/2)²`` less power near it than a random walk sampled at ``dx``. Linear
@@ -88,7 +96,9 @@ that size take milliseconds, so the rate is never reduced.
 Parameters, all linear in the innovation autocovariances:
 
 ``Q = Gd(n0) · Q_road``
-    ``Q_road = q_w · blockdiag(I, Λ_rear)`` per m³: the front road's white ``e`` and
+    by default ``Q_road = q_w h g gᵀ`` per m³, ``g = [Γ1; 1]`` (the increment ``w``
+    into the front road and, through the hold, the car; ``G`` the identity on them);
+    windowed ``Q_road = q_w · blockdiag(I, Λ_rear)``: the front road's white ``e`` and
     the rear tyres' road between the samples (:attr:`RoadNoiseModel.Q_road`; noise
     input ``G``: ``Θ_0`` into the plant and front road, the identity into the buffer,
     the identity into the plant for the rear's detail);
@@ -148,8 +158,9 @@ part exceeds the sampling part: a longer drive will then not make it more accura
 The model part does not see what every alternative shares (the road linear between
 samples, the high-pass): ``Gd(n0)`` came out +1.4 % ± 0.2 % on 20-minute drives,
 outside two standard errors in 2 of 6 seeds (figures of the earlier road model, linear
-between time samples). With the road window (``analysis/als_road_accuracy.py
---seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths --no-iri``, 5-minute drives,
+between time samples, the default). With the road window ``b`` =
+:data:`DEFAULT_ROAD_WINDOW_M` (``analysis/als_road_accuracy.py --seeds 31 32 33
+--speeds-kmh 15 30 60 --no-lengths --no-iri --road-window-m 0.0707``, 5-minute drives,
 mean ± spread over seeds 31–33):
 
 =========  ==========  ===========  ==========  ===========================
@@ -236,9 +247,9 @@ __all__ = [
     "tune_noise",
 ]
 
-#: The road window ``b`` the model assumes by default, m: the one of the simulated
-#: roads, linear between samples :data:`hcobs.constants.ROAD_DX_M` apart (module
-#: docstring, *Which b*).
+#: The road window ``b`` of the simulated roads, m, linear between samples
+#: :data:`hcobs.constants.ROAD_DX_M` apart (module docstring, *Which model, which b*):
+#: the value to give ``road_window_m`` on them.
 DEFAULT_ROAD_WINDOW_M = float(np.sqrt(2.0) * ROAD_DX_M)
 
 #: The fewest lags of the innovation autocovariances fitted by default (0.6 s at
@@ -482,6 +493,76 @@ def _sensor_bases(kinds, sample_rate_hz: float, highpass_hz: float) -> dict[str,
     }
 
 
+@dataclass(frozen=True)
+class _Road:
+    """The plant and its road inputs: ``inputs[0]`` the front tyre's column of ``B``, the
+    others' behind it ``delays`` samples (one each)."""
+
+    Ac: np.ndarray
+    B: np.ndarray
+    inputs: list[int]
+    delays: list[float]
+
+
+def _time_sample_road(road: _Road, dt_s: float, q_w: float, n_taps: int):
+    """``(A, G, Q_road)`` with the road linear between time samples at both tyres (the
+    option ``road_window_m=None``): ``y_f[k+1] = y_f[k] + w[k]``, ``E[w²] = q_w h``, the
+    plant driven by first-order holds of the samples (module docstring)."""
+    nv = road.Ac.shape[0]
+    n = nv + 1 + n_taps
+    A = np.zeros((n, n))
+    Phi, start, end = _foh_terms(road.Ac, road.B[:, [road.inputs[0]]], dt_s)
+    A[:nv, :nv], A[:nv, nv], A[nv, nv] = Phi, (start + end)[:, 0], 1.0
+    # w enters the front road and, through the hold, the car
+    noise = np.append(end[:, 0], 1.0)
+    for column, delay in zip(road.inputs[1:], road.delays):
+        for lag, effect in _rear_columns(road.Ac, road.B[:, [column]], delay, dt_s).items():
+            A[:nv, nv + lag] += effect
+    for lag in range(1, n_taps + 1):
+        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
+    G = np.zeros((n, nv + 1))
+    G[: nv + 1] = np.eye(nv + 1)
+    return A, G, q_w * dt_s * np.outer(noise, noise)
+
+
+def _windowed_road(road: _Road, dt_s: float, q_w: float, n_taps: int, window_s: float):
+    """``(A, G, Q_road)`` with the road averaged over the window ``window_s`` (module
+    docstring): the front exact, the rear tyres linear between the samples plus their
+    road between the samples as a white noise."""
+    import scipy.linalg
+
+    nv = road.Ac.shape[0]
+    Abar = np.zeros((nv + 1, nv + 1))
+    Abar[:nv, :nv], Abar[:nv, nv] = road.Ac, road.B[:, road.inputs[0]]
+    ebar = np.eye(nv + 1)[nv]
+    thetas = _road_noise_terms(Abar, ebar, dt_s, window_s, ROAD_LEGENDRE_TERMS)
+    width = thetas[0].shape[1]
+    buffer = nv + 1 + n_taps  # first state of e_{k-1}, …, e_{k-m}
+    n = buffer + width * (len(thetas) - 1)
+    A = np.zeros((n, n))
+    A[: nv + 1, : nv + 1] = _expm(Abar * dt_s)
+    for i, theta in enumerate(thetas[1:]):
+        A[: nv + 1, buffer + i * width : buffer + (i + 1) * width] = theta
+        if i:
+            block = slice(buffer + i * width, buffer + (i + 1) * width)
+            A[block, buffer + (i - 1) * width : buffer + i * width] = np.eye(width)
+    detail = np.zeros((nv, nv))
+    for column, delay in zip(road.inputs[1:], road.delays):
+        b = road.B[:, [column]]
+        for lag, effect in _rear_columns(road.Ac, b, delay, dt_s).items():
+            A[:nv, nv + lag] += effect
+        detail += _rear_detail_covariance(road.Ac, b, delay, dt_s, window_s)
+    Q_road = q_w * scipy.linalg.block_diag(np.eye(width), detail)
+    for lag in range(1, n_taps + 1):
+        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
+    G = np.zeros((n, width + nv))
+    G[: nv + 1, :width] = thetas[0]
+    G[:nv, width:] = np.eye(nv)  # the rear tyres' road between the samples
+    if len(thetas) > 1:
+        G[buffer : buffer + width, :width] = np.eye(width)
+    return A, G, Q_road
+
+
 def road_noise_model(
     vehicle: VehicleModel,
     sensor_set: SensorSet,
@@ -489,7 +570,7 @@ def road_noise_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
+    road_window_m: float | None = None,
 ) -> RoadNoiseModel:
     """The discrete ALS model of a drive: plant, front road, the other tyres delayed.
 
@@ -502,6 +583,9 @@ def road_noise_model(
         The channels (at the phone), e.g. from :func:`hcobs.pipeline.estimate.phone_sensors`.
     speed_mps, dt_s, highpass_hz : float, keyword-only
         Mean speed, m/s; sampling interval, s; the preparation's high-pass, Hz.
+    road_window_m : float or None, keyword-only
+        The road window ``b``, m (≥ 0; module docstring, *Which model, which b*); None
+        (default): the road linear between time samples.
 
     Returns
     -------
@@ -522,7 +606,6 @@ def road_noise_model(
     >>> m.n_states, round(m.delays_samples[1], 2)
     (44, 34.44)
     """
-    import scipy.linalg
 
     from hcobs.estimation.noise import iso8608_rate_intensity
     from hcobs.models.statespace import plant
@@ -540,35 +623,13 @@ def road_noise_model(
         )
     nv = Ac.shape[0]
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
-    window_s = float(road_window_m) / speed_mps
-    Abar = np.zeros((nv + 1, nv + 1))
-    Abar[:nv, :nv], Abar[:nv, nv] = Ac, B[:, inputs[front]]
-    ebar = np.eye(nv + 1)[nv]
-    thetas = _road_noise_terms(Abar, ebar, dt_s, window_s, ROAD_LEGENDRE_TERMS)
-    width = thetas[0].shape[1]
-    buffer = nv + 1 + n_taps  # first state of e_{k-1}, …, e_{k-m}
-    n = buffer + width * (len(thetas) - 1)
-    A = np.zeros((n, n))
-    A[: nv + 1, : nv + 1] = _expm(Abar * dt_s)
-    for i, theta in enumerate(thetas[1:]):
-        A[: nv + 1, buffer + i * width : buffer + (i + 1) * width] = theta
-        if i:
-            block = slice(buffer + i * width, buffer + (i + 1) * width)
-            A[block, buffer + (i - 1) * width : buffer + i * width] = np.eye(width)
+    road = _Road(Ac, B, [inputs[front]] + [inputs[i] for i in behind], [delays[i] for i in behind])
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
-    detail = np.zeros((nv, nv))
-    for i in behind:
-        for lag, column in _rear_columns(Ac, B[:, [inputs[i]]], delays[i], dt_s).items():
-            A[:nv, nv + lag] += column
-        detail += _rear_detail_covariance(Ac, B[:, [inputs[i]]], delays[i], dt_s, window_s)
-    Q_road = q_w * scipy.linalg.block_diag(np.eye(width), detail)
-    for lag in range(1, n_taps + 1):
-        A[nv + lag, nv + lag - 1] = 1.0  # y_f[k − lag] one step on
-    G = np.zeros((n, width + nv))
-    G[: nv + 1, :width] = thetas[0]
-    G[:nv, width:] = np.eye(nv)  # the rear tyres' road between the samples
-    if len(thetas) > 1:
-        G[buffer : buffer + width, :width] = np.eye(width)
+    if road_window_m is None:
+        A, G, Q_road = _time_sample_road(road, dt_s, q_w, n_taps)
+    else:
+        A, G, Q_road = _windowed_road(road, dt_s, q_w, n_taps, float(road_window_m) / speed_mps)
+    n = A.shape[0]
     C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
     return RoadNoiseModel(
         A=A,
@@ -611,7 +672,7 @@ def raw_channel_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
+    road_window_m: float | None = None,
 ) -> tuple[RoadNoiseModel | None, tuple[int, ...]]:
     """The ALS model on the raw channels of ``sensor_set`` (acc, gyro), observable part.
 
@@ -838,7 +899,7 @@ def _check_options(options: EstimateOptions) -> float:
 
 
 def _prepare(
-    recording, vehicle, options: EstimateOptions, lags: int | None, road_window_m: float
+    recording, vehicle, options: EstimateOptions, lags: int | None, road_window_m: float | None
 ) -> _Prepared:
     """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
     from hcobs.estimation.noise import measurement_noise
@@ -866,14 +927,9 @@ def _prepare(
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
     ends = int(np.ceil(1.0 / (highpass_hz * dt)))
-    timing = {
-        "speed_mps": _mean_speed_mps(piece),
-        "dt_s": dt,
-        "highpass_hz": highpass_hz,
-        "road_window_m": road_window_m,
-    }
-    model = road_noise_model(vehicle, sensor_set, **timing)
-    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing)
+    timing = {"speed_mps": _mean_speed_mps(piece), "dt_s": dt, "highpass_hz": highpass_hz}
+    model = road_noise_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
+    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
     if lags is None:
         lags = max(MIN_LAGS, int(np.ceil(max(model.delays_samples))) + LAGS_PAST_DELAY)
     if Y.shape[0] - 2 * ends < 10 * lags:
@@ -1108,7 +1164,7 @@ def tune_noise(
     lags: int | None = None,
     passes: int = PASSES,
     solver: str = "CLARABEL",
-    road_window_m: float = DEFAULT_ROAD_WINDOW_M,
+    road_window_m: float | None = None,
     **changes,
 ) -> RoadNoise:
     """Estimate the acc and gyro sensor noise and the road's ``Gd(n0)`` from a drive.
@@ -1132,6 +1188,9 @@ def tune_noise(
         ALS passes (default :data:`PASSES`).
     solver : str, keyword-only
         Passed to :func:`hcobs.estimation.als.als`.
+    road_window_m : float or None, keyword-only
+        The ALS model's road window, m (:func:`road_noise_model`); None: the road linear
+        between time samples. :data:`DEFAULT_ROAD_WINDOW_M` for the simulated roads.
     **changes
         Options to change from ``options`` by name.
 
@@ -1151,7 +1210,8 @@ def tune_noise(
     if lags is not None:
         lags = check_int("lags", lags, minimum=2)
     passes = check_int("passes", passes, minimum=1)
-    road_window_m = check_positive("road_window_m", road_window_m, allow_zero=True)
+    if road_window_m is not None:
+        road_window_m = check_positive("road_window_m", road_window_m, allow_zero=True)
     prepared = _prepare(recording, vehicle, options, lags, road_window_m)
     lags = prepared.lags
     model = prepared.model
