@@ -64,7 +64,9 @@ samples: its effect on the plant over a step has the covariance
 :func:`_rear_detail_covariance` (exact), entered as a white process noise of its own.
 That noise is an approximation: the true detail is the front's, ``D + α`` steps
 later, and is correlated over consecutive steps and with the linear part; carrying it
-exactly would need the front's ``e`` for ``D`` steps (≈ 200 states at 30 km/h). Left
+exactly would need the front's ``e`` for ``D`` steps (≈ 260 states at 30 km/h, 500 at
+15 km/h): tried on one drive (60 km/h, seed 31, 140 states) it gave acc +0.9 %, gyro
+−1.9 %, ``Gd(n0)`` −0.3 % and the portmanteau's p 0.043, but took 23 minutes. Left
 out, the rear's detail made the acc noise +20 % at 60 km/h (seed 31).
 
 **Which model, which b.** :func:`road_noise_model` and :func:`tune_noise` take
