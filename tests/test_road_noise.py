@@ -15,7 +15,13 @@ import pytest
 from hcobs._validation import InputError
 from hcobs.models.sensors import parse_sensors
 from hcobs.pipeline.options import EstimateOptions
-from hcobs.pipeline.road_noise import RESULT_KEYS, road_noise_model, tune_noise
+from hcobs.pipeline.road_noise import (
+    DEFAULT_ROAD_WINDOW_M,
+    RESULT_KEYS,
+    ROAD_LEGENDRE_TERMS,
+    road_noise_model,
+    tune_noise,
+)
 from hcobs.vehicles import preset
 
 ACC_MPS2, GYRO_RADPS, GD_C_M3 = 0.06, 0.003, 256e-6
@@ -46,10 +52,17 @@ def five_minutes():
     return _drive(300.0, 1)
 
 
-def _model(speed_mps=SPEED_MPS, dt_s=0.01):
+def _model(speed_mps=SPEED_MPS, dt_s=0.01, road_window_m=None):
     car = preset("table3")
     sensors = parse_sensors("acc,gyro,disp,angle", location_m=1.8, vehicle=car)
-    return car, road_noise_model(car, sensors, speed_mps=speed_mps, dt_s=dt_s, highpass_hz=0.15)
+    return car, road_noise_model(
+        car,
+        sensors,
+        speed_mps=speed_mps,
+        dt_s=dt_s,
+        highpass_hz=0.15,
+        road_window_m=road_window_m,
+    )
 
 
 def test_model_size_and_delay_line():
@@ -78,6 +91,54 @@ def test_road_basis_is_the_iso_random_walk():
     # the front road's variance per step per m³: q_w dt with q_w = 2π² n0² V (closed form)
     _, model = _model()
     assert model.Q_road[8, 8] == pytest.approx(2 * np.pi**2 * 0.1**2 * SPEED_MPS * 0.01, rel=1e-9)
+
+
+def test_windowed_road_increments_have_the_triangular_autocorrelation():
+    # the front road's variance per step per m³ for a window of tau = b / V <= dt:
+    # q_w (dt - tau/3), q_w = 2π² n0² V; its lag-one covariance q_w tau / 6 (closed forms
+    # of the triangular autocorrelation of the windowed random walk's rate)
+    _, model = _model(road_window_m=DEFAULT_ROAD_WINDOW_M)
+    delay = model.delays_samples[1]
+    # plant, front road, delay line, and the front road's white noise of the last step
+    # (the window 0.0707 m lasts 8.5 ms < dt: one step buffered, 2 pieces x 3 Legendre)
+    assert model.n_states == 8 + 1 + int(np.floor(delay)) + 1 + 2 * ROAD_LEGENDRE_TERMS
+    q_w, tau = 2 * np.pi**2 * 0.1**2 * SPEED_MPS, DEFAULT_ROAD_WINDOW_M / SPEED_MPS
+    width = 2 * ROAD_LEGENDRE_TERMS
+    buffer = model.n_states - width
+    now, before = model.G[8, :width], model.A[8, buffer:]  # e[k] and e[k-1] into y_f[k+1]
+    assert q_w * (now @ now + before @ before) == pytest.approx(q_w * (0.01 - tau / 3), rel=1e-9)
+    assert q_w * before @ now == pytest.approx(q_w * tau / 6, rel=1e-9)
+    # the plant part: the rear tyre's road between the samples, its own white noise
+    assert model.Q_road.shape == (width + 8,) * 2
+
+
+def test_a_zero_window_is_van_loans_white_noise_discretisation():
+    # reference: Van Loan's exact covariance of the plant and a random-walk road over a
+    # step, q_w ∫ e^{Ā s} ē ēᵀ e^{Āᵀ s} ds (scipy.linalg.expm of the block matrix)
+    import scipy.linalg
+
+    from hcobs.models.statespace import plant
+
+    car = preset("table3")
+    sensors = parse_sensors("acc,gyro", location_m=1.8, vehicle=car)
+    model = road_noise_model(
+        car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15, road_window_m=0.0
+    )
+    sys = plant(car, sensors)
+    Abar = np.zeros((9, 9))
+    Abar[:8, :8], Abar[:8, 8] = sys.A, np.asarray(sys.B)[:, sys.find_input("yf")]
+    M = np.block([[-Abar, np.outer(np.eye(9)[8], np.eye(9)[8])], [np.zeros((9, 9)), Abar.T]])
+    E = scipy.linalg.expm(M * 0.01)
+    van_loan = E[9:, 9:].T @ E[:9, 9:]
+    q_w = 2 * np.pi**2 * 0.1**2 * SPEED_MPS
+    Q = model.G[:9, :ROAD_LEGENDRE_TERMS] @ model.G[:9, :ROAD_LEGENDRE_TERMS].T * q_w
+    scale = np.sqrt(np.outer(np.diag(van_loan), np.diag(van_loan)))
+    assert np.allclose(Q / q_w, van_loan, atol=2e-4 * scale.max())
+    assert np.all(np.diag(Q) / q_w <= np.diag(van_loan) * (1 + 1e-9))  # a projection
+    # what the channels see of the step's noise: 3 Legendre terms keep 99.9 % of it
+    C = model.C[:, :9]
+    seen, exact = np.diag(C @ Q @ C.T) / q_w, np.diag(C @ van_loan @ C.T)
+    assert np.all(seen >= 0.999 * exact)
 
 
 def test_sensor_bases_match_the_pipelines_measurement_noise(five_minutes):
@@ -227,3 +288,24 @@ def test_integrated_channels_only_have_no_raw_model():
     sensors = parse_sensors("disp,angle", location_m=1.8, vehicle=car)
     raw, columns = raw_channel_model(car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15)
     assert raw is None and columns == ()
+
+
+@pytest.mark.parametrize("delay", [3.0, 3.4])
+def test_rear_road_between_the_samples_is_the_brownian_bridge(delay):
+    # reference: with no window (the road a random walk) the road minus its linear
+    # interpolation is a Brownian bridge on each sample interval, independent between
+    # intervals; through an integrator (A = 0, b = 1) its variance over a step is the
+    # bridge covariance min(s, t) - s t / h integrated over each part (scipy dblquad)
+    from scipy.integrate import dblquad
+
+    from hcobs.pipeline.road_noise import _rear_detail_covariance
+
+    dt, frac = 0.01, delay - np.floor(delay)
+
+    def bridge(a, b):  # on the unit interval
+        return dblquad(lambda s, t: min(s, t) - s * t, a, b, a, b)[0]
+
+    parts = [(0.0, 1.0)] if frac == 0.0 else [(1.0 - frac, 1.0), (0.0, 1.0 - frac)]
+    expected = dt**3 * sum(bridge(a, b) for a, b in parts)
+    got = _rear_detail_covariance(np.zeros((1, 1)), np.ones((1, 1)), delay, dt, 0.0)[0, 0]
+    assert got == pytest.approx(expected, rel=1e-3)
