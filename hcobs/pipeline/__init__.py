@@ -11,6 +11,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 #: The package's public submodules.
+#: The package's public submodules.
 if TYPE_CHECKING:
     from hcobs.pipeline.agreement import (
         AGREEMENT_BANDS,
@@ -47,10 +48,12 @@ if TYPE_CHECKING:
         front_rear_agreement,
     )
     from hcobs.pipeline.road_noise import (
+        DEFAULT_ROAD_WINDOW_M,
         LAGS_PAST_DELAY,
         MIN_LAGS,
         PASSES,
         RESULT_KEYS,
+        ROAD_LEGENDRE_TERMS,
         WHITENESS_LAGS,
         RoadNoise,
         RoadNoiseModel,
@@ -120,10 +123,12 @@ _HOME = {
     "AGREEMENT_BAND_CYCLE_PER_M": "quality",
     "FrontRear": "quality",
     "front_rear_agreement": "quality",
+    "DEFAULT_ROAD_WINDOW_M": "road_noise",
     "LAGS_PAST_DELAY": "road_noise",
     "MIN_LAGS": "road_noise",
     "PASSES": "road_noise",
     "RESULT_KEYS": "road_noise",
+    "ROAD_LEGENDRE_TERMS": "road_noise",
     "WHITENESS_LAGS": "road_noise",
     "RoadNoise": "road_noise",
     "RoadNoiseModel": "road_noise",
@@ -182,6 +187,7 @@ __all__ = [
     "BOUND_FACTOR",
     "DEFAULT_ADAPT",
     "DEFAULT_PRIOR_RELATIVE_STD",
+    "DEFAULT_ROAD_WINDOW_M",
     "DIFFERENCE_STEP",
     "FILTERS",
     "IDENTIFIABLE_STD_RATIO",
@@ -199,6 +205,7 @@ __all__ = [
     "PROFILE_MODELS",
     "REAR_SHIFT_STD_FRACTION",
     "RESULT_KEYS",
+    "ROAD_LEGENDRE_TERMS",
     "SCALE_MASS",
     "STD_META_SUFFIX",
     "WHITENESS_LAGS",
