@@ -237,6 +237,34 @@ def test_empty_cells_are_nan_and_a_cut_last_line_dropped():
     np.testing.assert_array_equal(table.number("y"), [np.nan, 2.0])
 
 
+@pytest.mark.parametrize(
+    ("delimiter", "decimal"), [(",", "."), (";", "."), (";", ","), ("\t", "."), ("\t", ",")]
+)
+def test_a_plain_table_is_parsed_from_its_bytes_to_the_values_of_float(delimiter, decimal):
+    # 17-digit values, epoch nanoseconds, NaN and empty cells: every dialect's plain
+    # table is parsed without splitting cells, to Python's float of each cell's text.
+    rng = np.random.default_rng(7)
+    values = [repr(float(v)) for v in rng.normal(size=600) * 10.0 ** rng.integers(-5, 5, size=600)]
+    values[::97] = ["NaN"] * len(values[::97])
+    values[5::89] = [""] * len(values[5::89])
+    rows = [
+        [str(1700000000000000000 + 5000000 * i), *values[3 * i : 3 * i + 3]] for i in range(200)
+    ]
+    text = "time" + delimiter + delimiter.join("xyz") + "\n"
+    text += "\n".join(delimiter.join(r).replace(".", decimal) for r in rows) + "\n"
+    table = read_table(text, "p.csv", decimal=decimal)
+    for j, name in enumerate(("time", "x", "y", "z")):
+        expected = [float(r[j]) if r[j] else np.nan for r in rows]
+        np.testing.assert_array_equal(table.number(name), expected)
+    assert "_cells" not in vars(table)  # no per-cell strings were made
+
+
+def test_a_plain_table_hands_out_copies():
+    table = read_table("t,x\n0,1\n1,2\n", "c.csv")
+    table.number("x")[:] = 0.0
+    np.testing.assert_array_equal(table.number("x"), [1.0, 2.0])
+
+
 def test_header_only_has_no_rows_and_blank_lines_are_skipped():
     assert read_table("t,x\n", "h.csv").n_rows == 0
     table = read_table("\n\nt,x\n1,2\n\n3,4\n", "b.csv")

@@ -19,12 +19,15 @@ The apps write delimited text in a handful of dialects, all read here:
   NaN; lines end in ``\\n``, ``\\r\\n`` or ``\\r``; a last line cut short (an app
   killed while writing) is dropped and counted in :attr:`Table.dropped_rows`.
 
-The text is split into cells once (one ``str.split`` of the whole body when every
-line has the header's number of cells); numbers are parsed a column at a time,
-only for the columns asked for, by numpy from the list of cells (no Python loop
-per value; 0.5–1 s for a 720 000-row column of 17-digit numbers on a shared 2-core
-machine). An unparseable cell is an :class:`hcobs.InputError` naming the file,
-line, column and cell.
+A plain table (no quotes, every line with the header's number of cells, numbers
+or empty cells only) is parsed by numpy straight from its bytes, every column at
+once in blocks of a few MB, on the first :meth:`Table.number` (the recording
+reader's parser, ``hcobs.recordings.recording._plain_rows``): no Python string is
+made per cell (a list of cells held several times the file's size). Any other
+table is split into cells (one ``str.split`` of the whole body when every line has
+the header's number of cells) and its numbers are parsed a column at a time by
+numpy from the list of cells; this path also names a bad cell. An unparseable cell
+is an :class:`hcobs.InputError` naming the file, line, column and cell.
 
 Examples
 --------
@@ -38,13 +41,16 @@ array([9.81,  nan])
 from __future__ import annotations
 
 import csv
+import io
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal, overload
 
 import numpy as np
 
 from hcobs._validation import InputError
+from hcobs.recordings.recording import _plain_rows
 
 __all__ = ["Table", "decode_text", "read_member_table", "read_table"]
 
@@ -136,7 +142,8 @@ class Table:
     decimal: str
     n_rows: int
     dropped_rows: int
-    _cells: list[str] = field(repr=False)  # row-major, _width cells a row
+    _split: list[str] | None = field(repr=False)  # row-major cells, or None: split _body
+    _body: str = field(repr=False)  # the data lines ("\n"-separated, none at the end)
     _width: int = field(repr=False)
     _first_line: int = field(repr=False)  # file line number of the first data row
     _lines: np.ndarray | None = field(repr=False)  # per-row line numbers when irregular
@@ -185,6 +192,9 @@ class Table:
             A cell that is not a number, with the file, line, column and cell (a
             decimal comma in a decimal-point file is named as such).
         """
+        index = self._index(name)
+        if self._plain_numbers is not None:  # a copy: the caller may write into it
+            return self._plain_numbers[index].copy()
         cells = self._column(name)
         if self.decimal == ",":
             cells = [cell.replace(",", ".") for cell in cells]
@@ -197,6 +207,31 @@ class Table:
             return np.array(cells, dtype=float)
         except ValueError:
             raise InputError(self._first_bad_cell(name)) from None
+
+    @cached_property
+    def _plain_numbers(self) -> list[np.ndarray] | None:
+        """Every column as floats when the body is plain numbers (see the module docstring).
+
+        None when it is not (quotes, ragged lines, a text or bad cell): the cells then
+        go through :meth:`number`'s per-column path, which names a bad cell.
+        """
+        if self._split is not None or not self._body:
+            return None
+        # The recording parser reads comma-delimited, decimal-point bytes (and refuses
+        # any other than printable ASCII): map the dialect onto it (a stray comma in a
+        # ";" or tab file becomes an extra cell, which it refuses).
+        data = self._body.encode("utf-8")
+        if self.delimiter != ",":
+            to = b".," if self.decimal == "," else b",,"
+            data = data.translate(bytes.maketrans(b"," + self.delimiter.encode(), to))
+        return _plain_rows(io.BytesIO(data), self._width, list(range(self._width)))
+
+    @cached_property
+    def _cells(self) -> list[str]:
+        """Row-major cells, ``_width`` a row (a regular body split on first use)."""
+        if self._split is not None:
+            return self._split
+        return self._body.replace("\n", self.delimiter).split(self.delimiter)
 
     def _first_bad_cell(self, name: str) -> str:
         for row, cell in enumerate(self._column(name)):
@@ -274,7 +309,13 @@ def read_table(
     decimal = _sniff_decimal(body, delimiter) if decimal is None else decimal
     width = len(names)
     loose_last = width > 1 and names[-1] == ""
-    cells, lines, dropped = _split_body(body, delimiter, width, source, first_line + 1, loose_last)
+    if _is_regular(body, delimiter, width):  # cells split only if asked for (Table._cells)
+        cells, lines, dropped, n_rows = None, None, 0, body.count("\n") + 1
+    else:
+        cells, lines, dropped = _split_body(
+            body, delimiter, width, source, first_line + 1, loose_last
+        )
+        n_rows = len(cells) // width
     while names and names[-1] == "":
         names.pop()
     return Table(
@@ -282,9 +323,10 @@ def read_table(
         tuple(names),
         delimiter,
         decimal,
-        len(cells) // width,
+        n_rows,
         dropped,
         cells,
+        body,
         width,
         first_line + 1,
         lines,
@@ -327,18 +369,22 @@ def _header_names(header_line: str, delimiter: str) -> list[str]:
     return [name[1:] if name[:2] in ("'=", "'+", "'-", "'@") else name for name in names]
 
 
+def _is_regular(body: str, delimiter: str, width: int) -> bool:
+    """Whether the unquoted ``body`` splits into its lines' count times ``width`` cells."""
+    if not body or '"' in body:
+        return False
+    return body.count(delimiter) == (body.count("\n") + 1) * (width - 1)
+
+
 def _split_body(
     body: str, delimiter: str, width: int, source: str, first_line: int, loose_last: bool
 ):
-    """Row-major cells, per-row line numbers (None when regular), rows dropped."""
+    """Row-major cells and per-row line numbers of an irregular body, rows dropped."""
     if not body:
         return [], None, 0
     if '"' in body:
         rows = list(csv.reader(body.split("\n"), delimiter=delimiter))
         return _regularise(rows, width, source, first_line, loose_last)
-    cells = body.replace("\n", delimiter).split(delimiter)
-    if len(cells) == (body.count("\n") + 1) * width:
-        return cells, None, 0
     rows = [line.split(delimiter) for line in body.split("\n")]
     return _regularise(rows, width, source, first_line, loose_last)
 
