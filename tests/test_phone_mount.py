@@ -237,3 +237,21 @@ def test_a_mount_must_be_a_rotation(matrix, message):
 def test_estimate_refuses_what_is_not_an_export():
     with pytest.raises(InputError, match="PhoneExport"):
         estimate_mount("export.zip")
+
+
+def test_span_means_are_scipy_cumulative_trapezoid_bit_for_bit():
+    # Reference: the former code path, scipy.integrate.cumulative_trapezoid then np.interp.
+    from types import SimpleNamespace
+
+    from scipy.integrate import cumulative_trapezoid
+
+    from hcobs.phone.mount import _span_means
+
+    rng = np.random.default_rng(3)
+    time_s = np.cumsum(rng.uniform(0.004, 0.006, size=5000))
+    stream = SimpleNamespace(time_s=time_s, xyz=rng.normal(size=(5000, 3)) * 9.81)
+    t0 = np.sort(rng.uniform(time_s[0], time_s[-1] - 1.0, size=40))
+    t1 = t0 + rng.uniform(0.1, 1.0, size=40)
+    integral = cumulative_trapezoid(stream.xyz, time_s, axis=0, initial=0.0)
+    at = [np.column_stack([np.interp(x, time_s, c) for c in integral.T]) for x in (t0, t1)]
+    np.testing.assert_array_equal(_span_means(stream, t0, t1), (at[1] - at[0]) / (t1 - t0)[:, None])

@@ -70,7 +70,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 from scipy.spatial.transform import Rotation
 
 from hcobs._validation import InputError, check_positive
@@ -390,7 +389,10 @@ def _covered(stream, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
 
 def _span_means(stream, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
     """Mean of a stream over each span [t0, t1] (trapezoidal integral, linear between samples)."""
-    integral = cumulative_trapezoid(stream.xyz, stream.time_s, axis=0, initial=0.0)
+    # scipy.integrate.cumulative_trapezoid's arithmetic, written out: importing
+    # scipy.integrate cost ~0.1 s of every `hcobs import` start for this one sum.
+    steps = np.diff(stream.time_s)[:, None] * (stream.xyz[1:] + stream.xyz[:-1]) / 2.0
+    integral = np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])
     at = [np.column_stack([np.interp(x, stream.time_s, c) for c in integral.T]) for x in (t0, t1)]
     return (at[1] - at[0]) / (t1 - t0)[:, None]
 
