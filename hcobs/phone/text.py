@@ -299,13 +299,12 @@ def read_table(
             f"{delimiter!r} and {decimal!r}"
         )
     stripped = text.lstrip("\n")
-    if not stripped.strip():
+    if not stripped or stripped.isspace():
         raise InputError(f"{source}: an empty file")
     first_line = len(text) - len(stripped) + 1  # file line number of the header
-    header_line, _, body = stripped.partition("\n")
+    header_line, body = _header_and_body(stripped)
     delimiter = _sniff_delimiter(header_line) if delimiter is None else delimiter
     names = _header_names(header_line, delimiter)
-    body = body.rstrip("\n")
     decimal = _sniff_decimal(body, delimiter) if decimal is None else decimal
     width = len(names)
     loose_last = width > 1 and names[-1] == ""
@@ -341,6 +340,21 @@ def read_member_table(source, name: str, **dialect) -> Table:
     """
     label = source.label(name)
     return read_table(decode_text(source.read(name), label), label, **dialect)
+
+
+def _header_and_body(text: str) -> tuple[str, str]:
+    """The first line and the lines after it without the trailing line breaks.
+
+    Slices, not ``partition`` and ``rstrip``: each of those copies the whole text
+    (tens of MB for a long stream).
+    """
+    header_end = text.find("\n")
+    if header_end < 0:
+        return text, ""
+    body_end = len(text)
+    while body_end > header_end and text[body_end - 1] == "\n":
+        body_end -= 1
+    return text[:header_end], text[header_end + 1 : body_end]
 
 
 def _normalise(name: str) -> str:
