@@ -240,13 +240,15 @@ def test_empty_cells_are_nan_and_a_cut_last_line_dropped():
 @pytest.mark.parametrize(
     ("delimiter", "decimal"), [(",", "."), (";", "."), (";", ","), ("\t", "."), ("\t", ",")]
 )
-def test_a_plain_table_is_parsed_from_its_bytes_to_the_values_of_float(delimiter, decimal):
-    # 17-digit values, epoch nanoseconds, NaN and empty cells: every dialect's plain
-    # table is parsed without splitting cells, to Python's float of each cell's text.
+@pytest.mark.parametrize("empty", [True, False])
+def test_a_plain_table_is_parsed_from_its_bytes_to_the_values_of_float(delimiter, decimal, empty):
+    # 17-digit values, epoch nanoseconds, NaN and (or not: one loadtxt of the whole body)
+    # empty cells: every dialect's plain table is parsed without splitting cells, to
+    # Python's float of each cell's text.
     rng = np.random.default_rng(7)
     values = [repr(float(v)) for v in rng.normal(size=600) * 10.0 ** rng.integers(-5, 5, size=600)]
     values[::97] = ["NaN"] * len(values[::97])
-    values[5::89] = [""] * len(values[5::89])
+    values[5::89] = [""] * len(values[5::89]) if empty else values[5::89]
     rows = [
         [str(1700000000000000000 + 5000000 * i), *values[3 * i : 3 * i + 3]] for i in range(200)
     ]

@@ -50,7 +50,7 @@ from typing import Literal, overload
 import numpy as np
 
 from hcobs._validation import InputError
-from hcobs.recordings.recording import _plain_rows
+from hcobs.recordings.recording import _load_text, _plain_rows
 
 __all__ = ["Table", "decode_text", "read_member_table", "read_table"]
 
@@ -224,6 +224,13 @@ class Table:
         if self.delimiter != ",":
             to = b".," if self.decimal == "," else b",,"
             data = data.translate(bytes.maketrans(b"," + self.delimiter.encode(), to))
+        if b"\n\n" not in data:  # (numpy would skip a blank line of a one-column table)
+            try:  # no empty cell: one loadtxt of the whole body, the fastest
+                rows = _load_text(data)
+                if rows.shape == (self.n_rows, self._width):
+                    return list(rows.T)
+            except ValueError:  # an empty or bad cell, or a byte that is not ASCII
+                pass
         return _plain_rows(io.BytesIO(data), self._width, list(range(self._width)))
 
     @cached_property
