@@ -15,7 +15,9 @@ first):
 - *start-up*: the median wall time of three ``hcobs design --sensors acc,gyro`` runs, and
   ``python -c "import control"`` (median of three) as the floor of any command; the two
   run in turns (control, design, control, ...), so that a change of the machine's load
-  during the runs weighs on both alike;
+  during the runs weighs on both alike; the two 13 km estimates take their turns with
+  them (medians of three: one run's import jitter, up to a second here, is a factor 2
+  in their ratio to filterpy), the longer commands run once;
 - *filterpy*: ``KalmanFilter.batch_filter`` + ``rts_smoother`` (the setup of
   ``analysis/bench_kalman.py``) on the estimate's model (Table 3 half-car, 12 states,
   channels acc, gyro, disp, angle at 1.8 m) and as many samples as the drive has
@@ -106,7 +108,7 @@ class Sizes:
     iri_km: float  # the profile of hcobs iri
     export_s: float  # the Sensor Logger export at 200 Hz
     calibrate: tuple[str, ...]  # the GA options (empty: the paper's, the defaults)
-    repeats: int  # runs of each start-up baseline (median)
+    repeats: int  # turns of the start-up baselines and the 13 km estimates (median)
 
 
 FULL = Sizes(
@@ -206,16 +208,24 @@ def _median(runs: list[Measured]) -> Measured:
     )
 
 
-def interleaved_medians(commands: dict[str, list[str]], *, cwd: Path, repeats: int) -> dict:
+def interleaved_medians(
+    commands: dict[str, list[str]],
+    *,
+    cwd: Path,
+    repeats: int,
+    stdout_names: dict[str, str] | None = None,
+) -> dict:
     """``repeats`` rounds of every command in turn: name -> the median :class:`Measured`.
 
     Baseline and command take turns (a, b, a, b, ...), so that a load that rises or
     falls during the runs weighs on both alike, not on whichever ran second.
+    ``stdout_names`` (name -> file in ``cwd``) keeps a command's output (default: none).
     """
+    names = stdout_names or {}
     runs: dict[str, list[Measured]] = {name: [] for name in commands}
     for _ in range(repeats):
         for name, argv in commands.items():
-            runs[name].append(measure(argv, cwd=cwd))
+            runs[name].append(measure(argv, cwd=cwd, stdout_name=names.get(name, os.devnull)))
     return {name: _median(measured) for name, measured in runs.items()}
 
 
@@ -417,12 +427,25 @@ def commands(sizes: Sizes) -> dict[str, tuple[list[str], str]]:
 
 def run_commands(cwd: Path, sizes: Sizes, *, say: Callable[[str], None] = print) -> dict:
     """Baselines and commands, measured: name -> :class:`Measured`."""
-    baselines = {
-        "import control": [sys.executable, "-c", "import control"],
-        "start-up": hcobs("design", "--sensors", "acc,gyro"),
+    to_run = commands(sizes)
+    # The 13 km estimates take their turns with the start-up they are measured against
+    # (a second of import jitter on this size is a factor 2 in their ratio to filterpy);
+    # the long commands run once.
+    interleaved = {
+        "import control": ([sys.executable, "-c", "import control"], os.devnull),
+        "start-up": (hcobs("design", "--sensors", "acc,gyro"), os.devnull),
+        "estimate": to_run.pop("estimate"),
+        "estimate -o": to_run.pop("estimate -o"),
     }
-    results = interleaved_medians(baselines, cwd=cwd, repeats=sizes.repeats)
-    for name, (argv, stdout_name) in commands(sizes).items():
+    for name in ("estimate", "estimate -o"):
+        say(f"  {name}: {' '.join(interleaved[name][0][2:])} ({sizes.repeats} turns)")
+    results = interleaved_medians(
+        {name: argv for name, (argv, _) in interleaved.items()},
+        cwd=cwd,
+        repeats=sizes.repeats,
+        stdout_names={name: stdout for name, (_, stdout) in interleaved.items()},
+    )
+    for name, (argv, stdout_name) in to_run.items():
         say(f"  {name}: {' '.join(argv[2:])}")
         results[name] = measure(argv, cwd=cwd, stdout_name=stdout_name)
     return results
