@@ -8,8 +8,9 @@ The app modules (``sensor_logger``, ``phyphox``, ``sensorlog``, ``androsensor``,
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from hcobs._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from hcobs.phone.convert import (
@@ -231,19 +232,4 @@ __all__ = [
     "to_recording",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    # PEP 562: a public name (or a submodule) is imported on first use, so that importing
-    # one submodule does not import the whole package (the CLI's start-up, docs/architecture.md).
-    if name in _HOME:
-        value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
-    elif name in _SUBMODULES:
-        value = importlib.import_module(f"{__name__}.{name}")
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_HOME) | set(_SUBMODULES))
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _HOME, _SUBMODULES)
