@@ -178,13 +178,10 @@ def preparation_response(
     >>> float(preparation_response(0.15, sample_rate_hz=100, n_integrations=1))
     0.25
     """
-    import scipy.signal
-
     fs, _, sos = _sos(sample_rate_hz, cutoff_hz, order)
     p = _check_integrations(n_integrations)
     f = np.abs(np.asarray(frequency_hz, dtype=float))
-    _, h = scipy.signal.sosfreqz(sos, worN=np.atleast_1d(f), fs=fs)
-    gain = np.abs(h) ** (2 * (p + 1))
+    gain = _sos_gain_squared(sos, np.atleast_1d(f), fs) ** (p + 1)
     return gain.reshape(f.shape)
 
 
