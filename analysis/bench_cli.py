@@ -17,7 +17,9 @@ first):
   run in turns (control, design, control, ...), so that a change of the machine's load
   during the runs weighs on both alike; the two 13 km estimates take their turns with
   them (medians of three: one run's import jitter, up to a second here, is a factor 2
-  in their ratio to filterpy), the longer commands run once;
+  in their ratio to filterpy), and their time with the start-up removed is the median
+  over the turns of each run minus the start-up's run of the same turn
+  (:func:`paired_work`); the longer commands run once;
 - *filterpy*: ``KalmanFilter.batch_filter`` + ``rts_smoother`` (the setup of
   ``analysis/bench_kalman.py``) on the estimate's model (Table 3 half-car, 12 states,
   channels acc, gyro, disp, angle at 1.8 m) and as many samples as the drive has
@@ -80,9 +82,11 @@ __all__ = [
     "filterpy_seconds",
     "filterpy_times",
     "interleaved_medians",
+    "interleaved_runs",
     "main",
     "make_inputs",
     "measure",
+    "paired_work",
     "precompile_package",
     "ratio_rows",
     "ratio_table",
@@ -134,11 +138,19 @@ QUICK = Sizes(
 @dataclass(frozen=True)
 class Measured:
     """One process: its wall time, s, its peak resident set size, MiB, and its CPU time
-    (user + system), s (NaN where not measured)."""
+    (user + system), s (NaN where not measured).
+
+    For a command that took turns with the start-up, ``work_s`` and ``work_cpu_s`` are
+    the medians over the turns of its wall and CPU time minus the start-up's *of the
+    same turn* (NaN otherwise): pairing the two runs of a turn cancels the load's
+    drift, which the difference of two medians does not.
+    """
 
     wall_s: float
     peak_mib: float
     cpu_s: float = float("nan")
+    work_s: float = float("nan")
+    work_cpu_s: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -208,14 +220,14 @@ def _median(runs: list[Measured]) -> Measured:
     )
 
 
-def interleaved_medians(
+def interleaved_runs(
     commands: dict[str, list[str]],
     *,
     cwd: Path,
     repeats: int,
     stdout_names: dict[str, str] | None = None,
-) -> dict:
-    """``repeats`` rounds of every command in turn: name -> the median :class:`Measured`.
+) -> dict[str, list[Measured]]:
+    """``repeats`` rounds of every command in turn: name -> its runs, in round order.
 
     Baseline and command take turns (a, b, a, b, ...), so that a load that rises or
     falls during the runs weighs on both alike, not on whichever ran second.
@@ -226,7 +238,32 @@ def interleaved_medians(
     for _ in range(repeats):
         for name, argv in commands.items():
             runs[name].append(measure(argv, cwd=cwd, stdout_name=names.get(name, os.devnull)))
+    return runs
+
+
+def interleaved_medians(
+    commands: dict[str, list[str]],
+    *,
+    cwd: Path,
+    repeats: int,
+    stdout_names: dict[str, str] | None = None,
+) -> dict:
+    """:func:`interleaved_runs`, each command's runs reduced to their :func:`_median`."""
+    runs = interleaved_runs(commands, cwd=cwd, repeats=repeats, stdout_names=stdout_names)
     return {name: _median(measured) for name, measured in runs.items()}
+
+
+def paired_work(runs: list[Measured], baseline: list[Measured]) -> Measured:
+    """The :func:`_median` of ``runs`` with ``work_s``/``work_cpu_s``: the medians of
+    each run's time minus ``baseline``'s run of the same turn (see :class:`Measured`)."""
+    median = _median(runs)
+    return Measured(
+        wall_s=median.wall_s,
+        peak_mib=median.peak_mib,
+        cpu_s=median.cpu_s,
+        work_s=statistics.median(a.wall_s - b.wall_s for a, b in zip(runs, baseline)),
+        work_cpu_s=statistics.median(a.cpu_s - b.cpu_s for a, b in zip(runs, baseline)),
+    )
 
 
 def _stale_sources(folder: Path) -> list[Path]:
@@ -439,12 +476,15 @@ def run_commands(cwd: Path, sizes: Sizes, *, say: Callable[[str], None] = print)
     }
     for name in ("estimate", "estimate -o"):
         say(f"  {name}: {' '.join(interleaved[name][0][2:])} ({sizes.repeats} turns)")
-    results = interleaved_medians(
+    runs = interleaved_runs(
         {name: argv for name, (argv, _) in interleaved.items()},
         cwd=cwd,
         repeats=sizes.repeats,
         stdout_names={name: stdout for name, (_, stdout) in interleaved.items()},
     )
+    results = {name: _median(runs[name]) for name in ("import control", "start-up")}
+    for name in ("estimate", "estimate -o"):
+        results[name] = paired_work(runs[name], runs["start-up"])
     for name, (argv, stdout_name) in to_run.items():
         say(f"  {name}: {' '.join(argv[2:])}")
         results[name] = measure(argv, cwd=cwd, stdout_name=stdout_name)
@@ -503,8 +543,9 @@ def ratio_rows(results: dict, filterpy_s: float) -> list[Ratio]:
     """The ratios of issue #14's "What must be shown", from the measurements."""
     start_s = results["start-up"].wall_s
 
-    def work_s(name: str) -> float:  # the command's time, start-up removed
-        return results[name].wall_s - start_s
+    def work_s(name: str) -> float:  # the command's time, start-up removed (paired if it can)
+        paired = results[name].work_s
+        return paired if math.isfinite(paired) else results[name].wall_s - start_s
 
     long1, long2 = results["estimate 1x"], results["estimate 2x"]
     return [
@@ -543,8 +584,9 @@ def cpu_ratio_rows(results: dict, filterpy_cpu_s: float) -> list[Ratio]:
     """The estimate's and the start-up's ratios of :func:`ratio_rows` from CPU time."""
     start_s = results["start-up"].cpu_s
 
-    def work_s(name: str) -> float:  # the command's CPU time, start-up's removed
-        return results[name].cpu_s - start_s
+    def work_s(name: str) -> float:  # the command's CPU time, start-up's removed (paired)
+        paired = results[name].work_cpu_s
+        return paired if math.isfinite(paired) else results[name].cpu_s - start_s
 
     return [
         _at_least(

@@ -116,6 +116,30 @@ def test_the_baseline_and_the_command_take_turns(tmp_path):
     assert all(m.wall_s > 0 and m.peak_mib > 0 and m.cpu_s >= 0 for m in medians.values())
 
 
+def test_paired_work_subtracts_the_start_up_of_the_same_turn():
+    """Exact arithmetic: the turns' loads drift (start-up 4, 5, 6 s); the command works
+    1.0, 1.5, 0.5 s past each: the paired median is 1.0 s, while the difference of the
+    medians (6.5 - 5.0 = 1.5 s) mixes the drift in."""
+    start = [Measured(4.0, 10.0, 3.0), Measured(5.0, 10.0, 3.5), Measured(6.0, 10.0, 4.0)]
+    runs = [Measured(5.0, 50.0, 3.5), Measured(6.5, 60.0, 4.5), Measured(6.5, 55.0, 4.2)]
+    paired = bench_cli.paired_work(runs, start)
+    assert paired.work_s == pytest.approx(1.0)  # median of 1.0, 1.5, 0.5
+    assert paired.work_cpu_s == pytest.approx(0.5)  # median of 0.5, 1.0, 0.2
+    assert (paired.wall_s, paired.peak_mib, paired.cpu_s) == (6.5, 55.0, 4.2)  # medians
+    assert paired.wall_s - bench_cli._median(start).wall_s == pytest.approx(1.5)
+
+
+def test_the_ratios_use_the_paired_work_where_it_was_measured():
+    results = _made_up_results(**{"start-up": 1.0, "estimate": 3.0, "estimate -o": 2.0})
+    results = {name: Measured(m.wall_s, m.peak_mib, 2.0) for name, m in results.items()}
+    results["start-up"] = Measured(1.0, 100.0, 1.0)
+    results["estimate"] = Measured(3.0, 100.0, 1.0, work_s=0.1, work_cpu_s=0.2)
+    by_name = {row.name.split(" (")[0]: row for row in bench_cli.ratio_rows(results, 5.0)}
+    assert by_name["estimate 13 km per sample vs filterpy, no -o"].value == pytest.approx(50.0)
+    cpu = {row.name.split(" (")[0]: row for row in bench_cli.cpu_ratio_rows(results, 5.0)}
+    assert cpu["CPU: estimate 13 km vs filterpy, no -o"].value == pytest.approx(25.0)
+
+
 def test_the_package_the_commands_import_is_compiled_once(tmp_path):
     """A stand-in package ``hcobs`` in the commands' folder (first on their path): its two
     modules get bytecode that the import system accepts, and a second call has none to do."""
