@@ -130,7 +130,8 @@ def test_paired_work_subtracts_the_start_up_of_the_same_turn():
 
 
 def test_the_ratios_use_the_paired_work_where_it_was_measured():
-    results = _made_up_results(**{"start-up": 1.0, "estimate": 3.0, "estimate -o": 2.0})
+    walls = {"start-up": 1.0, "estimate": 3.0, "estimate -o": 2.0, "estimate 1x": 3.0}
+    results = _made_up_results(**walls, **{"estimate 2x": 5.0})
     results = {name: Measured(m.wall_s, m.peak_mib, 2.0) for name, m in results.items()}
     results["start-up"] = Measured(1.0, 100.0, 1.0)
     results["estimate"] = Measured(3.0, 100.0, 1.0, work_s=0.1, work_cpu_s=0.2)
