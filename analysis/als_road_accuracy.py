@@ -26,6 +26,10 @@ its sensitivity); without it the default model, the road linear between time sam
 from __future__ import annotations
 
 import argparse
+import os
+
+# one BLAS thread: on a loaded two-core machine a threaded LU of 325 states took 20x longer
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
@@ -33,19 +37,19 @@ TRUE_ACC_MPS2 = 0.06
 TRUE_GYRO_RADPS = 0.003
 ROAD_CLASS = "C"
 SPEED_MPS = 30 / 3.6
-#: The vehicle preset and the ALS road window (None: the model's default), set by main().
+#: The vehicle preset, set by main().
 VEHICLE = {"preset": "table3"}
-ROAD_WINDOW: dict[str, float | None] = {"m": None}
+#: The ALS road model's options of the run (``road_window_m``, ``rear`` of ``tune_noise``;
+#: those not set keep tune_noise's defaults), set by main().
+ROAD_MODEL: dict[str, float | str | None] = {}
 
 
 def _tune(recording, car, options=None):
-    """``tune_noise`` with the road window of the run (``--road-window-m``)."""
+    """``tune_noise`` with the road model of the run (``--road-window-m``, ``--rear``,
+    ``--time-sample-road``)."""
     from hcobs.pipeline.road_noise import tune_noise
 
-    window = ROAD_WINDOW["m"]
-    if window is None:
-        return tune_noise(recording, car, options)
-    return tune_noise(recording, car, options, road_window_m=window)
+    return tune_noise(recording, car, options, **ROAD_MODEL)  # type: ignore[arg-type]
 
 
 def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
@@ -64,6 +68,15 @@ def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
         gyro_noise_radps=TRUE_GYRO_RADPS, seed=seed,
     ).recording  # fmt: skip
     return recording, road, car
+
+
+def _mean_spread(errors) -> str:
+    """Mean ± std over the seeds where the value was identified (``n/a`` in none)."""
+    found = np.asarray(errors, dtype=float)
+    found = found[np.isfinite(found)]
+    if found.size == 0:
+        return f"{'n/a':>16}"
+    return f"{found.mean():+7.1%} ± {found.std():5.1%}"
 
 
 def _relative(value, truth) -> float:
@@ -95,7 +108,7 @@ def length_table(lengths, seeds) -> list[str]:
                 _relative(result.road_gd_n0_m3, gd_true),
             ])  # fmt: skip
         e = np.array(errors)
-        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in e.T]
+        cells = [_mean_spread(c) for c in e.T]
         found = f"{np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
         cover = " ".join(str(c) for c in covered) + f" / {len(seeds)}; {sampling}"
         rows.append(f"{length:8g}  " + "  ".join(cells) + f"  {found:15}  {cover:45}  {sensitive}")
@@ -160,7 +173,7 @@ def speed_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
             flagged += [result.diagnostics["model_sensitive"][key] for key in truths]
             errors.append([_relative(getattr(result, key), truth)
                            for key, truth in truths.items()])  # fmt: skip
-        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in np.array(errors).T]
+        cells = [_mean_spread(c) for c in np.array(errors).T]
         n = len(seeds)
         cover = " ".join(str(c) for c in covered) + f" / {n}"
         flags = " ".join(str(c) for c in flagged) + f" / {n}"
@@ -213,22 +226,43 @@ def main(argv=None) -> None:
     parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[15.0, 60.0])
     parser.add_argument("--no-iri", action="store_true", help="skip the IRI table")
     parser.add_argument("--no-lengths", action="store_true", help="skip the length table")
+    parser.add_argument("--no-speeds", action="store_true", help="skip the speed table")
+    parser.add_argument("--no-whiteness", action="store_true", help="skip the whiteness table")
     parser.add_argument("--vehicle", default="table3", help="preset (golden-car: quarter-car)")
-    parser.add_argument("--road-window-m", type=float, default=None,
-                        help="the ALS model's road window b (default: the model's)")  # fmt: skip
+    parser.add_argument(
+        "--road-window-m",
+        type=float,
+        default=None,
+        help="the ALS model's road window b (default: tune_noise's)",
+    )
+    parser.add_argument(
+        "--rear",
+        choices=("exact", "white"),
+        default=None,
+        help="the windowed model's rear tyre (default: tune_noise's)",
+    )
+    parser.add_argument("--time-sample-road", action="store_true",
+                        help="the road linear between time samples (no window)")  # fmt: skip
     args = parser.parse_args(argv)
-    VEHICLE["preset"], ROAD_WINDOW["m"] = args.vehicle, args.road_window_m
-    window = args.road_window_m or "default"
-    print(f"{args.vehicle}, road window {window}, {SPEED_MPS * 3.6:g} km/h, "
+    VEHICLE["preset"] = args.vehicle
+    if args.road_window_m is not None:
+        ROAD_MODEL["road_window_m"] = args.road_window_m
+    if args.time_sample_road:
+        ROAD_MODEL["road_window_m"] = None
+    if args.rear is not None:
+        ROAD_MODEL["rear"] = args.rear
+    print(f"{args.vehicle}, road model {ROAD_MODEL or 'default'}, {SPEED_MPS * 3.6:g} km/h, "
           f"class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², gyro {TRUE_GYRO_RADPS} rad/s; "
           f"seeds {args.seeds}")  # fmt: skip
     if not args.no_lengths:
         print("\n".join(length_table(args.lengths, args.seeds)))
         print()
-    print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
-    print()
-    speeds = sorted({round(SPEED_MPS * 3.6, 9), *args.speeds_kmh})
-    print("\n".join(whiteness_table(speeds, args.seeds)))
+    if not args.no_speeds:
+        print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
+        print()
+    if not args.no_whiteness:
+        speeds = sorted({round(SPEED_MPS * 3.6, 9), *args.speeds_kmh})
+        print("\n".join(whiteness_table(speeds, args.seeds)))
     if not args.no_iri:
         print()
         print("\n".join(iri_table(args.seeds)))

@@ -182,6 +182,30 @@ def test_predictor_innovations_match_the_loop():
     assert np.allclose(got, np.array(expected), rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("samples", [1000, 5, 129])
+def test_large_predictors_run_in_blocks_and_match_the_loop(samples):
+    # reference: the recursion written out, one product per step; a model above
+    # RECURSION_MAX_STATES runs in blocks of INNOVATION_BLOCK samples (also a record
+    # shorter than one block, and one sample past a block), from a non-zero x0
+    from hcobs.estimation.als import RECURSION_MAX_STATES
+
+    rng = np.random.default_rng(5)
+    n, p = RECURSION_MAX_STATES + 8, 3
+    A = rng.normal(size=(n, n))
+    A *= 0.97 / np.max(np.abs(np.linalg.eigvals(A)))
+    C = rng.normal(size=(p, n))
+    L = 0.01 * rng.normal(size=(n, p))
+    assert np.max(np.abs(np.linalg.eigvals(A - L @ C))) < 1.0
+    y, x0 = rng.normal(size=(samples, p)), rng.normal(size=n)
+    x, expected = x0.copy(), []
+    for yk in y:
+        e = yk - C @ x
+        expected.append(e)
+        x = A @ x + L @ e
+    got = predictor_innovations(A, C, L, y, x0=x0)
+    assert np.allclose(got, np.array(expected), rtol=0, atol=1e-10)
+
+
 def test_steady_state_filter_innovations_are_the_predictors_with_gain_a_k():
     # hcobs's filter form x(k|k) = x(k|k-1) + K e(k) predicts with L = A K
     Q = 0.4 * PAPER_QW * PAPER_G @ PAPER_G.T

@@ -52,7 +52,8 @@ def five_minutes():
     return _drive(300.0, 1)
 
 
-def _model(speed_mps=SPEED_MPS, dt_s=0.01, road_window_m=None):
+def _model(speed_mps=SPEED_MPS, dt_s=0.01, road_window_m=None, rear="exact"):
+    """The ALS model; ``road_window_m=None``: the road linear between time samples."""
     car = preset("table3")
     sensors = parse_sensors("acc,gyro,disp,angle", location_m=1.8, vehicle=car)
     return car, road_noise_model(
@@ -62,6 +63,7 @@ def _model(speed_mps=SPEED_MPS, dt_s=0.01, road_window_m=None):
         dt_s=dt_s,
         highpass_hz=0.15,
         road_window_m=road_window_m,
+        rear=rear,
     )
 
 
@@ -97,7 +99,7 @@ def test_windowed_road_increments_have_the_triangular_autocorrelation():
     # the front road's variance per step per m³ for a window of tau = b / V <= dt:
     # q_w (dt - tau/3), q_w = 2π² n0² V; its lag-one covariance q_w tau / 6 (closed forms
     # of the triangular autocorrelation of the windowed random walk's rate)
-    _, model = _model(road_window_m=DEFAULT_ROAD_WINDOW_M)
+    _, model = _model(road_window_m=DEFAULT_ROAD_WINDOW_M, rear="white")
     delay = model.delays_samples[1]
     # plant, front road, delay line, and the front road's white noise of the last step
     # (the window 0.0707 m lasts 8.5 ms < dt: one step buffered, 2 pieces x 3 Legendre)
@@ -112,7 +114,8 @@ def test_windowed_road_increments_have_the_triangular_autocorrelation():
     assert model.Q_road.shape == (width + 8,) * 2
 
 
-def test_a_zero_window_is_van_loans_white_noise_discretisation():
+@pytest.mark.parametrize("rear", ["white", "exact"])
+def test_a_zero_window_is_van_loans_white_noise_discretisation(rear):
     # reference: Van Loan's exact covariance of the plant and a random-walk road over a
     # step, q_w ∫ e^{Ā s} ē ēᵀ e^{Āᵀ s} ds (scipy.linalg.expm of the block matrix)
     import scipy.linalg
@@ -122,7 +125,7 @@ def test_a_zero_window_is_van_loans_white_noise_discretisation():
     car = preset("table3")
     sensors = parse_sensors("acc,gyro", location_m=1.8, vehicle=car)
     model = road_noise_model(
-        car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15, road_window_m=0.0
+        car, sensors, speed_mps=SPEED_MPS, dt_s=0.01, highpass_hz=0.15, road_window_m=0.0, rear=rear
     )
     sys = plant(car, sensors)
     Abar = np.zeros((9, 9))
@@ -131,7 +134,10 @@ def test_a_zero_window_is_van_loans_white_noise_discretisation():
     E = scipy.linalg.expm(M * 0.01)
     van_loan = E[9:, 9:].T @ E[:9, 9:]
     q_w = 2 * np.pi**2 * 0.1**2 * SPEED_MPS
-    Q = model.G[:9, :ROAD_LEGENDRE_TERMS] @ model.G[:9, :ROAD_LEGENDRE_TERMS].T * q_w
+    # the front's noise columns: one piece of the step (white rear), or the pieces the
+    # rear tyre's fractional delay cuts it into (exact rear; every column is the front's)
+    width = ROAD_LEGENDRE_TERMS if rear == "white" else model.G.shape[1]
+    Q = model.G[:9, :width] @ model.G[:9, :width].T * q_w
     scale = np.sqrt(np.outer(np.diag(van_loan), np.diag(van_loan)))
     assert np.allclose(Q / q_w, van_loan, atol=2e-4 * scale.max())
     assert np.all(np.diag(Q) / q_w <= np.diag(van_loan) * (1 + 1e-9))  # a projection
@@ -272,12 +278,13 @@ def test_raw_channel_model_drops_only_the_unseen_lift_and_keeps_the_response():
     for _ in range(60):
         assert np.allclose(raw.C @ power_raw, full.C @ power_full, rtol=0, atol=1e-9 * scale)
         power_full, power_raw = full.A @ power_full, raw.A @ power_raw
-    # without the lift the predictor of the raw channels exists (A - L C Schur stable)
-    from hcobs.estimation.kalman import steady_state
+    # without the lift the predictor of the raw channels exists (A - L C Schur stable), as
+    # tune_noise computes it (doubling: the model has 108 states)
+    from hcobs.pipeline.road_noise import _doubling_predictor
 
     R = raw.measurement_covariance({"acc": ACC_MPS2, "gyro": GYRO_RADPS})
-    solution = steady_state(raw.A, raw.C, raw.process_covariance(GD_C_M3), R)
-    closed = raw.A - solution.predictor_gain @ raw.C
+    gain, _ = _doubling_predictor(raw, raw.process_covariance(GD_C_M3), R)
+    closed = raw.A - gain @ raw.C
     assert np.max(np.abs(np.linalg.eigvals(closed))) < 1.0
 
 
@@ -309,3 +316,152 @@ def test_rear_road_between_the_samples_is_the_brownian_bridge(delay):
     expected = dt**3 * sum(bridge(a, b) for a, b in parts)
     got = _rear_detail_covariance(np.zeros((1, 1)), np.ones((1, 1)), delay, dt, 0.0)[0, 0]
     assert got == pytest.approx(expected, rel=1e-3)
+
+
+def _ramp_integral(r, window_s):
+    """``∫_{−∞}^{r} k``, ``k(r) = clip(r / τ, 0, 1)`` (the windowed road's memory of a step)."""
+    r = np.asarray(r, dtype=float)
+    return np.where(r <= 0, 0.0, np.where(r <= window_s, r**2 / (2 * window_s), r - window_s / 2))
+
+
+def _integrator_responses(delay: float, window_s: float, dt: float, horizon: int):
+    """The exact-rear model of two integrators, ``ẋ_1 = ȳ(t)`` and ``ẋ_2 = ȳ(t − delay·dt)``
+    (``q_w = 1``): the response of ``y[i]`` to the noise ``e[j]``, ``[i − j]``."""
+    from hcobs.pipeline.road_noise import _exact_rear_road, _Road
+
+    road = _Road(np.zeros((2, 2)), np.eye(2), [0, 1], [delay])
+    A, G, Q_road, lines = _exact_rear_road(road, dt, 1.0, window_s, np.eye(2))
+    assert np.allclose(Q_road, np.eye(G.shape[1]))
+    C = np.zeros((2, A.shape[0]))
+    C[:, :2] = np.eye(2)
+    start, length = lines[0]
+    C[:, start + 2 * (length - 1) : start + 2 * length] += np.eye(2)
+    responses = np.zeros((horizon, 2, G.shape[1]))
+    power = G
+    for i in range(1, horizon):
+        responses[i] = C @ power
+        power = A @ power
+    return responses
+
+
+@pytest.mark.parametrize("delay, window", [(3.4, 0.7), (3.0, 0.7), (2.85, 2.3)])
+def test_exact_rear_is_the_windowed_brownian_road_delayed(delay, window):
+    # reference: the windowed random walk ȳ(t) = ∫ k(t − s) dW(s) in closed form. With
+    # integrators for a plant, y_1[i] = ∫_0^{i h} ȳ, y_2[i] = ∫_0^{i h} ȳ(t − d): the
+    # stationary combinations u[k] = Δy_2[k] − Δy_1[k − D] (the rear against the front
+    # D samples before) and w[k] = Δy_1[k] − Δy_1[k − 1] are ∫ κ dW with κ piecewise
+    # quadratic from the ramp's integral; their covariances ∫ κ_a κ_b ds by Gauss–Legendre
+    # between the kinks (exact for quartics). The model's kernels are piecewise quadratic
+    # too, so three Legendre terms per piece hold them exactly: agreement to rounding.
+    dt, horizon = 0.01, 40
+    window_s, D = window * dt, int(np.floor(delay))
+    responses = _integrator_responses(delay, window_s, dt, horizon + 6)
+
+    def u(j):
+        return [(j + 1, 1, 1.0), (j, 1, -1.0), (j - D + 1, 0, -1.0), (j - D, 0, 1.0)]
+
+    def w(j):
+        return [(j + 1, 0, 1.0), (j, 0, -2.0), (j - 1, 0, 1.0)]
+
+    statistics = [u(0), u(1), *(w(i - D) for i in range(-2, 4))]
+    model = np.zeros((len(statistics), horizon + 6, responses.shape[2]))
+    for row, combination in enumerate(statistics):
+        for offset, channel, weight in combination:
+            i = horizon + offset
+            model[row, :i] += weight * responses[i - np.arange(i), channel]
+    model = model.reshape(len(statistics), -1)
+    covariance = model @ model.T
+
+    def shift_s(channel):
+        return delay * dt if channel == 1 else 0.0
+
+    kinks = [-5 * dt, (horizon + 3) * dt]
+    for combination in statistics:
+        for offset, channel, _ in combination:
+            for t in ((horizon + offset) * dt - shift_s(channel), -shift_s(channel)):
+                kinks += [t, t - window_s]
+    edges = np.unique(np.clip(kinks, kinks[0], kinks[1]))
+    nodes, weights = np.polynomial.legendre.leggauss(4)
+    s = (edges[:-1, None] + np.diff(edges)[:, None] * (nodes + 1) / 2).ravel()
+    ds = (np.diff(edges)[:, None] * weights / 2).ravel()
+    kernels = np.array(
+        [
+            sum(
+                weight
+                * (
+                    _ramp_integral((horizon + offset) * dt - shift_s(channel) - s, window_s)
+                    - _ramp_integral(-shift_s(channel) - s, window_s)
+                )
+                for offset, channel, weight in combination
+            )
+            for combination in statistics
+        ]
+    )
+    expected = (kernels * ds) @ kernels.T
+    scale = float(np.max(np.diag(expected)))
+    correlation = expected / np.sqrt(np.outer(np.diag(expected), np.diag(expected)))
+    assert np.max(np.abs(correlation[:2, 2:])) > 0.5  # the rear echoes the front
+    assert np.allclose(covariance, expected, rtol=0, atol=1e-10 * scale)
+
+
+def test_shadow_plant_at_a_whole_sample_delay_is_the_front_plant_on_the_rear_input():
+    # reference: the front tyre's kernel (window kernel of the plant augmented with the
+    # road, F(dt − clip(s)) − F(dt − clip(s + τ))) with the rear tyre's input column: at a
+    # whole-sample delay the shadow plant runs exactly the front's road
+    from hcobs.models.statespace import plant
+    from hcobs.pipeline.road_noise import _shadow_kernel, _window_kernel
+
+    car = preset("table3")
+    sys = plant(car, parse_sensors("acc,gyro", location_m=1.8, vehicle=car))
+    Ac, B = np.asarray(sys.A), np.asarray(sys.B)
+    b_rear = B[:, sys.find_input("yr")]
+    Abar = np.zeros((9, 9))
+    Abar[:8, :8], Abar[:8, 8] = Ac, b_rear
+    dt, window_s = 0.01, 0.012
+    s = np.linspace(-0.03, 0.012, 97)
+    front = _window_kernel(Abar, np.eye(9)[8], s, dt, window_s)[:, :8]
+    shadow = _shadow_kernel(Ac, b_rear, s, 0.0, dt, window_s)
+    assert np.allclose(shadow, front, rtol=0, atol=1e-12 * np.abs(front).max())
+
+
+def test_exact_rear_model_size_and_its_delay_line():
+    # plant x_F (8), front road, the shadow plant (8), the last steps' road noise, then the
+    # delay line of the shadow's four outputs: D = floor(34.44) = 34 steps
+    _, model = _model(road_window_m=DEFAULT_ROAD_WINDOW_M)
+    p, D = 4, int(np.floor(model.delays_samples[1]))
+    small = model.n_states - p * D
+    width = model.G.shape[1]
+    assert small == 8 + 1 + 8 + width  # the window (8.5 ms) reaches one step back
+    # the rear tyre's outputs are the line's last entry, the shadow's D steps before
+    x = np.zeros(model.n_states)
+    x[9 + 3] = 1.0  # a shadow state
+    seen = model.C[:, 9:17] @ np.eye(8)[3]
+    for _ in range(D):
+        assert np.allclose(model.C @ x, 0.0) or _ == 0
+        x = model.A @ x
+    assert np.allclose(model.C @ x - model.C[:, :small] @ x[:small], seen)
+
+
+def test_riccati_doubling_matches_the_qz_solution():
+    # reference: scipy's DARE (QZ of the pencil) through hcobs.estimation.kalman.steady_state
+    from hcobs.estimation.kalman import steady_state
+    from hcobs.pipeline.road_noise import _doubling_predictor
+
+    _, model = _model(speed_mps=60 / 3.6, road_window_m=DEFAULT_ROAD_WINDOW_M)
+    Q = model.process_covariance(GD_C_M3)
+    R = model.measurement_covariance({"acc": ACC_MPS2, "gyro": GYRO_RADPS})
+    L, S = _doubling_predictor(model, Q, R)
+    reference = steady_state(model.A, model.C, Q, R)
+    assert np.allclose(S, reference.innovation_covariance, rtol=1e-10, atol=0)
+    assert np.allclose(L, reference.predictor_gain, rtol=0, atol=1e-9 * np.abs(L).max())
+
+
+def test_the_default_model_is_the_windowed_road_with_the_exact_rear():
+    import inspect
+
+    for function in (road_noise_model, tune_noise):
+        parameters = inspect.signature(function).parameters
+        assert parameters["road_window_m"].default == DEFAULT_ROAD_WINDOW_M
+        assert parameters["rear"].default == "exact"
+    with pytest.raises(InputError, match="rear"):
+        _model(road_window_m=DEFAULT_ROAD_WINDOW_M, rear="delayed")

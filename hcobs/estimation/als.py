@@ -491,11 +491,62 @@ def predictor_innovations(A, C, L, y, x0=None) -> np.ndarray:
     n, p = system.L.shape
     y = as_finite_array("y", y, ndim=2, shape=(None, p))
     start = np.zeros(n) if x0 is None else as_finite_array("x0", x0, ndim=1, shape=(n,))
+    if n > RECURSION_MAX_STATES:
+        return _block_innovations(system, y, start)
     predicted = np.empty((y.shape[0], n))
     predicted[0] = start
     if y.shape[0] > 1:
         LinearRecursion(system.closed, system.L).run(y[:-1], start, out=predicted[1:])
     return y - predicted @ system.C.T
+
+
+#: Predictors above this many states run in blocks (:func:`_block_innovations`); the
+#: others by :class:`hcobs.lti.iir.LinearRecursion`, whose Schur form costs ``n²``
+#: first-order filters over the record (26 s at 325 states and 30 000 samples; the
+#: blocks 0.3 s).
+RECURSION_MAX_STATES = 32
+
+#: Samples per block of :func:`_block_innovations`.
+INNOVATION_BLOCK = 128
+
+
+def _block_innovations(system: _ErrorSystem, y: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """:func:`predictor_innovations` in blocks of ``B`` samples, by dense products.
+
+    With ``Ā = A − L C`` and ``x̂`` the block's first prediction, the innovations of the
+    block are ``e[i] = y[i] − C Ā^i x̂ − Σ_{j=1}^{i} C Ā^{j−1} L y[i − j]`` and the next
+    block starts from ``Ā^B x̂ + Σ_j Ā^{B−1−j} L y[j]``: only that one ``n``-vector is
+    carried from block to block, everything else is one product over all blocks.
+    Exact (the same sums as the recursion, rounded differently); the record is padded
+    with zeros to whole blocks (causal: the padding changes no kept innovation).
+    """
+    closed, L = system.closed, system.L
+    n, p = L.shape
+    size = min(INNOVATION_BLOCK, y.shape[0])
+    count = -(-y.shape[0] // size)
+    # [C; C Ā; …; C Ā^{B−1}] and [Ā^{B−1} L, …, L]
+    seen = _observability_powers(system, size)
+    reach = np.empty((size, n, p))
+    reach[-1] = L
+    for j in range(size - 2, -1, -1):
+        reach[j] = closed @ reach[j + 1]
+    power = np.linalg.matrix_power(closed, size)
+    markov = seen @ L  # C Ā^j L, j = 0 … B−1
+    toeplitz = np.zeros((size * p, size * p))
+    for j in range(1, size):
+        for i in range(j, size):
+            toeplitz[i * p : (i + 1) * p, (i - j) * p : (i - j + 1) * p] = markov[j - 1]
+    padded = np.zeros((count * size, p))
+    padded[: y.shape[0]] = y
+    blocks = padded.reshape(count, size * p).T  # (B p, blocks)
+    driven = reach.transpose(1, 0, 2).reshape(n, size * p) @ blocks
+    starts = np.empty((n, count))
+    x = start
+    for b in range(count):
+        starts[:, b] = x
+        x = power @ x + driven[:, b]
+    innovations = blocks - seen.reshape(size * p, n) @ starts - toeplitz @ blocks
+    return innovations.T.reshape(count * size, p)[: y.shape[0]]
 
 
 def innovation_autocovariance(innovations, lags: int) -> np.ndarray:

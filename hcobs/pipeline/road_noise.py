@@ -219,13 +219,13 @@ varies much within the segment (the delay then varies).
 
 from __future__ import annotations
 
-import itertools
+import functools
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hcobs._validation import InputError, check_int, check_positive
+from hcobs._validation import InputError, check_choice, check_int, check_positive
 from hcobs.constants import ROAD_DX_M
 
 if TYPE_CHECKING:
@@ -239,6 +239,7 @@ __all__ = [
     "LAGS_PAST_DELAY",
     "MIN_LAGS",
     "PASSES",
+    "REAR_MODELS",
     "RESULT_KEYS",
     "ROAD_LEGENDRE_TERMS",
     "WHITENESS_LAGS",
@@ -274,6 +275,12 @@ PASSES = 3
 #: 5-minute drives (30 km/h) the raw channels' innovations with the *true* noise failed
 #: the test at 65 lags in 3 of 5 seeds, at 10 lags in 1 of 5.
 WHITENESS_LAGS = 10
+
+#: The rear tyre's road in the windowed model (``rear``): ``"exact"``, the front's
+#: windowed road delayed (a shadow plant and a delay line of its outputs), or
+#: ``"white"``, linear between the delayed samples plus an independent white noise of
+#: the exact variance (module docstring, *Rear tyre*).
+REAR_MODELS = ("exact", "white")
 
 #: The estimated quantities, as the JSON names them.
 RESULT_KEYS = ("acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3", "road_class")
@@ -349,63 +356,104 @@ def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
     return Phi, Gamma1 - Gamma2, Gamma2
 
 
+def _batch_expm(M: np.ndarray, times) -> np.ndarray:
+    """``e^{M t}`` for each ``t`` (shape ``(len(times), n, n)``): one batched call on the
+    distinct times (the kernels' clipped times repeat: most are 0 or a whole step)."""
+    import scipy.linalg
+
+    distinct, where = np.unique(np.atleast_1d(np.asarray(times, float)), return_inverse=True)
+    return scipy.linalg.expm(np.multiply.outer(distinct, M))[where]
+
+
+def _input_integrals(Az: np.ndarray, b: np.ndarray, r) -> tuple[np.ndarray, np.ndarray]:
+    """``(F(r), F₂(r))`` (one row per ``r``): ``F(r) = ∫_0^r e^{A σ} b dσ``, ``F₂(r) = ∫_0^r F``,
+    the last two columns of ``exp`` of ``[[A, b, 0], [0, 0, 1], [0, 0, 0]] r``."""
+    n = Az.shape[0]
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n], M[:n, n], M[n, n + 1] = Az, b, 1.0
+    E = _batch_expm(M, r)
+    return E[:, :n, n], E[:, :n, n + 1]
+
+
 #: Legendre polynomials per piece of a step that carry the road's white noise
-#: (:func:`_road_noise_terms`). The plant's response to a piece is smooth over it
+#: (:func:`_legendre_terms`). The plant's response to a piece is smooth over it
 #: (the fastest mode of the table3 car, ≈ 70 rad/s, turns 0.7 rad in 10 ms), so few
 #: suffice: 3 keep 99.9 % of what the channels see of a step's road noise (the test).
 ROAD_LEGENDRE_TERMS = 3
 
 
-def _step_integral(Abar: np.ndarray, ebar: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """``F(r) = ∫_0^r e^{Ā ρ} ē dρ`` for each ``r`` (rows), by one augmented exponential."""
-    import scipy.linalg
-
-    n = Abar.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n], M[:n, n] = Abar, ebar
-    return np.array([scipy.linalg.expm(M * t)[:n, n] for t in np.atleast_1d(r)])
-
-
 def _window_kernel(Abar, ebar, s: np.ndarray, dt: float, window_s: float) -> np.ndarray:
     """``K(s)`` (rows): the effect on ``[x; y_f]`` at the step's end of the road's white
     noise ``dW`` at ``s`` (s from the step's start), the road being ``dW`` integrated
-    (a random walk) and averaged over the ``window_s`` before (module docstring)."""
-    import scipy.linalg
-
+    (a random walk) and averaged over the ``window_s`` before (module docstring):
+    ``(F(dt − clip(s)) − F(dt − clip(s + τ))) / τ`` with ``F`` of ``(Ā, ē)``."""
+    start = np.clip(s, 0.0, dt)
     if window_s == 0.0:
         inside = (s >= 0.0) & (s <= dt)
-        out = np.array([scipy.linalg.expm(Abar * (dt - t)) @ ebar for t in np.clip(s, 0, dt)])
-        return out * inside[:, None]
-    start, end = np.clip(s, 0.0, dt), np.clip(s + window_s, 0.0, dt)
-    inner = _step_integral(Abar, ebar, dt - start) - _step_integral(Abar, ebar, dt - end)
-    return inner / window_s
+        return (_batch_expm(Abar, dt - start) @ ebar) * inside[:, None]
+    end = np.clip(s + window_s, 0.0, dt)
+    F = _input_integrals(Abar, ebar, np.concatenate([dt - start, dt - end]))[0]
+    return (F[: s.size] - F[s.size :]) / window_s
 
 
-def _road_noise_terms(Abar, ebar, dt: float, window_s: float, terms: int) -> list[np.ndarray]:
-    """``Θ_i`` (i = 0 … m): ``v_k = Σ_i Θ_i e_{k−i}``, the road's effect on ``[x; y_f]``
-    over step ``k`` from the white noise of the steps ``k − i``.
+def _ramp(r: np.ndarray, window_s: float) -> np.ndarray:
+    """``k(r)``: how much of a road increment ``r`` seconds old the windowed road holds,
+    ``r / τ`` clipped to [0, 1] (a step at ``τ = 0``)."""
+    if window_s == 0.0:
+        return (r >= 0.0).astype(float)
+    return np.clip(r / window_s, 0.0, 1.0)
 
-    ``e_j`` holds the Legendre coefficients (``terms`` per piece, orthonormal, so
-    ``E[e eᵀ] = q_w I``) of ``dW`` over the pieces of step ``j``: the step split where
-    the window's edge crosses it (at ``(−window_s) mod dt``), so that every ``K`` is
-    smooth on each piece and a few polynomials carry it.
+
+def _ramp_response(Az, b, c: np.ndarray, dt: float, window_s: float) -> np.ndarray:
+    """``R(c) = ∫_0^dt e^{A (dt − ρ)} b k(ρ − c) dρ`` for each ``c`` (rows): the plant's
+    response over a step to the windowed road of a unit increment ``c`` seconds after the
+    step's start. With ``k(r) = (1/τ) ∫_0^τ H(r − x) dx`` it is ``(1/τ) ∫_c^{c+τ} F(dt −
+    clip(u, 0, dt)) du``, in closed form by ``F₂`` (:func:`_input_integrals`)."""
+    start = np.clip(c, 0.0, dt)
+    if window_s == 0.0:
+        return _input_integrals(Az, b, dt - start)[0]
+    end = np.clip(c + window_s, 0.0, dt)
+    before = np.clip(-c, 0.0, window_s)  # the part of the window before the step
+    F, F2 = _input_integrals(Az, b, np.concatenate([[dt], dt - start, dt - end]))
+    inner = F2[1 : 1 + c.size] - F2[1 + c.size :]
+    return (before[:, None] * F[0] + inner) / window_s
+
+
+def _shadow_kernel(Az, b, s: np.ndarray, frac: float, dt: float, window_s: float):
+    """``K_S(s)`` (rows): the effect of the road's ``dW`` at ``s`` (from step ``k``'s start)
+    on the *shadow* plant (module docstring, *Rear tyre*) over its step, beyond the front
+    road's sample ``y_f[k]``: the shadow runs ``ȳ(k dt + ρ − frac·dt) = y_f[k] +
+    ∫ (k(ρ − frac·dt − s) − k(−s)) dW(s)``, so ``K_S(s) = R(s + frac·dt) − k(−s) R(−∞)``."""
+    full = _input_integrals(Az, b, [dt])[0][0]
+    return _ramp_response(Az, b, s + frac * dt, dt, window_s) - np.outer(_ramp(-s, window_s), full)
+
+
+def _legendre_terms(kernel, dt: float, cuts, steps: int, terms: int) -> list[np.ndarray]:
+    """``Θ_i`` (i = 0 … steps − 1): ``∫ kernel(s) dW(s) = Σ_i Θ_i e[k − i]``, ``kernel``
+    given relative to step ``k``'s start (rows of ``kernel(s)``).
+
+    ``e[j]`` holds the Legendre coefficients (``terms`` per piece, orthonormal, so
+    ``E[e eᵀ] = q_w I``) of ``dW`` over the pieces of step ``j``: the step split at
+    ``cuts`` (in ``[0, dt)``, where a kernel has a kink), so that the kernels are smooth
+    on each piece and a few polynomials carry them (Gauss–Legendre quadrature, ``4 ×
+    terms`` nodes a piece).
     """
-    cut = (-window_s) % dt
-    edges = [0.0, cut, dt] if 1e-9 * dt < cut < (1 - 1e-9) * dt else [0.0, dt]
+    inner = sorted({float(c) for c in cuts if 1e-9 * dt < c < (1 - 1e-9) * dt})
+    edges = np.array([0.0, *inner, dt])
     nodes, weights = np.polynomial.legendre.leggauss(4 * terms)
-    steps = int(np.ceil((dt + window_s) / dt - 1e-9))
-    columns: list[list[np.ndarray]] = [[] for _ in range(steps)]
-    for a, b in itertools.pairwise(edges):
-        u = a + (b - a) * (nodes + 1.0) / 2.0
-        w = weights * (b - a) / 2.0
-        basis = [
-            np.sqrt((2 * order + 1) / (b - a)) * np.polynomial.legendre.Legendre.basis(order)(nodes)
-            for order in range(terms)
-        ]
-        for i in range(steps):
-            K = _window_kernel(Abar, ebar, u - i * dt, dt, window_s)
-            columns[i].extend(K.T @ (w * phi) for phi in basis)
-    return [np.column_stack(c) for c in columns]
+    basis = np.array([np.polynomial.legendre.Legendre.basis(o)(nodes) for o in range(terms)])
+    lengths = np.diff(edges)
+    points = edges[:-1, None] + lengths[:, None] * (nodes + 1.0) / 2.0  # (pieces, nodes)
+    # each piece's orthonormal polynomials times the quadrature weights: (pieces, terms, nodes)
+    projector = (
+        np.sqrt((2 * np.arange(terms) + 1)[None, :, None] / lengths[:, None, None])
+        * basis[None]
+        * (weights * lengths[:, None] / 2.0)[:, None, :]
+    )
+    s = points.ravel()[None, :] - dt * np.arange(steps)[:, None]  # (steps, pieces·nodes)
+    K = kernel(s.ravel()).reshape(steps, *points.shape, -1)  # (steps, pieces, nodes, rows)
+    theta = np.einsum("ipqr,ptq->irpt", K, projector)  # (steps, rows, pieces, terms)
+    return list(theta.reshape(steps, K.shape[-1], -1))
 
 
 def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dict[int, np.ndarray]:
@@ -428,14 +476,6 @@ def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dic
         taps: ((1.0 - frac) * start + kink + frac * end)[:, 0],
         taps - 1: (1.0 - frac) * end[:, 0],
     }
-
-
-def _ramp(r: np.ndarray, window_s: float) -> np.ndarray:
-    """How much of a road increment at lag ``r`` (s) the windowed road holds: ``r / τ``
-    clipped to [0, 1] (a step at ``τ = 0``)."""
-    if window_s == 0.0:
-        return (r >= 0.0).astype(float)
-    return np.clip(r / window_s, 0.0, 1.0)
 
 
 def _rear_detail_covariance(Az, b, delay: float, dt: float, window_s: float) -> np.ndarray:
@@ -537,7 +577,13 @@ def _windowed_road(road: _Road, dt_s: float, q_w: float, n_taps: int, window_s: 
     Abar = np.zeros((nv + 1, nv + 1))
     Abar[:nv, :nv], Abar[:nv, nv] = road.Ac, road.B[:, road.inputs[0]]
     ebar = np.eye(nv + 1)[nv]
-    thetas = _road_noise_terms(Abar, ebar, dt_s, window_s, ROAD_LEGENDRE_TERMS)
+    thetas = _legendre_terms(
+        lambda s: _window_kernel(Abar, ebar, s, dt_s, window_s),
+        dt_s,
+        [(-window_s) % dt_s],
+        int(np.ceil((dt_s + window_s) / dt_s - 1e-9)),
+        ROAD_LEGENDRE_TERMS,
+    )
     width = thetas[0].shape[1]
     buffer = nv + 1 + n_taps  # first state of e_{k-1}, …, e_{k-m}
     n = buffer + width * (len(thetas) - 1)
@@ -565,6 +611,82 @@ def _windowed_road(road: _Road, dt_s: float, q_w: float, n_taps: int, window_s: 
     return A, G, Q_road
 
 
+def _front_kernel(Abar, ebar, dt: float, window_s: float, s: np.ndarray) -> np.ndarray:
+    """:func:`_window_kernel` with ``s`` last (for :func:`functools.partial`)."""
+    return _window_kernel(Abar, ebar, s, dt, window_s)
+
+
+def _shadow_step_kernel(Az, b, frac: float, dt: float, window_s: float, s: np.ndarray):
+    """:func:`_shadow_kernel` with ``s`` last (for :func:`functools.partial`)."""
+    return _shadow_kernel(Az, b, s, frac, dt, window_s)
+
+
+def _exact_rear_road(road: _Road, dt_s: float, q_w: float, window_s: float, C1: np.ndarray):
+    """``(A, G, Q_road, delay_lines)`` with the road averaged over the window ``window_s``
+    at every tyre, exactly (module docstring, *Rear tyre*): the front plant and road as
+    :func:`_windowed_road`, a shadow plant per tyre behind on the front's road shifted by
+    the fraction of its delay, and a delay line of that shadow's outputs.
+
+    State order: ``[x_F, y_f, x_S (one plant per tyre behind), e[k−1] … e[k−m]]`` (the
+    small part), then each tyre's line ``[s[k−1], …, s[k−D]]`` (``s = C1 x_S``, ``p``
+    states each).
+    """
+    nv, p = road.Ac.shape[0], C1.shape[0]
+    Abar = np.zeros((nv + 1, nv + 1))
+    Abar[:nv, :nv], Abar[:nv, nv] = road.Ac, road.B[:, road.inputs[0]]
+    ebar = np.eye(nv + 1)[nv]
+    whole = [int(np.floor(delay)) for delay in road.delays]
+    fracs = [delay - D for delay, D in zip(road.delays, whole)]
+    # every kernel's kinks: the window's edge at the front, and shifted by each fraction
+    cuts = [(-window_s) % dt_s]
+    cuts += [c % dt_s for f in fracs for c in (-f * dt_s, -f * dt_s - window_s)]
+    front_steps = int(np.ceil((dt_s + window_s) / dt_s - 1e-9))
+    kernels = [functools.partial(_front_kernel, Abar, ebar, dt_s, window_s)]
+    steps = [front_steps]
+    for column, frac in zip(road.inputs[1:], fracs):
+        b = road.B[:, column]
+        kernels.append(functools.partial(_shadow_step_kernel, road.Ac, b, frac, dt_s, window_s))
+        steps.append(1 + int(np.ceil((frac * dt_s + window_s) / dt_s - 1e-9)))
+    terms = [
+        _legendre_terms(kernel, dt_s, cuts, count, ROAD_LEGENDRE_TERMS)
+        for kernel, count in zip(kernels, steps)
+    ]
+    width = terms[0][0].shape[1]
+    rows = [slice(0, nv + 1)] + [
+        slice(nv + 1 + i * nv, nv + 1 + (i + 1) * nv) for i in range(len(fracs))
+    ]
+    buffer = rows[-1].stop
+    blocks = max(steps) - 1
+    small = buffer + width * blocks
+    n = small + p * sum(whole)
+    A, G = np.zeros((n, n)), np.zeros((n, width))
+
+    def block(j: int) -> slice:  # the states of e[k − 1 − j]
+        return slice(buffer + j * width, buffer + (j + 1) * width)
+
+    A[rows[0], rows[0]] = _batch_expm(Abar, [dt_s])[0]
+    step_exp = _batch_expm(road.Ac, [dt_s])[0]
+    for i, column in enumerate(road.inputs[1:]):
+        A[rows[i + 1], rows[i + 1]] = step_exp
+        A[rows[i + 1], nv] = _input_integrals(road.Ac, road.B[:, column], [dt_s])[0][0]
+    for r, theta in zip(rows, terms):
+        G[r] = theta[0]
+        for j, later in enumerate(theta[1:]):
+            A[r, block(j)] += later
+    if blocks:
+        G[block(0)] = np.eye(width)  # e[k] buffered
+    for j in range(1, blocks):
+        A[block(j), block(j - 1)] = np.eye(width)  # e[k − j] one step on
+    lines, start = [], small
+    for r, D in zip(rows[1:], whole):
+        A[start : start + p, r] = C1  # s[k] into the line
+        for i in range(1, D):
+            A[start + i * p : start + (i + 1) * p, start + (i - 1) * p : start + i * p] = np.eye(p)
+        lines.append((start, D))
+        start += p * D
+    return A, G, q_w * np.eye(width), tuple(lines)
+
+
 def road_noise_model(
     vehicle: VehicleModel,
     sensor_set: SensorSet,
@@ -572,7 +694,8 @@ def road_noise_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
 ) -> RoadNoiseModel:
     """The discrete ALS model of a drive: plant, front road, the other tyres delayed.
 
@@ -612,6 +735,7 @@ def road_noise_model(
     from hcobs.estimation.noise import iso8608_rate_intensity
     from hcobs.models.statespace import plant
 
+    rear = check_choice("rear", rear, REAR_MODELS)
     sys = plant(vehicle, sensor_set)
     Ac, B, C1 = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C))
     inputs = [sys.find_input(name) for name in vehicle.road_inputs]
@@ -627,12 +751,20 @@ def road_noise_model(
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
     road = _Road(Ac, B, [inputs[front]] + [inputs[i] for i in behind], [delays[i] for i in behind])
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
+    lines: tuple[tuple[int, int], ...] = ()
     if road_window_m is None:
         A, G, Q_road = _time_sample_road(road, dt_s, q_w, n_taps)
-    else:
+    elif rear == "white":
         A, G, Q_road = _windowed_road(road, dt_s, q_w, n_taps, float(road_window_m) / speed_mps)
+    else:
+        window_s = float(road_window_m) / speed_mps
+        A, G, Q_road, lines = _exact_rear_road(road, dt_s, q_w, window_s, C1)
     n = A.shape[0]
     C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
+    for start, length in lines:
+        C[:, start + (length - 1) * C1.shape[0] : start + length * C1.shape[0]] += np.eye(
+            C1.shape[0]
+        )  # the tyre behind: its shadow's outputs D steps ago
     return RoadNoiseModel(
         A=A,
         C=C,
@@ -674,7 +806,8 @@ def raw_channel_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
 ) -> tuple[RoadNoiseModel | None, tuple[int, ...]]:
     """The ALS model on the raw channels of ``sensor_set`` (acc, gyro), observable part.
 
@@ -706,6 +839,7 @@ def raw_channel_model(
         dt_s=dt_s,
         highpass_hz=highpass_hz,
         road_window_m=road_window_m,
+        rear=rear,
     )
     return _observable_part(model), columns
 
@@ -822,12 +956,76 @@ class _Pass:
         return float(theta[0]), {s: float(np.sqrt(t)) for s, t in zip(self.sensors, theta[1:])}
 
 
+#: Models above this many states get their Kalman predictor from
+#: :func:`_riccati_doubling`, the others from :func:`hcobs.estimation.kalman.steady_state`.
+DENSE_RICCATI_MAX_STATES = 32
+
+#: Iterations of :func:`_riccati_doubling` before it gives up (each squares the horizon
+#: of the Riccati recursion: 11 sufficed on the 15 km/h model, 2¹¹ ≈ 2 000 steps).
+DOUBLING_MAX_ITERATIONS = 60
+
+
+def _riccati_doubling(A, C, Q, R) -> np.ndarray:
+    """``P̄⁻`` of the filter's DARE ``P = A P Aᵀ − A P Cᵀ (C P Cᵀ + R)⁻¹ C P Aᵀ + Q`` by the
+    structure-preserving doubling algorithm (Chu, Fan & Lin, Linear Algebra Appl. 396
+    (2005) 55–80), for the large models with delay lines.
+
+    With ``Φ₀ = Aᵀ``, ``G₀ = Cᵀ R⁻¹ C``, ``H₀ = Q`` and ``W = I + G_k H_k``::
+
+        Φ_{k+1} = Φ_k W⁻¹ Φ_k,   G_{k+1} = G_k + Φ_k W⁻¹ G_k Φ_kᵀ,
+        H_{k+1} = H_k + Φ_kᵀ H_k W⁻¹ Φ_k
+
+    ``H_k`` is the Riccati recursion's ``P`` after ``2^k`` steps from 0, so it converges
+    quadratically to the stabilising solution. A few dense products per iteration
+    instead of the QZ decomposition of the ``2n`` pencil
+    (:func:`scipy.linalg.solve_discrete_are`): at 325 states 1.3 s against 12 s, the
+    same ``P`` to 2e-12 of each entry's scale (the tests).
+    """
+    import scipy.linalg
+
+    n = A.shape[0]
+    phi, G, H = A.T.copy(), C.T @ np.linalg.solve(R, C), np.array(Q, dtype=float)
+    identity = np.eye(n)
+    for _ in range(DOUBLING_MAX_ITERATIONS):
+        factor = scipy.linalg.lu_factor(identity + G @ H)
+        # C order: a product with lu_solve's Fortran-ordered result ran 25x slower
+        W_phi, W_G = (np.ascontiguousarray(scipy.linalg.lu_solve(factor, M)) for M in (phi, G))
+        H_next = H + phi.T @ H @ W_phi
+        G = G + phi @ W_G @ phi.T
+        phi = phi @ W_phi
+        H_next, G = 0.5 * (H_next + H_next.T), 0.5 * (G + G.T)
+        change = float(np.abs(H_next - H).max())
+        H = H_next
+        if change <= 1e-14 * float(np.abs(H).max()):
+            return H
+    raise InputError(
+        f"the road model's Riccati equation did not converge in {DOUBLING_MAX_ITERATIONS} "
+        "doubling steps (is the pair (A, C) detectable?)"
+    )
+
+
+def _doubling_predictor(model: RoadNoiseModel, Q: np.ndarray, R: np.ndarray):
+    """``(L, S)``: the Kalman predictor's gain ``A P̄⁻ Cᵀ S⁻¹`` and innovation covariance
+    ``S = C P̄⁻ Cᵀ + R`` from :func:`_riccati_doubling`."""
+    P = _riccati_doubling(model.A, model.C, Q, R)
+    S = model.C @ P @ model.C.T + R
+    S = 0.5 * (S + S.T)
+    # A − L C is checked Schur stable where the gain is used
+    # (hcobs.estimation.als.predictor_innovations and als)
+    return model.A @ np.linalg.solve(S, model.C @ P).T, S
+
+
 def _predict(model: RoadNoiseModel, Y, gd_n0_m3: float, R: np.ndarray, ends: int):
     """Gain, innovations (ends cut) and prior innovation covariance of the Kalman predictor."""
     from hcobs.estimation.als import predictor_innovations
     from hcobs.estimation.kalman import steady_state
 
-    solution = steady_state(model.A, model.C, model.process_covariance(gd_n0_m3), R)
+    Q = model.process_covariance(gd_n0_m3)
+    if model.n_states > DENSE_RICCATI_MAX_STATES:
+        L, S = _doubling_predictor(model, Q, R)
+        e = predictor_innovations(model.A, model.C, L, Y)
+        return L, e[ends : e.shape[0] - ends], S
+    solution = steady_state(model.A, model.C, Q, R)
     L = solution.predictor_gain
     e = predictor_innovations(model.A, model.C, L, Y)
     return L, e[ends : e.shape[0] - ends], solution.innovation_covariance
@@ -901,7 +1099,7 @@ def _check_options(options: EstimateOptions) -> float:
 
 
 def _prepare(
-    recording, vehicle, options: EstimateOptions, lags: int | None, road_window_m: float | None
+    recording, vehicle, options: EstimateOptions, lags: int | None, road: dict
 ) -> _Prepared:
     """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
     from hcobs.estimation.noise import measurement_noise
@@ -929,9 +1127,13 @@ def _prepare(
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
     ends = int(np.ceil(1.0 / (highpass_hz * dt)))
-    timing = {"speed_mps": _mean_speed_mps(piece), "dt_s": dt, "highpass_hz": highpass_hz}
-    model = road_noise_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
-    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
+    timing: dict[str, Any] = {
+        "speed_mps": _mean_speed_mps(piece),
+        "dt_s": dt,
+        "highpass_hz": highpass_hz,
+    }
+    model = road_noise_model(vehicle, sensor_set, **timing, **road)
+    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing, **road)
     if lags is None:
         lags = max(MIN_LAGS, int(np.ceil(max(model.delays_samples))) + LAGS_PAST_DELAY)
     if Y.shape[0] - 2 * ends < 10 * lags:
@@ -1166,7 +1368,8 @@ def tune_noise(
     lags: int | None = None,
     passes: int = PASSES,
     solver: str = "CLARABEL",
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
     **changes,
 ) -> RoadNoise:
     """Estimate the acc and gyro sensor noise and the road's ``Gd(n0)`` from a drive.
@@ -1214,7 +1417,9 @@ def tune_noise(
     passes = check_int("passes", passes, minimum=1)
     if road_window_m is not None:
         road_window_m = check_positive("road_window_m", road_window_m, allow_zero=True)
-    prepared = _prepare(recording, vehicle, options, lags, road_window_m)
+    rear = check_choice("rear", rear, REAR_MODELS)
+    road: dict[str, Any] = {"road_window_m": road_window_m, "rear": rear}
+    prepared = _prepare(recording, vehicle, options, lags, road)
     lags = prepared.lags
     model = prepared.model
     levels = _nominal_levels(prepared)
