@@ -219,6 +219,70 @@ def iri_table(seeds, length_s: float = 300.0) -> list[str]:
     return rows
 
 
+def _median_s(run, repeats: int = 3) -> float:
+    import time
+
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def _part_times(result, seed: int, length_s: float) -> tuple[float, float, float, float]:
+    """Seconds of the exact model's predictor (QZ, doubling) and innovations (Schur-form
+    recursion, blocks) on white data of the drive's length."""
+    import functools
+
+    from hcobs.estimation import als
+    from hcobs.estimation.kalman import steady_state
+    from hcobs.pipeline.road_noise import _doubling_predictor
+
+    model = result.model
+    Q = model.process_covariance(result.road_gd_n0_m3)
+    R = model.measurement_covariance({"acc": TRUE_ACC_MPS2, "gyro": TRUE_GYRO_RADPS})
+    qz = _median_s(functools.partial(steady_state, model.A, model.C, Q, R))
+    doubling = _median_s(functools.partial(_doubling_predictor, model, Q, R))
+    L, _ = _doubling_predictor(model, Q, R)
+    y = np.random.default_rng(seed).normal(size=(int(length_s * 100), model.C.shape[0]))
+    innovations = functools.partial(als.predictor_innovations, model.A, model.C, L, y)
+    blocks = _median_s(innovations)
+    limit, als.RECURSION_MAX_STATES = als.RECURSION_MAX_STATES, 10**9
+    try:
+        schur = _median_s(innovations, 1)
+    finally:
+        als.RECURSION_MAX_STATES = limit
+    return qz, doubling, schur, blocks
+
+
+def timing_table(speeds_kmh, seed: int, length_s: float = 300.0) -> list[str]:
+    """Wall time of ``tune_noise`` per road model, and of the exact-rear model's Kalman
+    predictor (QZ against doubling) and its innovations (Schur-form recursion against
+    blocks), all in this process (medians of three for the parts)."""
+    import time
+
+    from hcobs.pipeline.road_noise import tune_noise
+
+    rows = ["speed_kmh  states (time-sample white exact)  tune_noise_s (time-sample white exact)  "
+            "exact: predictor QZ/doubling s  innovations Schur/blocks s"]  # fmt: skip
+    for kmh in speeds_kmh:
+        recording, _, car = drive(length_s, seed, kmh / 3.6)
+        states, seconds, results = [], [], []
+        for road in ({"road_window_m": None}, {"rear": "white"}, {"rear": "exact"}):
+            start = time.perf_counter()
+            results.append(tune_noise(recording, car, **road))
+            seconds.append(time.perf_counter() - start)
+            states.append(results[-1].model.n_states)
+        qz, doubling, schur, blocks = _part_times(results[-1], seed, length_s)
+        rows.append(
+            f"{kmh:9g}  {states[0]:5d} {states[1]:5d} {states[2]:5d}{'':16}"
+            f"{seconds[0]:7.1f} {seconds[1]:7.1f} {seconds[2]:7.1f}{'':18}"
+            f"{qz:6.2f} / {doubling:5.2f}{'':17}{schur:6.2f} / {blocks:5.2f}"
+        )
+    return rows
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
@@ -227,6 +291,8 @@ def main(argv=None) -> None:
     parser.add_argument("--no-iri", action="store_true", help="skip the IRI table")
     parser.add_argument("--no-lengths", action="store_true", help="skip the length table")
     parser.add_argument("--no-speeds", action="store_true", help="skip the speed table")
+    parser.add_argument("--timing", action="store_true",
+                        help="the cost table (seed: the first; speeds: --speeds-kmh)")  # fmt: skip
     parser.add_argument("--no-whiteness", action="store_true", help="skip the whiteness table")
     parser.add_argument("--vehicle", default="table3", help="preset (golden-car: quarter-car)")
     parser.add_argument(
@@ -254,6 +320,9 @@ def main(argv=None) -> None:
     print(f"{args.vehicle}, road model {ROAD_MODEL or 'default'}, {SPEED_MPS * 3.6:g} km/h, "
           f"class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², gyro {TRUE_GYRO_RADPS} rad/s; "
           f"seeds {args.seeds}")  # fmt: skip
+    if args.timing:
+        print("\n".join(timing_table(args.speeds_kmh, args.seeds[0])))
+        print()
     if not args.no_lengths:
         print("\n".join(length_table(args.lengths, args.seeds)))
         print()

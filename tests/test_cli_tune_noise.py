@@ -81,6 +81,23 @@ def test_estimate_reports_which_noise_filtered(capsys, files):
     assert status == 0 and "noise from the drive (ALS" in out
 
 
+def test_the_road_model_options_reach_the_fit(capsys, files):
+    _, drive = files
+    status, out, _ = run(capsys, "tune-noise", drive, "--format", "json", "--lags", "20")
+    assert status == 0
+    exact = json.loads(out)["solver"]
+    assert (exact["road_window_m"], exact["rear"]) == (pytest.approx(0.0707, abs=1e-4), "exact")
+    status, out, _ = run(capsys, "tune-noise", drive, "--format", "json", "--lags", "20",
+                         "--road-window-m", "0.1", "--rear", "white")  # fmt: skip
+    assert status == 0
+    white = json.loads(out)["solver"]
+    assert (white["road_window_m"], white["rear"]) == (0.1, "white")
+    # the exact rear carries the shadow plant's outputs over the delay: 177 against 50 states
+    assert exact["n_states"] > white["n_states"]
+    status, _, err = run(capsys, "tune-noise", drive, "--road-window-m", "-1")
+    assert status == 2 and "road_window_m" in err and err.count("\n") == 1
+
+
 def test_too_many_lags_is_exit_2(capsys, files):
     _, drive = files
     status, _, err = run(capsys, "tune-noise", drive, "--lags", "2000")

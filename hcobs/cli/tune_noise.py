@@ -75,7 +75,8 @@ def run_tune(args, recording, vehicle):
     from hcobs.pipeline.road_noise import tune_noise
 
     options = EstimateOptions(location_m=args.location, sensors=args.sensors)
-    return tune_noise(recording, vehicle, options, lags=args.lags)
+    road = {} if args.road_window_m is None else {"road_window_m": args.road_window_m}
+    return tune_noise(recording, vehicle, options, lags=args.lags, rear=args.rear, **road)
 
 
 def _tune(args) -> int:
@@ -141,6 +142,20 @@ def register(subparsers) -> None:
         help="channels (default: the paper's acc,gyro,disp,angle that the vehicle has)",
     )
     add_lags_option(p)
+    p.add_argument(
+        "--road-window-m",
+        type=float,
+        default=None,
+        help="the ALS road model's window b, m: the length below which the tyre does not "
+        "follow the road (default: 0.0707, the simulated roads')",
+    )
+    p.add_argument(
+        "--rear",
+        choices=("exact", "white"),
+        default="exact",
+        help="the windowed road at the rear tyre: the front's delayed (exact, default) or "
+        "linear between delayed samples plus white noise",
+    )
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument(
         "--quiet", action="store_true", help="no progress on stderr (100 000 samples or more)"

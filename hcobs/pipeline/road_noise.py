@@ -46,39 +46,56 @@ consecutive ``v`` are correlated over ``m = ⌈(h + τ) / h⌉ − 1`` steps (1 
 is expanded on its pieces (the step cut where the window's edge crosses it, at
 ``(−τ) mod h``, so that ``K`` is smooth on each) in :data:`ROAD_LEGENDRE_TERMS`
 orthonormal Legendre polynomials: ``e[j]``, white, ``E[e eᵀ] = q_w I``, and
-``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_road_noise_terms`), exact but for the
+``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_legendre_terms`), exact but for the
 truncation (99.9 % of what the channels see of a step's road noise is kept);
 ``e[k−1] … e[k−m]`` are states. The road's sample sequence ``y_f[k]`` is thereby
 exact too: its increments have the variance ``q_w (h − τ/3)`` (``τ ≤ h``) and the
 lag-one correlation ``τ / (6h − 2τ)``, where the road linear between *time* samples
 had ``q_w h`` and none.
 
-**Rear tyre.** A tyre ``p`` metres behind runs ``y_f(t − p / V)``: over step ``k`` it
-crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole,
-``0 ≤ α < 1``) at the fraction ``α`` of the step. Its road is taken piecewise linear
-through ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D`` (kink at
-``α h``; two first-order holds, :func:`_rear_columns`) from a delay line of the front
-road's samples, ``d_j[k] = y_f[k − j]``, ``j = 1 … D + 1`` (``D ≥ 1``: the rear tyre
-at least one sample behind), **plus** what the windowed road adds between those
-samples: its effect on the plant over a step has the covariance
-:func:`_rear_detail_covariance` (exact), entered as a white process noise of its own.
-That noise is an approximation: the true detail is the front's, ``D + α`` steps
-later, and is correlated over consecutive steps and with the linear part; carrying it
-exactly would need the front's ``e`` for ``D`` steps (≈ 260 states at 30 km/h, 500 at
-15 km/h): tried on one drive (60 km/h, seed 31, 140 states) it gave acc +0.9 %, gyro
-−1.9 %, ``Gd(n0)`` −0.3 % and the portmanteau's p 0.043, but took 23 minutes. Left
-out, the rear's detail made the acc noise +20 % at 60 km/h (seed 31).
+**Rear tyre, exact** (``rear="exact"``, the default). A tyre ``p`` metres behind runs
+``ȳ(t − d)``, ``d = p / V = (D + α) h`` (``D`` whole, ``0 ≤ α < 1``; ``D ≥ 1``: the
+tyre at least one sample behind). The plant is linear, so its state is ``x = x_F +
+x_R``, the responses to the front and to the rear road; and ``x_R(t) = x_S(t − d)``
+where the *shadow plant* ``x_S`` (the plant driven through the rear tyre's input
+column ``b_r`` by the front road, undelayed) is sampled ``α h`` early,
+``x_S[k] = x_S(k h − α h)``. Over a step, with the front road's sample ``y_f[k]``::
+
+    x_S[k+1] = e^{A h} x_S[k] + F_r y_f[k] + Σ_i Θ^S_i e[k − i],
+    F_r = ∫_0^h e^{A (h − ρ)} b_r dρ,
+    K_S(σ) = R(σ + α h) − k(−σ) F_r,   R(c) = ∫_0^h e^{A (h − ρ)} b_r k(ρ − c) dρ
+
+(:func:`_shadow_kernel`, ``k(r) = clip(r / τ, 0, 1)``, ``R`` in closed form by
+:func:`_ramp_response`): the shadow runs ``ȳ(k h + ρ − α h) = y_f[k] + ∫ (k(ρ − α h −
+σ) − k(−σ)) dW``. The same ``e`` drive the front and the shadow, so the steps are cut
+at every kink of every kernel: ``(−τ)``, ``(−α h)`` and ``(−α h − τ)`` mod ``h``
+(up to 4 pieces, 12 noise terms a step). The rear tyre's effect on the channels at
+sample ``k`` is ``s[k − D]``, ``s = C_1 x_S``: a delay line of ``D`` past outputs
+(``p`` states each) carries it, and ``y[k] = C_1 x_F[k] + s[k − D] + v[k]``. Exact but
+for the Legendre truncation (tested against the windowed Brownian road delayed, in
+closed form, to rounding where the kernels are polynomial); ``8 + 1 + 8 + 12 m +
+p D`` states (table3, four channels at 100 Hz: 97, 177, 325 at 60, 30, 15 km/h).
+
+**Rear tyre, white** (``rear="white"``). The rear road piecewise linear through the
+delayed samples ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D``
+(kink at ``α h``; two first-order holds, :func:`_rear_columns`) from a delay line of
+the front road's samples, ``d_j[k] = y_f[k − j]``, ``j = 1 … D + 1``, **plus** what
+the windowed road adds between those samples as a white process noise of the exact
+covariance (:func:`_rear_detail_covariance`), without its correlation with the front
+road ``D + α`` steps earlier. That omission costs: acc +3…+5 %, ``Gd(n0)`` +2…+6 %,
+gyro −8…−13 %, the truth outside the reported intervals and the portmanteau failed
+(seeds 31–33, 5 min, *Standard errors*).
 
 **Which model, which b.** :func:`road_noise_model` and :func:`tune_noise` take
-``road_window_m`` (``b``). By default (None) the road is linear between *time* samples
+``road_window_m`` (``b``, default :data:`DEFAULT_ROAD_WINDOW_M`) and ``rear``.
+``road_window_m=None`` is the earlier default, the road linear between *time* samples
 at both tyres, ``y_f[k+1] = y_f[k] + w[k]``, ``E[w²] = q_w h``, the plant driven by
 first-order holds (:func:`_time_sample_road`): in effect a window ``V h`` locked to the
 samples, right at 30 km/h (``V h`` = 8.3 cm, near the simulated road's 7.1 cm below)
-and off at other speeds (*Standard errors*). It stays the default because the windowed
-model's rear-tyre approximation costs precision at 30 km/h (``Gd(n0)`` +5.7 % against
-+1…+2 %; the tests hold the default to 5 %). The windowed model
-(:func:`_windowed_road`) is chosen by giving ``b``; for the simulated roads the right
-value is :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·`` :data:`hcobs.constants.ROAD_DX_M`.
+and off at other speeds: acc −2.5 / +24 %, gyro +13 / −15 %, ``Gd(n0)`` −12 / +8 % at
+15 / 60 km/h (seeds 31–36, 5 min).
+For the simulated roads the right window is :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·``
+:data:`hcobs.constants.ROAD_DX_M`.
 The simulated road is linear between samples ``dx`` apart, but those samples are not a
 random walk's: they are the ISO harmonic sum up to the Nyquist wavenumber ``1/(2 dx)``,
 with up to ``(π/2)²`` less power near it than a random walk sampled at ``dx``. Linear
@@ -91,19 +108,32 @@ between the samples is what is not sensor noise): on the quarter-car at 30 km/h
 ±50 %; it should then be calibrated, e.g. from drives at two speeds (the sensor
 noise does not change with the speed, the road's content between the samples does).
 
-``V`` is the segment's mean GPS speed. At 100 Hz the table3 car needs ``D + 1 = 35``
-taps at 30 km/h and 104 at 10 km/h, plus ``m`` buffered ``e``: Lyapunov equations of
-that size take milliseconds, so the rate is never reduced.
+``V`` is the segment's mean GPS speed. The exact rear's delay line makes the model large
+at low speed (325 states at 15 km/h, about 600 at 8 km/h); the rate is never reduced.
+Its cost is kept down by three choices: the kernels' exponentials are one batched
+call on the distinct times; the Kalman predictor comes from the doubling algorithm
+(:func:`_riccati_doubling`) instead of the QZ decomposition that
+:func:`hcobs.estimation.kalman.steady_state` uses, and without the RTS smoother's
+Lyapunov equation it also solves (whose smoother gain ``P Aᵀ (P⁻)⁻¹`` is
+ill-conditioned on this model: the front and the shadow plant are the same plant
+driven by one road, so ``P⁻`` is singular to rounding, and scipy warned that the
+solution was perturbed); and the predictor's innovations run in blocks
+(:func:`hcobs.estimation.als.predictor_innovations`). A 5-minute drive's
+``tune_noise`` (``analysis/als_road_accuracy.py --timing``) takes about 20 s at 60 km/h
+and well under a minute at 15 km/h with one BLAS thread on a loaded two-core machine
+(a first prototype of the exact rear, with generic solvers, took 23 minutes at
+60 km/h).
 
 Parameters, all linear in the innovation autocovariances:
 
 ``Q = Gd(n0) · Q_road``
-    by default ``Q_road = q_w h g gᵀ`` per m³, ``g = [Γ1; 1]`` (the increment ``w``
-    into the front road and, through the hold, the car; ``G`` the identity on them);
-    windowed ``Q_road = q_w · blockdiag(I, Λ_rear)``: the front road's white ``e`` and
-    the rear tyres' road between the samples (:attr:`RoadNoiseModel.Q_road`; noise
-    input ``G``: ``Θ_0`` into the plant and front road, the identity into the buffer,
-    the identity into the plant for the rear's detail);
+    windowed ``Q_road = q_w I`` on the Legendre coefficients ``e[k]`` of the step's
+    road noise (noise input ``G``: ``Θ_0`` into the plant and front road, ``Θ^S_0``
+    into each shadow plant, the identity into the buffer); ``rear="white"`` adds the
+    rear tyres' road between the samples, ``Q_road = q_w · blockdiag(I, Λ_rear)`` (the
+    identity into the plant); the road linear between time samples ``Q_road = q_w h g
+    gᵀ`` per m³, ``g = [Γ1; 1]`` (the increment ``w`` into the front road and, through
+    the hold, the car; ``G`` the identity on them) (:attr:`RoadNoiseModel.Q_road`);
 ``R = σ²_acc · R_acc + σ²_gyro · R_gyro``
     each sensor's white noise carried through each prepared channel's chain
     (high-pass; integrations) as :func:`hcobs.estimation.noise.measurement_noise`
@@ -293,11 +323,12 @@ class RoadNoiseModel:
     Attributes
     ----------
     A : ndarray of shape (n, n)
-        Transition: plant, front road, delay line.
+        Transition: plant, front road, the buffered road noise, the tyres behind (module
+        docstring, *The ALS model*).
     C : ndarray of shape (p, n)
         The channels.
     G : ndarray of shape (n, g)
-        Noise input: the plant and the front road (``g = n_plant + 1``).
+        Noise input (``g``: the road model's noise terms, :attr:`Q_road`).
     Q_road : ndarray of shape (g, g)
         Process covariance for ``Gd(n0) = 1`` m³ (m² and SI units per m³).
     R_sensor : dict of str to ndarray of shape (p, p)
@@ -307,6 +338,10 @@ class RoadNoiseModel:
     speed_mps, dt_s : float
     delays_samples : tuple of float
         Each tyre's delay behind the front one, in samples (0 for the front tyre).
+    road_window_m : float or None
+        The road window ``b`` (None: the road linear between time samples).
+    rear : str or None
+        The windowed road at the tyres behind (None with no window).
     """
 
     A: np.ndarray = field(repr=False)
@@ -318,6 +353,8 @@ class RoadNoiseModel:
     speed_mps: float
     dt_s: float
     delays_samples: tuple[float, ...]
+    road_window_m: float | None = None
+    rear: str | None = None
 
     @property
     def n_states(self) -> int:
@@ -709,8 +746,13 @@ def road_noise_model(
     speed_mps, dt_s, highpass_hz : float, keyword-only
         Mean speed, m/s; sampling interval, s; the preparation's high-pass, Hz.
     road_window_m : float or None, keyword-only
-        The road window ``b``, m (≥ 0; module docstring, *Which model, which b*); None
-        (default): the road linear between time samples.
+        The road window ``b``, m (≥ 0; module docstring, *Which model, which b*; default
+        :data:`DEFAULT_ROAD_WINDOW_M`, the simulated roads'); None: the road linear
+        between time samples (``rear`` then unused).
+    rear : {"exact", "white"}, keyword-only
+        The windowed road at the tyres behind (:data:`REAR_MODELS`): the front's
+        delayed, exactly (default), or linear between the delayed samples plus white
+        noise.
 
     Returns
     -------
@@ -719,7 +761,8 @@ def road_noise_model(
     Raises
     ------
     InputError
-        A tyre less than one sample behind the front one (too fast for the rate).
+        A tyre less than one sample behind the front one (too fast for the rate); a
+        ``rear`` not in :data:`REAR_MODELS`.
 
     Examples
     --------
@@ -729,7 +772,7 @@ def road_noise_model(
     >>> m = road_noise_model(car, parse_sensors("acc,gyro,disp,angle", location_m=1.8,
     ...     vehicle=car), speed_mps=30 / 3.6, dt_s=0.01, highpass_hz=0.15)
     >>> m.n_states, round(m.delays_samples[1], 2)
-    (44, 34.44)
+    (177, 34.44)
     """
 
     from hcobs.estimation.noise import iso8608_rate_intensity
@@ -775,6 +818,8 @@ def road_noise_model(
         speed_mps=float(speed_mps),
         dt_s=float(dt_s),
         delays_samples=tuple(float(d) for d in delays),
+        road_window_m=None if road_window_m is None else float(road_window_m),
+        rear=None if road_window_m is None else rear,
     )
 
 
@@ -816,7 +861,8 @@ def raw_channel_model(
     integral of the acc or gyro noise, coloured and correlated with it, which the white,
     independent ``R`` of :func:`road_noise_model` does not describe. On the raw
     channels the model leaves out only the high-pass (0.15 Hz, a fraction ``≈ 0.3 %`` of
-    the band) and the road between the samples. :func:`tune_noise` tests the whiteness
+    the band) and what the road model approximates (module docstring, *Which model,
+    which b*). :func:`tune_noise` tests the whiteness
     of this model's innovations and fits it as a check of the model (module docstring).
 
     Returns
@@ -936,6 +982,8 @@ class RoadNoise:
                 "speed_kmh": self.model.speed_mps * 3.6,
                 "rear_delay_samples": max(self.model.delays_samples),
                 "n_states": self.model.n_states,
+                "road_window_m": self.model.road_window_m,
+                "rear": self.model.rear,
                 **self.diagnostics,
             },
         }
@@ -1394,8 +1442,11 @@ def tune_noise(
     solver : str, keyword-only
         Passed to :func:`hcobs.estimation.als.als`.
     road_window_m : float or None, keyword-only
-        The ALS model's road window, m (:func:`road_noise_model`); None: the road linear
-        between time samples. :data:`DEFAULT_ROAD_WINDOW_M` for the simulated roads.
+        The ALS model's road window, m (:func:`road_noise_model`; default
+        :data:`DEFAULT_ROAD_WINDOW_M`, the simulated roads'); None: the road linear
+        between time samples.
+    rear : {"exact", "white"}, keyword-only
+        The windowed road at the tyres behind (:func:`road_noise_model`).
     **changes
         Options to change from ``options`` by name.
 
