@@ -13,14 +13,17 @@ drives, the track IRI error (Eq. 60) with the assumed noise right, 5 times too s
 and 5 times too large, against the same with the ALS noise (``hcobs estimate --noise
 als``), and the whiteness of the innovations.
 
-Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``
-(a few minutes on one core); the coverage and whiteness figures of the docs:
-``python analysis/als_road_accuracy.py --seeds 31 32 33 34 35 36 --lengths 300 1200
---speeds-kmh 15 60 --no-iri`` (about 8 minutes). The speeds table of
-``hcobs.pipeline.road_noise``: ``--seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths
---no-iri`` (≈ 20 minutes under load); ``--vehicle golden-car`` the quarter-car (no rear
-tyre); ``--road-window-m B`` the ALS model's windowed road (0.0707 for the simulated roads;
-its sensitivity); without it the default model, the road linear between time samples.
+Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``.
+The figures of ``hcobs.pipeline.road_noise`` (one BLAS thread, on a loaded two-core
+machine): the speed and whiteness tables ``--seeds 31 32 33 --speeds-kmh 15 30 60
+--no-lengths --no-iri`` (≈ 10 minutes; then ``--seeds 34 35 36``); the lengths
+``--seeds 31 32 33 --no-speeds --no-whiteness --no-iri`` (≈ 10 minutes); the IRI
+``--seeds 31 32 33 --no-lengths --no-speeds --no-whiteness``; the cost ``--timing
+--seeds 31 --speeds-kmh 15 30 60 --no-lengths --no-speeds --no-whiteness --no-iri``.
+``--vehicle golden-car``: the quarter-car (no rear tyre). The ALS road model is
+tune_noise's default (the window ``b`` = 0.0707 m, the exact rear) unless
+``--road-window-m B`` (its sensitivity), ``--rear white`` or ``--time-sample-road``
+(the earlier models) say otherwise.
 """
 
 from __future__ import annotations

@@ -431,7 +431,8 @@ def test_exact_rear_model_size_and_its_delay_line():
     p, D = 4, int(np.floor(model.delays_samples[1]))
     small = model.n_states - p * D
     width = model.G.shape[1]
-    assert small == 8 + 1 + 8 + width  # the window (8.5 ms) reaches one step back
+    # the front window (8.5 ms) reaches one step back, the shadow (0.44 + 0.85 steps) two
+    assert small == 8 + 1 + 8 + 2 * width
     # the rear tyre's outputs are the line's last entry, the shadow's D steps before
     x = np.zeros(model.n_states)
     x[9 + 3] = 1.0  # a shadow state

@@ -187,30 +187,36 @@ A parameter is *identifiable* when the stacked map determines it
 two of these standard errors above zero; otherwise it is reported as not identifiable
 (None). It is flagged *model-sensitive* (``solver.model_sensitive``) when the model
 part exceeds the sampling part: a longer drive will then not make it more accurate.
-The model part does not see what every alternative shares (the road linear between
-samples, the high-pass): ``Gd(n0)`` came out +1.4 % ± 0.2 % on 20-minute drives,
-outside two standard errors in 2 of 6 seeds (figures of the earlier road model, linear
-between time samples, the default). With the road window ``b`` =
-:data:`DEFAULT_ROAD_WINDOW_M` (``analysis/als_road_accuracy.py --seeds 31 32 33
---speeds-kmh 15 30 60 --no-lengths --no-iri --road-window-m 0.0707``, 5-minute drives,
-mean ± spread over seeds 31–33):
+The model part does not see what every alternative shares (the road model, the
+high-pass). With the default model (the window ``b`` = :data:`DEFAULT_ROAD_WINDOW_M`,
+the exact rear; ``analysis/als_road_accuracy.py --seeds 31 32 33 --speeds-kmh 15 30 60
+--no-lengths --no-iri``, then ``--seeds 34 35 36``), 5-minute drives, mean ± spread
+over three seeds, percent:
 
-=========  ==========  ===========  ==========  ===========================
-speed      acc         gyro         Gd(n0)      truth within 2 s.e. (of 3)
-=========  ==========  ===========  ==========  ===========================
-15 km/h    +3.1 ± 0.4  −7.5 ± 4.7   +6.1 ± 1.3  acc 0, gyro 3, Gd 0
-30 km/h    +5.2 ± 1.0  −13.3 ± 4.8  +5.7 ± 0.1  acc 0, gyro 2, Gd 0
-60 km/h    +4.4 ± 0.5  not ident.   +2.3 ± 0.5  acc 0, Gd 3
-=========  ==========  ===========  ==========  ===========================
+=========  ===========  ==========  ===========  ==========  =========================
+speed      seeds        acc         gyro         Gd(n0)      truth within 2 s.e. (of 3)
+=========  ===========  ==========  ===========  ==========  =========================
+15 km/h    31–33        +1.0 ± 0.5  +3.7 ± 5.4   −0.2 ± 1.2  acc 2, gyro 3, Gd 3
+15 km/h    34–36        +1.1 ± 0.6  +8.6 ± 8.3   −1.1 ± 0.4  acc 2, gyro 2, Gd 3
+30 km/h    31–33        +0.4 ± 0.9  +0.8 ± 4.9   −0.7 ± 0.1  acc 3, gyro 3, Gd 3
+30 km/h    34–36        +0.6 ± 1.0  +5.3 ± 1.7   −1.1 ± 0.7  acc 3, gyro 3, Gd 3
+60 km/h    31–33        +0.3 ± 0.4  +0.4 ± 2.5   −0.6 ± 0.5  acc 3, gyro 3, Gd 3
+60 km/h    34–36        −0.1 ± 1.0  −0.1 ± 3.7   −0.4 ± 0.5  acc 3, gyro 3, Gd 3
+=========  ===========  ==========  ===========  ==========  =========================
 
-(percent; the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
-``Gd(n0)`` at 15 / 60 km/h, within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to be
-near the simulated road's window of 7.1 cm). On the quarter-car, which has no rear
-tyre and so nothing approximated, acc +4.0 / +2.6 / +3.1 % and ``Gd(n0)`` −1.1 / −0.9 /
-−1.0 % (15 / 30 / 60 km/h; the old model: +42 %). The remaining table3 bias (a few
-percent high in acc and ``Gd(n0)``, the gyro low) is the rear tyre's road between the
-samples taken as an independent white noise (*The ALS model*): every alternative fit
-shares it, so it is neither covered nor flagged.
+(one gyro flagged model-sensitive, at 15 km/h). Against the drive's length (30 km/h,
+seeds 31–33): acc −0.7 ± 0.6, gyro −5.8 ± 3.7, ``Gd(n0)`` −0.3 ± 3.5 from 60 s;
++0.3 ± 0.5, +2.8 ± 2.0, −0.6 ± 0.1 from 1200 s, the truth within 2 standard errors in
+all (the gyro flagged model-sensitive in the three 1200 s drives). The earlier models,
+same drives: the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
+``Gd(n0)`` at 15 / 60 km/h (within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to
+be near the simulated road's window of 7.1 cm); the white rear acc +3.1 / +5.2 /
++4.4 %, gyro −7.5 / −13 % / not identifiable, ``Gd(n0)`` +6.1 / +5.7 / +2.3 % at
+15 / 30 / 60 km/h (seeds 31–33), the truth outside the intervals. On the quarter-car,
+which has no rear tyre, acc +4.0 / +2.6 / +3.1 % and ``Gd(n0)`` −1.2 / −0.9 / −1.0 %
+(seeds 31–33; 34–36: +4.4 / +2.9 / +5.6 % and −1.0 / −1.0 / −1.2 %): what remains
+there is the window ``b`` against the simulated road's harmonics (*Which model,
+which b*).
 
 Whiteness
 ---------
@@ -225,12 +231,13 @@ the noise levels (kept for the record in ``solver.whiteness_all_channels``), and
 that described that noise exactly would have a singular innovation covariance (four
 channels driven by three white noises: road, acc, gyro). The raw channels carry
 everything the integrated ones do, and on them the ALS model is right but for the
-high-pass and the road between samples: its innovations with the *true* noise pass
-NIS, and the portmanteau over :data:`WHITENESS_LAGS` lags in 4 of 5 seeds. From noise
-5 times too small or too large (seeds 31–36, 5 minutes), both tests failed before in
-all 36 drives; after, at 30 km/h NIS passed in 12 of 12 and the portmanteau in 10 of
-12; at 15 and 60 km/h, where the road model is off (above), the portmanteau failed in
-all 24 and NIS passed in 12. Each
+high-pass and what the road model approximates. From noise 5 times too small or too
+large (seeds 31–36, 5 minutes, the default model), both tests failed before in all 36
+drives of the table3 car; after, NIS passed in 10, 12 and 12 of the 12 drives at 15,
+30 and 60 km/h, the portmanteau over :data:`WHITENESS_LAGS` lags in 10, 10 and 8 (the
+failures all p > 0.008 but one 15 km/h drive, seed 34–36, p ≈ 2e-14; the road linear between time samples: NIS 12 of 12 and the
+portmanteau 10 of 12 at 30 km/h, the portmanteau in none of the 24 at 15 and 60 km/h);
+on the quarter-car both passed in all 36. Each
 channel alone (``channels``) is tested in the raw channels' predictor where it is raw,
 in the all-channel one where it is integrated (its ``"filter"`` says which).
 
