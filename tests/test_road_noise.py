@@ -435,12 +435,12 @@ def test_exact_rear_model_size_and_its_delay_line():
     assert small == 8 + 1 + 8 + 2 * width
     # the rear tyre's outputs are the line's last entry, the shadow's D steps before
     x = np.zeros(model.n_states)
-    x[9 + 3] = 1.0  # a shadow state
-    seen = model.C[:, 9:17] @ np.eye(8)[3]
+    x[9 + 3] = 1.0  # a shadow state: the plant's channels C_1 would see it as
+    seen = model.C[:, :8] @ np.eye(8)[3]
     for _ in range(D):
-        assert np.allclose(model.C @ x, 0.0) or _ == 0
+        assert np.allclose(model.C @ x, 0.0)  # not yet at the rear tyre
         x = model.A @ x
-    assert np.allclose(model.C @ x - model.C[:, :small] @ x[:small], seen)
+    assert np.allclose(model.C @ x, seen, rtol=1e-12, atol=0)
 
 
 def test_riccati_doubling_matches_the_qz_solution():
