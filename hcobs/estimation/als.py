@@ -461,7 +461,9 @@ def predictor_innovations(A, C, L, y, x0=None) -> np.ndarray:
     """Innovations ``e[k] = y[k] - C x̂[k|k-1]`` of the predictor with gain ``L``.
 
     ``x̂[k+1|k] = A x̂[k|k-1] + L e[k] = (A - L C) x̂[k|k-1] + L y[k]``, run in compiled
-    code (:class:`hcobs.lti.iir.LinearRecursion`). The first innovations carry the
+    code (:class:`hcobs.lti.iir.LinearRecursion`), or above :data:`RECURSION_MAX_STATES`
+    states in blocks of dense products (:func:`_block_innovations`; same values to
+    rounding). The first innovations carry the
     predictor's start-up transient (``x̂[0|-1] = x0``): drop them before :func:`als`
     when ``x0`` is not a good prior (a few times the slowest time constant of
     ``A - L C``).
