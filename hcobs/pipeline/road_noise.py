@@ -119,10 +119,12 @@ ill-conditioned on this model: the front and the shadow plant are the same plant
 driven by one road, so ``P⁻`` is singular to rounding, and scipy warned that the
 solution was perturbed); and the predictor's innovations run in blocks
 (:func:`hcobs.estimation.als.predictor_innovations`). A 5-minute drive's
-``tune_noise`` (``analysis/als_road_accuracy.py --timing``) takes about 20 s at 60 km/h
-and well under a minute at 15 km/h with one BLAS thread on a loaded two-core machine
-(a first prototype of the exact rear, with generic solvers, took 23 minutes at
-60 km/h).
+``tune_noise`` took 19 s at 15 km/h (325 states) with one BLAS thread on a two-core
+machine at load 8, 97 s at load 10–13; ``analysis/als_road_accuracy.py --timing``
+measures it against the other models and the generic solvers in one process (at
+15 km/h the QZ predictor 187 s against 5 s, the Schur-form recursion 136 s against
+2.5 s). A first prototype of the exact rear with the generic solvers took 23 minutes
+at 60 km/h.
 
 Parameters, all linear in the innovation autocovariances:
 
@@ -234,10 +236,12 @@ everything the integrated ones do, and on them the ALS model is right but for th
 high-pass and what the road model approximates. From noise 5 times too small or too
 large (seeds 31–36, 5 minutes, the default model), both tests failed before in all 36
 drives of the table3 car; after, NIS passed in 10, 12 and 12 of the 12 drives at 15,
-30 and 60 km/h, the portmanteau over :data:`WHITENESS_LAGS` lags in 10, 10 and 8 (the
-failures all p > 0.008 but one 15 km/h drive, seed 34–36, p ≈ 2e-14; the road linear between time samples: NIS 12 of 12 and the
-portmanteau 10 of 12 at 30 km/h, the portmanteau in none of the 24 at 15 and 60 km/h);
-on the quarter-car both passed in all 36. Each
+30 and 60 km/h, the portmanteau over :data:`WHITENESS_LAGS` lags in 10, 10 and 8. The
+failures had p > 0.008 but for seed 35 at 15 km/h (p ≈ 3e-15, from either assumed
+noise), where the gyro noise came out +20 % and its channel failed alone. The road
+linear between time samples: NIS 12 of 12 and the portmanteau 10 of 12 at 30 km/h, the
+portmanteau in none of the 24 at 15 and 60 km/h. On the quarter-car both tests passed
+in all 36. Each
 channel alone (``channels``) is tested in the raw channels' predictor where it is raw,
 in the all-channel one where it is integrated (its ``"filter"`` says which).
 
