@@ -206,10 +206,14 @@ speed      seeds        acc         gyro         Gd(n0)      truth within 2 s.e.
 60 km/h    34–36        −0.1 ± 1.0  −0.1 ± 3.7   −0.4 ± 0.5  acc 3, gyro 3, Gd 3
 =========  ===========  ==========  ===========  ==========  =========================
 
-(one gyro flagged model-sensitive, at 15 km/h). Against the drive's length (30 km/h,
-seeds 31–33): acc −0.7 ± 0.6, gyro −5.8 ± 3.7, ``Gd(n0)`` −0.3 ± 3.5 from 60 s;
-+0.3 ± 0.5, +2.8 ± 2.0, −0.6 ± 0.1 from 1200 s, the truth within 2 standard errors in
-all (the gyro flagged model-sensitive in the three 1200 s drives). The earlier models,
+(one gyro flagged model-sensitive, at 15 km/h). Against the drive's length (30 km/h):
+acc −0.7 ± 0.6, gyro −5.8 ± 3.7, ``Gd(n0)`` −0.3 ± 3.5 from 60 s and +0.3 ± 0.5,
++2.8 ± 2.0, −0.6 ± 0.1 from 1200 s (seeds 31–33, the truth within 2 standard errors
+in all); −1.0 ± 1.5, +5.2 ± 10.9, +0.1 ± 0.5 from 60 s and +1.0 ± 0.3, +3.2 ± 2.2,
+−0.7 ± 0.3 from 1200 s (seeds 34–36; at 1200 s the acc within 2 standard errors in 1
+of 3, ``Gd(n0)`` in 2 of 3, the gyro in 3 of 3); the gyro is flagged model-sensitive
+in all six 1200 s drives: a bias of a few percent, and of about 1 % in the acc, that
+every alternative fit shares (the window ``b`` against the simulated road). The earlier models,
 same drives: the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
 ``Gd(n0)`` at 15 / 60 km/h (within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to
 be near the simulated road's window of 7.1 cm); the white rear acc +3.1 / +5.2 /
