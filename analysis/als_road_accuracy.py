@@ -13,19 +13,26 @@ drives, the track IRI error (Eq. 60) with the assumed noise right, 5 times too s
 and 5 times too large, against the same with the ALS noise (``hcobs estimate --noise
 als``), and the whiteness of the innovations.
 
-Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``
-(a few minutes on one core); the coverage and whiteness figures of the docs:
-``python analysis/als_road_accuracy.py --seeds 31 32 33 34 35 36 --lengths 300 1200
---speeds-kmh 15 60 --no-iri`` (about 8 minutes). The speeds table of
-``hcobs.pipeline.road_noise``: ``--seeds 31 32 33 --speeds-kmh 15 30 60 --no-lengths
---no-iri`` (≈ 20 minutes under load); ``--vehicle golden-car`` the quarter-car (no rear
-tyre); ``--road-window-m B`` the ALS model's windowed road (0.0707 for the simulated roads;
-its sensitivity); without it the default model, the road linear between time samples.
+Run: ``python analysis/als_road_accuracy.py [--seeds 1 2 3] [--lengths 60 300 1200]``.
+The figures of ``hcobs.pipeline.road_noise`` (one BLAS thread, on a loaded two-core
+machine): the speed and whiteness tables ``--seeds 31 32 33 --speeds-kmh 15 30 60
+--no-lengths --no-iri`` (≈ 10 minutes; then ``--seeds 34 35 36``); the lengths
+``--seeds 31 32 33 --no-speeds --no-whiteness --no-iri`` (≈ 10 minutes); the IRI
+``--seeds 31 32 33 --no-lengths --no-speeds --no-whiteness``; the cost ``--timing
+--seeds 31 --speeds-kmh 15 30 60 --no-lengths --no-speeds --no-whiteness --no-iri``.
+``--vehicle golden-car``: the quarter-car (no rear tyre). The ALS road model is
+tune_noise's default (the window ``b`` = 0.0707 m, the exact rear) unless
+``--road-window-m B`` (its sensitivity), ``--rear white`` or ``--time-sample-road``
+(the earlier models) say otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+
+# one BLAS thread: on a loaded two-core machine a threaded LU of 325 states took 20x longer
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
@@ -33,19 +40,19 @@ TRUE_ACC_MPS2 = 0.06
 TRUE_GYRO_RADPS = 0.003
 ROAD_CLASS = "C"
 SPEED_MPS = 30 / 3.6
-#: The vehicle preset and the ALS road window (None: the model's default), set by main().
+#: The vehicle preset, set by main().
 VEHICLE = {"preset": "table3"}
-ROAD_WINDOW: dict[str, float | None] = {"m": None}
+#: The ALS road model's options of the run (``road_window_m``, ``rear`` of ``tune_noise``;
+#: those not set keep tune_noise's defaults), set by main().
+ROAD_MODEL: dict[str, float | str | None] = {}
 
 
 def _tune(recording, car, options=None):
-    """``tune_noise`` with the road window of the run (``--road-window-m``)."""
+    """``tune_noise`` with the road model of the run (``--road-window-m``, ``--rear``,
+    ``--time-sample-road``)."""
     from hcobs.pipeline.road_noise import tune_noise
 
-    window = ROAD_WINDOW["m"]
-    if window is None:
-        return tune_noise(recording, car, options)
-    return tune_noise(recording, car, options, road_window_m=window)
+    return tune_noise(recording, car, options, **ROAD_MODEL)  # type: ignore[arg-type]
 
 
 def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
@@ -64,6 +71,15 @@ def drive(duration_s: float, seed: int, speed_mps: float = SPEED_MPS):
         gyro_noise_radps=TRUE_GYRO_RADPS, seed=seed,
     ).recording  # fmt: skip
     return recording, road, car
+
+
+def _mean_spread(errors) -> str:
+    """Mean ± std over the seeds where the value was identified (``n/a`` in none)."""
+    found = np.asarray(errors, dtype=float)
+    found = found[np.isfinite(found)]
+    if found.size == 0:
+        return f"{'n/a':>16}"
+    return f"{found.mean():+7.1%} ± {found.std():5.1%}"
 
 
 def _relative(value, truth) -> float:
@@ -95,7 +111,7 @@ def length_table(lengths, seeds) -> list[str]:
                 _relative(result.road_gd_n0_m3, gd_true),
             ])  # fmt: skip
         e = np.array(errors)
-        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in e.T]
+        cells = [_mean_spread(c) for c in e.T]
         found = f"{np.isfinite(e[:, 1]).sum()}/{len(seeds)}"
         cover = " ".join(str(c) for c in covered) + f" / {len(seeds)}; {sampling}"
         rows.append(f"{length:8g}  " + "  ".join(cells) + f"  {found:15}  {cover:45}  {sensitive}")
@@ -160,7 +176,7 @@ def speed_table(speeds_kmh, seeds, length_s: float = 300.0) -> list[str]:
             flagged += [result.diagnostics["model_sensitive"][key] for key in truths]
             errors.append([_relative(getattr(result, key), truth)
                            for key, truth in truths.items()])  # fmt: skip
-        cells = [f"{np.nanmean(c):+7.1%} ± {np.nanstd(c):5.1%}" for c in np.array(errors).T]
+        cells = [_mean_spread(c) for c in np.array(errors).T]
         n = len(seeds)
         cover = " ".join(str(c) for c in covered) + f" / {n}"
         flags = " ".join(str(c) for c in flagged) + f" / {n}"
@@ -206,6 +222,70 @@ def iri_table(seeds, length_s: float = 300.0) -> list[str]:
     return rows
 
 
+def _median_s(run, repeats: int = 3) -> float:
+    import time
+
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def _part_times(result, seed: int, length_s: float) -> tuple[float, float, float, float]:
+    """Seconds of the exact model's predictor (QZ, doubling) and innovations (Schur-form
+    recursion, blocks) on white data of the drive's length."""
+    import functools
+
+    from hcobs.estimation import als
+    from hcobs.estimation.kalman import steady_state
+    from hcobs.pipeline.road_noise import _doubling_predictor
+
+    model = result.model
+    Q = model.process_covariance(result.road_gd_n0_m3)
+    R = model.measurement_covariance({"acc": TRUE_ACC_MPS2, "gyro": TRUE_GYRO_RADPS})
+    qz = _median_s(functools.partial(steady_state, model.A, model.C, Q, R))
+    doubling = _median_s(functools.partial(_doubling_predictor, model, Q, R))
+    L, _ = _doubling_predictor(model, Q, R)
+    y = np.random.default_rng(seed).normal(size=(int(length_s * 100), model.C.shape[0]))
+    innovations = functools.partial(als.predictor_innovations, model.A, model.C, L, y)
+    blocks = _median_s(innovations)
+    limit, als.RECURSION_MAX_STATES = als.RECURSION_MAX_STATES, 10**9
+    try:
+        schur = _median_s(innovations, 1)
+    finally:
+        als.RECURSION_MAX_STATES = limit
+    return qz, doubling, schur, blocks
+
+
+def timing_table(speeds_kmh, seed: int, length_s: float = 300.0) -> list[str]:
+    """Wall time of ``tune_noise`` per road model, and of the exact-rear model's Kalman
+    predictor (QZ against doubling) and its innovations (Schur-form recursion against
+    blocks), all in this process (medians of three for the parts)."""
+    import time
+
+    from hcobs.pipeline.road_noise import tune_noise
+
+    rows = ["speed_kmh  states (time-sample white exact)  tune_noise_s (time-sample white exact)  "
+            "exact: predictor QZ/doubling s  innovations Schur/blocks s"]  # fmt: skip
+    for kmh in speeds_kmh:
+        recording, _, car = drive(length_s, seed, kmh / 3.6)
+        states, seconds, results = [], [], []
+        for road in ({"road_window_m": None}, {"rear": "white"}, {"rear": "exact"}):
+            start = time.perf_counter()
+            results.append(tune_noise(recording, car, **road))
+            seconds.append(time.perf_counter() - start)
+            states.append(results[-1].model.n_states)
+        qz, doubling, schur, blocks = _part_times(results[-1], seed, length_s)
+        rows.append(
+            f"{kmh:9g}  {states[0]:5d} {states[1]:5d} {states[2]:5d}{'':16}"
+            f"{seconds[0]:7.1f} {seconds[1]:7.1f} {seconds[2]:7.1f}{'':18}"
+            f"{qz:6.2f} / {doubling:5.2f}{'':17}{schur:6.2f} / {blocks:5.2f}"
+        )
+    return rows
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
@@ -213,22 +293,48 @@ def main(argv=None) -> None:
     parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[15.0, 60.0])
     parser.add_argument("--no-iri", action="store_true", help="skip the IRI table")
     parser.add_argument("--no-lengths", action="store_true", help="skip the length table")
+    parser.add_argument("--no-speeds", action="store_true", help="skip the speed table")
+    parser.add_argument("--timing", action="store_true",
+                        help="the cost table (seed: the first; speeds: --speeds-kmh)")  # fmt: skip
+    parser.add_argument("--no-whiteness", action="store_true", help="skip the whiteness table")
     parser.add_argument("--vehicle", default="table3", help="preset (golden-car: quarter-car)")
-    parser.add_argument("--road-window-m", type=float, default=None,
-                        help="the ALS model's road window b (default: the model's)")  # fmt: skip
+    parser.add_argument(
+        "--road-window-m",
+        type=float,
+        default=None,
+        help="the ALS model's road window b (default: tune_noise's)",
+    )
+    parser.add_argument(
+        "--rear",
+        choices=("exact", "white"),
+        default=None,
+        help="the windowed model's rear tyre (default: tune_noise's)",
+    )
+    parser.add_argument("--time-sample-road", action="store_true",
+                        help="the road linear between time samples (no window)")  # fmt: skip
     args = parser.parse_args(argv)
-    VEHICLE["preset"], ROAD_WINDOW["m"] = args.vehicle, args.road_window_m
-    window = args.road_window_m or "default"
-    print(f"{args.vehicle}, road window {window}, {SPEED_MPS * 3.6:g} km/h, "
+    VEHICLE["preset"] = args.vehicle
+    if args.road_window_m is not None:
+        ROAD_MODEL["road_window_m"] = args.road_window_m
+    if args.time_sample_road:
+        ROAD_MODEL["road_window_m"] = None
+    if args.rear is not None:
+        ROAD_MODEL["rear"] = args.rear
+    print(f"{args.vehicle}, road model {ROAD_MODEL or 'default'}, {SPEED_MPS * 3.6:g} km/h, "
           f"class {ROAD_CLASS}, acc {TRUE_ACC_MPS2} m/s², gyro {TRUE_GYRO_RADPS} rad/s; "
           f"seeds {args.seeds}")  # fmt: skip
+    if args.timing:
+        print("\n".join(timing_table(args.speeds_kmh, args.seeds[0])))
+        print()
     if not args.no_lengths:
         print("\n".join(length_table(args.lengths, args.seeds)))
         print()
-    print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
-    print()
-    speeds = sorted({round(SPEED_MPS * 3.6, 9), *args.speeds_kmh})
-    print("\n".join(whiteness_table(speeds, args.seeds)))
+    if not args.no_speeds:
+        print("\n".join(speed_table(args.speeds_kmh, args.seeds)))
+        print()
+    if not args.no_whiteness:
+        speeds = sorted({round(SPEED_MPS * 3.6, 9), *args.speeds_kmh})
+        print("\n".join(whiteness_table(speeds, args.seeds)))
     if not args.no_iri:
         print()
         print("\n".join(iri_table(args.seeds)))

@@ -46,39 +46,56 @@ consecutive ``v`` are correlated over ``m = ⌈(h + τ) / h⌉ − 1`` steps (1 
 is expanded on its pieces (the step cut where the window's edge crosses it, at
 ``(−τ) mod h``, so that ``K`` is smooth on each) in :data:`ROAD_LEGENDRE_TERMS`
 orthonormal Legendre polynomials: ``e[j]``, white, ``E[e eᵀ] = q_w I``, and
-``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_road_noise_terms`), exact but for the
+``v[k] = Σ_{i=0}^{m} Θ_i e[k − i]`` (:func:`_legendre_terms`), exact but for the
 truncation (99.9 % of what the channels see of a step's road noise is kept);
 ``e[k−1] … e[k−m]`` are states. The road's sample sequence ``y_f[k]`` is thereby
 exact too: its increments have the variance ``q_w (h − τ/3)`` (``τ ≤ h``) and the
 lag-one correlation ``τ / (6h − 2τ)``, where the road linear between *time* samples
 had ``q_w h`` and none.
 
-**Rear tyre.** A tyre ``p`` metres behind runs ``y_f(t − p / V)``: over step ``k`` it
-crosses the front road's sample ``k − D`` (``p / (V h) = D + α``, ``D`` whole,
-``0 ≤ α < 1``) at the fraction ``α`` of the step. Its road is taken piecewise linear
-through ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D`` (kink at
-``α h``; two first-order holds, :func:`_rear_columns`) from a delay line of the front
-road's samples, ``d_j[k] = y_f[k − j]``, ``j = 1 … D + 1`` (``D ≥ 1``: the rear tyre
-at least one sample behind), **plus** what the windowed road adds between those
-samples: its effect on the plant over a step has the covariance
-:func:`_rear_detail_covariance` (exact), entered as a white process noise of its own.
-That noise is an approximation: the true detail is the front's, ``D + α`` steps
-later, and is correlated over consecutive steps and with the linear part; carrying it
-exactly would need the front's ``e`` for ``D`` steps (≈ 260 states at 30 km/h, 500 at
-15 km/h): tried on one drive (60 km/h, seed 31, 140 states) it gave acc +0.9 %, gyro
-−1.9 %, ``Gd(n0)`` −0.3 % and the portmanteau's p 0.043, but took 23 minutes. Left
-out, the rear's detail made the acc noise +20 % at 60 km/h (seed 31).
+**Rear tyre, exact** (``rear="exact"``, the default). A tyre ``p`` metres behind runs
+``ȳ(t − d)``, ``d = p / V = (D + α) h`` (``D`` whole, ``0 ≤ α < 1``; ``D ≥ 1``: the
+tyre at least one sample behind). The plant is linear, so its state is ``x = x_F +
+x_R``, the responses to the front and to the rear road; and ``x_R(t) = x_S(t − d)``
+where the *shadow plant* ``x_S`` (the plant driven through the rear tyre's input
+column ``b_r`` by the front road, undelayed) is sampled ``α h`` early,
+``x_S[k] = x_S(k h − α h)``. Over a step, with the front road's sample ``y_f[k]``::
+
+    x_S[k+1] = e^{A h} x_S[k] + F_r y_f[k] + Σ_i Θ^S_i e[k − i],
+    F_r = ∫_0^h e^{A (h − ρ)} b_r dρ,
+    K_S(σ) = R(σ + α h) − k(−σ) F_r,   R(c) = ∫_0^h e^{A (h − ρ)} b_r k(ρ − c) dρ
+
+(:func:`_shadow_kernel`, ``k(r) = clip(r / τ, 0, 1)``, ``R`` in closed form by
+:func:`_ramp_response`): the shadow runs ``ȳ(k h + ρ − α h) = y_f[k] + ∫ (k(ρ − α h −
+σ) − k(−σ)) dW``. The same ``e`` drive the front and the shadow, so the steps are cut
+at every kink of every kernel: ``(−τ)``, ``(−α h)`` and ``(−α h − τ)`` mod ``h``
+(up to 4 pieces, 12 noise terms a step). The rear tyre's effect on the channels at
+sample ``k`` is ``s[k − D]``, ``s = C_1 x_S``: a delay line of ``D`` past outputs
+(``p`` states each) carries it, and ``y[k] = C_1 x_F[k] + s[k − D] + v[k]``. Exact but
+for the Legendre truncation (tested against the windowed Brownian road delayed, in
+closed form, to rounding where the kernels are polynomial); ``8 + 1 + 8 + 12 m +
+p D`` states (table3, four channels at 100 Hz: 97, 177, 325 at 60, 30, 15 km/h).
+
+**Rear tyre, white** (``rear="white"``). The rear road piecewise linear through the
+delayed samples ``(1 − α) d_D + α d_{D+1}``, ``d_D`` and ``(1 − α) d_{D−1} + α d_D``
+(kink at ``α h``; two first-order holds, :func:`_rear_columns`) from a delay line of
+the front road's samples, ``d_j[k] = y_f[k − j]``, ``j = 1 … D + 1``, **plus** what
+the windowed road adds between those samples as a white process noise of the exact
+covariance (:func:`_rear_detail_covariance`), without its correlation with the front
+road ``D + α`` steps earlier. That omission costs: acc +3…+5 %, ``Gd(n0)`` +2…+6 %,
+gyro −8…−13 %, the truth outside the reported intervals and the portmanteau failed
+(seeds 31–33, 5 min, *Standard errors*).
 
 **Which model, which b.** :func:`road_noise_model` and :func:`tune_noise` take
-``road_window_m`` (``b``). By default (None) the road is linear between *time* samples
+``road_window_m`` (``b``, default :data:`DEFAULT_ROAD_WINDOW_M`) and ``rear``.
+``road_window_m=None`` is the earlier default, the road linear between *time* samples
 at both tyres, ``y_f[k+1] = y_f[k] + w[k]``, ``E[w²] = q_w h``, the plant driven by
 first-order holds (:func:`_time_sample_road`): in effect a window ``V h`` locked to the
 samples, right at 30 km/h (``V h`` = 8.3 cm, near the simulated road's 7.1 cm below)
-and off at other speeds (*Standard errors*). It stays the default because the windowed
-model's rear-tyre approximation costs precision at 30 km/h (``Gd(n0)`` +5.7 % against
-+1…+2 %; the tests hold the default to 5 %). The windowed model
-(:func:`_windowed_road`) is chosen by giving ``b``; for the simulated roads the right
-value is :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·`` :data:`hcobs.constants.ROAD_DX_M`.
+and off at other speeds: acc −2.5 / +24 %, gyro +13 / −15 %, ``Gd(n0)`` −12 / +8 % at
+15 / 60 km/h (seeds 31–36, 5 min).
+For the simulated roads the right window is :data:`DEFAULT_ROAD_WINDOW_M` ``= √2 ·``
+:data:`hcobs.constants.ROAD_DX_M`.
 The simulated road is linear between samples ``dx`` apart, but those samples are not a
 random walk's: they are the ISO harmonic sum up to the Nyquist wavenumber ``1/(2 dx)``,
 with up to ``(π/2)²`` less power near it than a random walk sampled at ``dx``. Linear
@@ -91,19 +108,34 @@ between the samples is what is not sensor noise): on the quarter-car at 30 km/h
 ±50 %; it should then be calibrated, e.g. from drives at two speeds (the sensor
 noise does not change with the speed, the road's content between the samples does).
 
-``V`` is the segment's mean GPS speed. At 100 Hz the table3 car needs ``D + 1 = 35``
-taps at 30 km/h and 104 at 10 km/h, plus ``m`` buffered ``e``: Lyapunov equations of
-that size take milliseconds, so the rate is never reduced.
+``V`` is the segment's mean GPS speed. The exact rear's delay line makes the model large
+at low speed (325 states at 15 km/h, about 600 at 8 km/h); the rate is never reduced.
+Its cost is kept down by three choices: the kernels' exponentials are one batched
+call on the distinct times; the Kalman predictor comes from the doubling algorithm
+(:func:`_riccati_doubling`) instead of the QZ decomposition that
+:func:`hcobs.estimation.kalman.steady_state` uses, and without the RTS smoother's
+Lyapunov equation it also solves (whose smoother gain ``P Aᵀ (P⁻)⁻¹`` is
+ill-conditioned on this model: the front and the shadow plant are the same plant
+driven by one road, so ``P⁻`` is singular to rounding, and scipy warned that the
+solution was perturbed); and the predictor's innovations run in blocks
+(:func:`hcobs.estimation.als.predictor_innovations`). A 5-minute drive's
+``tune_noise`` took 19 s at 15 km/h (325 states) with one BLAS thread on a two-core
+machine at load 8, 97 s at load 10–13; ``analysis/als_road_accuracy.py --timing``
+measures it against the other models and the generic solvers in one process (at
+15 km/h the QZ predictor 187 s against 5 s, the Schur-form recursion 136 s against
+2.5 s). A first prototype of the exact rear with the generic solvers took 23 minutes
+at 60 km/h.
 
 Parameters, all linear in the innovation autocovariances:
 
 ``Q = Gd(n0) · Q_road``
-    by default ``Q_road = q_w h g gᵀ`` per m³, ``g = [Γ1; 1]`` (the increment ``w``
-    into the front road and, through the hold, the car; ``G`` the identity on them);
-    windowed ``Q_road = q_w · blockdiag(I, Λ_rear)``: the front road's white ``e`` and
-    the rear tyres' road between the samples (:attr:`RoadNoiseModel.Q_road`; noise
-    input ``G``: ``Θ_0`` into the plant and front road, the identity into the buffer,
-    the identity into the plant for the rear's detail);
+    windowed ``Q_road = q_w I`` on the Legendre coefficients ``e[k]`` of the step's
+    road noise (noise input ``G``: ``Θ_0`` into the plant and front road, ``Θ^S_0``
+    into each shadow plant, the identity into the buffer); ``rear="white"`` adds the
+    rear tyres' road between the samples, ``Q_road = q_w · blockdiag(I, Λ_rear)`` (the
+    identity into the plant); the road linear between time samples ``Q_road = q_w h g
+    gᵀ`` per m³, ``g = [Γ1; 1]`` (the increment ``w`` into the front road and, through
+    the hold, the car; ``G`` the identity on them) (:attr:`RoadNoiseModel.Q_road`);
 ``R = σ²_acc · R_acc + σ²_gyro · R_gyro``
     each sensor's white noise carried through each prepared channel's chain
     (high-pass; integrations) as :func:`hcobs.estimation.noise.measurement_noise`
@@ -157,30 +189,40 @@ A parameter is *identifiable* when the stacked map determines it
 two of these standard errors above zero; otherwise it is reported as not identifiable
 (None). It is flagged *model-sensitive* (``solver.model_sensitive``) when the model
 part exceeds the sampling part: a longer drive will then not make it more accurate.
-The model part does not see what every alternative shares (the road linear between
-samples, the high-pass): ``Gd(n0)`` came out +1.4 % ± 0.2 % on 20-minute drives,
-outside two standard errors in 2 of 6 seeds (figures of the earlier road model, linear
-between time samples, the default). With the road window ``b`` =
-:data:`DEFAULT_ROAD_WINDOW_M` (``analysis/als_road_accuracy.py --seeds 31 32 33
---speeds-kmh 15 30 60 --no-lengths --no-iri --road-window-m 0.0707``, 5-minute drives,
-mean ± spread over seeds 31–33):
+The model part does not see what every alternative shares (the road model, the
+high-pass). With the default model (the window ``b`` = :data:`DEFAULT_ROAD_WINDOW_M`,
+the exact rear; ``analysis/als_road_accuracy.py --seeds 31 32 33 --speeds-kmh 15 30 60
+--no-lengths --no-iri``, then ``--seeds 34 35 36``), 5-minute drives, mean ± spread
+over three seeds, percent:
 
-=========  ==========  ===========  ==========  ===========================
-speed      acc         gyro         Gd(n0)      truth within 2 s.e. (of 3)
-=========  ==========  ===========  ==========  ===========================
-15 km/h    +3.1 ± 0.4  −7.5 ± 4.7   +6.1 ± 1.3  acc 0, gyro 3, Gd 0
-30 km/h    +5.2 ± 1.0  −13.3 ± 4.8  +5.7 ± 0.1  acc 0, gyro 2, Gd 0
-60 km/h    +4.4 ± 0.5  not ident.   +2.3 ± 0.5  acc 0, Gd 3
-=========  ==========  ===========  ==========  ===========================
+=========  ===========  ==========  ===========  ==========  =========================
+speed      seeds        acc         gyro         Gd(n0)      truth within 2 s.e. (of 3)
+=========  ===========  ==========  ===========  ==========  =========================
+15 km/h    31–33        +1.0 ± 0.5  +3.7 ± 5.4   −0.2 ± 1.2  acc 2, gyro 3, Gd 3
+15 km/h    34–36        +1.1 ± 0.6  +8.6 ± 8.3   −1.1 ± 0.4  acc 2, gyro 2, Gd 3
+30 km/h    31–33        +0.4 ± 0.9  +0.8 ± 4.9   −0.7 ± 0.1  acc 3, gyro 3, Gd 3
+30 km/h    34–36        +0.6 ± 1.0  +5.3 ± 1.7   −1.1 ± 0.7  acc 3, gyro 3, Gd 3
+60 km/h    31–33        +0.3 ± 0.4  +0.4 ± 2.5   −0.6 ± 0.5  acc 3, gyro 3, Gd 3
+60 km/h    34–36        −0.1 ± 1.0  −0.1 ± 3.7   −0.4 ± 0.5  acc 3, gyro 3, Gd 3
+=========  ===========  ==========  ===========  ==========  =========================
 
-(percent; the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
-``Gd(n0)`` at 15 / 60 km/h, within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to be
-near the simulated road's window of 7.1 cm). On the quarter-car, which has no rear
-tyre and so nothing approximated, acc +4.0 / +2.6 / +3.1 % and ``Gd(n0)`` −1.1 / −0.9 /
-−1.0 % (15 / 30 / 60 km/h; the old model: +42 %). The remaining table3 bias (a few
-percent high in acc and ``Gd(n0)``, the gyro low) is the rear tyre's road between the
-samples taken as an independent white noise (*The ALS model*): every alternative fit
-shares it, so it is neither covered nor flagged.
+(one gyro flagged model-sensitive, at 15 km/h). Against the drive's length (30 km/h):
+acc −0.7 ± 0.6, gyro −5.8 ± 3.7, ``Gd(n0)`` −0.3 ± 3.5 from 60 s and +0.3 ± 0.5,
++2.8 ± 2.0, −0.6 ± 0.1 from 1200 s (seeds 31–33, the truth within 2 standard errors
+in all); −1.0 ± 1.5, +5.2 ± 10.9, +0.1 ± 0.5 from 60 s and +1.0 ± 0.3, +3.2 ± 2.2,
+−0.7 ± 0.3 from 1200 s (seeds 34–36; at 1200 s the acc within 2 standard errors in 1
+of 3, ``Gd(n0)`` in 2 of 3, the gyro in 3 of 3); the gyro is flagged model-sensitive
+in all six 1200 s drives: a bias of a few percent, and of about 1 % in the acc, that
+every alternative fit shares (the window ``b`` against the simulated road). The earlier models,
+same drives: the road linear between time samples gave −2.5 / +24 % acc and −12 / +8 %
+``Gd(n0)`` at 15 / 60 km/h (within 2 % at 30 km/h, where ``V h`` = 8.3 cm happens to
+be near the simulated road's window of 7.1 cm); the white rear acc +3.1 / +5.2 /
++4.4 %, gyro −7.5 / −13 % / not identifiable, ``Gd(n0)`` +6.1 / +5.7 / +2.3 % at
+15 / 30 / 60 km/h (seeds 31–33), the truth outside the intervals. On the quarter-car,
+which has no rear tyre, acc +4.0 / +2.6 / +3.1 % and ``Gd(n0)`` −1.2 / −0.9 / −1.0 %
+(seeds 31–33; 34–36: +4.4 / +2.9 / +5.6 % and −1.0 / −1.0 / −1.2 %): what remains
+there is the window ``b`` against the simulated road's harmonics (*Which model,
+which b*).
 
 Whiteness
 ---------
@@ -195,12 +237,15 @@ the noise levels (kept for the record in ``solver.whiteness_all_channels``), and
 that described that noise exactly would have a singular innovation covariance (four
 channels driven by three white noises: road, acc, gyro). The raw channels carry
 everything the integrated ones do, and on them the ALS model is right but for the
-high-pass and the road between samples: its innovations with the *true* noise pass
-NIS, and the portmanteau over :data:`WHITENESS_LAGS` lags in 4 of 5 seeds. From noise
-5 times too small or too large (seeds 31–36, 5 minutes), both tests failed before in
-all 36 drives; after, at 30 km/h NIS passed in 12 of 12 and the portmanteau in 10 of
-12; at 15 and 60 km/h, where the road model is off (above), the portmanteau failed in
-all 24 and NIS passed in 12. Each
+high-pass and what the road model approximates. From noise 5 times too small or too
+large (seeds 31–36, 5 minutes, the default model), both tests failed before in all 36
+drives of the table3 car; after, NIS passed in 10, 12 and 12 of the 12 drives at 15,
+30 and 60 km/h, the portmanteau over :data:`WHITENESS_LAGS` lags in 10, 10 and 8. The
+failures had p > 0.008 but for seed 35 at 15 km/h (p ≈ 3e-15, from either assumed
+noise), where the gyro noise came out +20 % and its channel failed alone. The road
+linear between time samples: NIS 12 of 12 and the portmanteau 10 of 12 at 30 km/h, the
+portmanteau in none of the 24 at 15 and 60 km/h. On the quarter-car both tests passed
+in all 36. Each
 channel alone (``channels``) is tested in the raw channels' predictor where it is raw,
 in the all-channel one where it is integrated (its ``"filter"`` says which).
 
@@ -219,13 +264,13 @@ varies much within the segment (the delay then varies).
 
 from __future__ import annotations
 
-import itertools
+import functools
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hcobs._validation import InputError, check_int, check_positive
+from hcobs._validation import InputError, check_choice, check_int, check_positive
 from hcobs.constants import ROAD_DX_M
 
 if TYPE_CHECKING:
@@ -239,6 +284,7 @@ __all__ = [
     "LAGS_PAST_DELAY",
     "MIN_LAGS",
     "PASSES",
+    "REAR_MODELS",
     "RESULT_KEYS",
     "ROAD_LEGENDRE_TERMS",
     "WHITENESS_LAGS",
@@ -275,6 +321,12 @@ PASSES = 3
 #: the test at 65 lags in 3 of 5 seeds, at 10 lags in 1 of 5.
 WHITENESS_LAGS = 10
 
+#: The rear tyre's road in the windowed model (``rear``): ``"exact"``, the front's
+#: windowed road delayed (a shadow plant and a delay line of its outputs), or
+#: ``"white"``, linear between the delayed samples plus an independent white noise of
+#: the exact variance (module docstring, *Rear tyre*).
+REAR_MODELS = ("exact", "white")
+
 #: The estimated quantities, as the JSON names them.
 RESULT_KEYS = ("acc_noise_mps2", "gyro_noise_radps", "road_gd_n0_m3", "road_class")
 
@@ -286,11 +338,12 @@ class RoadNoiseModel:
     Attributes
     ----------
     A : ndarray of shape (n, n)
-        Transition: plant, front road, delay line.
+        Transition: plant, front road, the buffered road noise, the tyres behind (module
+        docstring, *The ALS model*).
     C : ndarray of shape (p, n)
         The channels.
     G : ndarray of shape (n, g)
-        Noise input: the plant and the front road (``g = n_plant + 1``).
+        Noise input (``g``: the road model's noise terms, :attr:`Q_road`).
     Q_road : ndarray of shape (g, g)
         Process covariance for ``Gd(n0) = 1`` m³ (m² and SI units per m³).
     R_sensor : dict of str to ndarray of shape (p, p)
@@ -300,6 +353,10 @@ class RoadNoiseModel:
     speed_mps, dt_s : float
     delays_samples : tuple of float
         Each tyre's delay behind the front one, in samples (0 for the front tyre).
+    road_window_m : float or None
+        The road window ``b`` (None: the road linear between time samples).
+    rear : str or None
+        The windowed road at the tyres behind (None with no window).
     """
 
     A: np.ndarray = field(repr=False)
@@ -311,6 +368,8 @@ class RoadNoiseModel:
     speed_mps: float
     dt_s: float
     delays_samples: tuple[float, ...]
+    road_window_m: float | None = None
+    rear: str | None = None
 
     @property
     def n_states(self) -> int:
@@ -349,63 +408,104 @@ def _foh_terms(Az: np.ndarray, Bu: np.ndarray, dt: float) -> tuple:
     return Phi, Gamma1 - Gamma2, Gamma2
 
 
+def _batch_expm(M: np.ndarray, times) -> np.ndarray:
+    """``e^{M t}`` for each ``t`` (shape ``(len(times), n, n)``): one batched call on the
+    distinct times (the kernels' clipped times repeat: most are 0 or a whole step)."""
+    import scipy.linalg
+
+    distinct, where = np.unique(np.atleast_1d(np.asarray(times, float)), return_inverse=True)
+    return scipy.linalg.expm(np.multiply.outer(distinct, M))[where]
+
+
+def _input_integrals(Az: np.ndarray, b: np.ndarray, r) -> tuple[np.ndarray, np.ndarray]:
+    """``(F(r), F₂(r))`` (one row per ``r``): ``F(r) = ∫_0^r e^{A σ} b dσ``, ``F₂(r) = ∫_0^r F``,
+    the last two columns of ``exp`` of ``[[A, b, 0], [0, 0, 1], [0, 0, 0]] r``."""
+    n = Az.shape[0]
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n], M[:n, n], M[n, n + 1] = Az, b, 1.0
+    E = _batch_expm(M, r)
+    return E[:, :n, n], E[:, :n, n + 1]
+
+
 #: Legendre polynomials per piece of a step that carry the road's white noise
-#: (:func:`_road_noise_terms`). The plant's response to a piece is smooth over it
+#: (:func:`_legendre_terms`). The plant's response to a piece is smooth over it
 #: (the fastest mode of the table3 car, ≈ 70 rad/s, turns 0.7 rad in 10 ms), so few
 #: suffice: 3 keep 99.9 % of what the channels see of a step's road noise (the test).
 ROAD_LEGENDRE_TERMS = 3
 
 
-def _step_integral(Abar: np.ndarray, ebar: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """``F(r) = ∫_0^r e^{Ā ρ} ē dρ`` for each ``r`` (rows), by one augmented exponential."""
-    import scipy.linalg
-
-    n = Abar.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n], M[:n, n] = Abar, ebar
-    return np.array([scipy.linalg.expm(M * t)[:n, n] for t in np.atleast_1d(r)])
-
-
 def _window_kernel(Abar, ebar, s: np.ndarray, dt: float, window_s: float) -> np.ndarray:
     """``K(s)`` (rows): the effect on ``[x; y_f]`` at the step's end of the road's white
     noise ``dW`` at ``s`` (s from the step's start), the road being ``dW`` integrated
-    (a random walk) and averaged over the ``window_s`` before (module docstring)."""
-    import scipy.linalg
-
+    (a random walk) and averaged over the ``window_s`` before (module docstring):
+    ``(F(dt − clip(s)) − F(dt − clip(s + τ))) / τ`` with ``F`` of ``(Ā, ē)``."""
+    start = np.clip(s, 0.0, dt)
     if window_s == 0.0:
         inside = (s >= 0.0) & (s <= dt)
-        out = np.array([scipy.linalg.expm(Abar * (dt - t)) @ ebar for t in np.clip(s, 0, dt)])
-        return out * inside[:, None]
-    start, end = np.clip(s, 0.0, dt), np.clip(s + window_s, 0.0, dt)
-    inner = _step_integral(Abar, ebar, dt - start) - _step_integral(Abar, ebar, dt - end)
-    return inner / window_s
+        return (_batch_expm(Abar, dt - start) @ ebar) * inside[:, None]
+    end = np.clip(s + window_s, 0.0, dt)
+    F = _input_integrals(Abar, ebar, np.concatenate([dt - start, dt - end]))[0]
+    return (F[: s.size] - F[s.size :]) / window_s
 
 
-def _road_noise_terms(Abar, ebar, dt: float, window_s: float, terms: int) -> list[np.ndarray]:
-    """``Θ_i`` (i = 0 … m): ``v_k = Σ_i Θ_i e_{k−i}``, the road's effect on ``[x; y_f]``
-    over step ``k`` from the white noise of the steps ``k − i``.
+def _ramp(r: np.ndarray, window_s: float) -> np.ndarray:
+    """``k(r)``: how much of a road increment ``r`` seconds old the windowed road holds,
+    ``r / τ`` clipped to [0, 1] (a step at ``τ = 0``)."""
+    if window_s == 0.0:
+        return (r >= 0.0).astype(float)
+    return np.clip(r / window_s, 0.0, 1.0)
 
-    ``e_j`` holds the Legendre coefficients (``terms`` per piece, orthonormal, so
-    ``E[e eᵀ] = q_w I``) of ``dW`` over the pieces of step ``j``: the step split where
-    the window's edge crosses it (at ``(−window_s) mod dt``), so that every ``K`` is
-    smooth on each piece and a few polynomials carry it.
+
+def _ramp_response(Az, b, c: np.ndarray, dt: float, window_s: float) -> np.ndarray:
+    """``R(c) = ∫_0^dt e^{A (dt − ρ)} b k(ρ − c) dρ`` for each ``c`` (rows): the plant's
+    response over a step to the windowed road of a unit increment ``c`` seconds after the
+    step's start. With ``k(r) = (1/τ) ∫_0^τ H(r − x) dx`` it is ``(1/τ) ∫_c^{c+τ} F(dt −
+    clip(u, 0, dt)) du``, in closed form by ``F₂`` (:func:`_input_integrals`)."""
+    start = np.clip(c, 0.0, dt)
+    if window_s == 0.0:
+        return _input_integrals(Az, b, dt - start)[0]
+    end = np.clip(c + window_s, 0.0, dt)
+    before = np.clip(-c, 0.0, window_s)  # the part of the window before the step
+    F, F2 = _input_integrals(Az, b, np.concatenate([[dt], dt - start, dt - end]))
+    inner = F2[1 : 1 + c.size] - F2[1 + c.size :]
+    return (before[:, None] * F[0] + inner) / window_s
+
+
+def _shadow_kernel(Az, b, s: np.ndarray, frac: float, dt: float, window_s: float):
+    """``K_S(s)`` (rows): the effect of the road's ``dW`` at ``s`` (from step ``k``'s start)
+    on the *shadow* plant (module docstring, *Rear tyre*) over its step, beyond the front
+    road's sample ``y_f[k]``: the shadow runs ``ȳ(k dt + ρ − frac·dt) = y_f[k] +
+    ∫ (k(ρ − frac·dt − s) − k(−s)) dW(s)``, so ``K_S(s) = R(s + frac·dt) − k(−s) R(−∞)``."""
+    full = _input_integrals(Az, b, [dt])[0][0]
+    return _ramp_response(Az, b, s + frac * dt, dt, window_s) - np.outer(_ramp(-s, window_s), full)
+
+
+def _legendre_terms(kernel, dt: float, cuts, steps: int, terms: int) -> list[np.ndarray]:
+    """``Θ_i`` (i = 0 … steps − 1): ``∫ kernel(s) dW(s) = Σ_i Θ_i e[k − i]``, ``kernel``
+    given relative to step ``k``'s start (rows of ``kernel(s)``).
+
+    ``e[j]`` holds the Legendre coefficients (``terms`` per piece, orthonormal, so
+    ``E[e eᵀ] = q_w I``) of ``dW`` over the pieces of step ``j``: the step split at
+    ``cuts`` (in ``[0, dt)``, where a kernel has a kink), so that the kernels are smooth
+    on each piece and a few polynomials carry them (Gauss–Legendre quadrature, ``4 ×
+    terms`` nodes a piece).
     """
-    cut = (-window_s) % dt
-    edges = [0.0, cut, dt] if 1e-9 * dt < cut < (1 - 1e-9) * dt else [0.0, dt]
+    inner = sorted({float(c) for c in cuts if 1e-9 * dt < c < (1 - 1e-9) * dt})
+    edges = np.array([0.0, *inner, dt])
     nodes, weights = np.polynomial.legendre.leggauss(4 * terms)
-    steps = int(np.ceil((dt + window_s) / dt - 1e-9))
-    columns: list[list[np.ndarray]] = [[] for _ in range(steps)]
-    for a, b in itertools.pairwise(edges):
-        u = a + (b - a) * (nodes + 1.0) / 2.0
-        w = weights * (b - a) / 2.0
-        basis = [
-            np.sqrt((2 * order + 1) / (b - a)) * np.polynomial.legendre.Legendre.basis(order)(nodes)
-            for order in range(terms)
-        ]
-        for i in range(steps):
-            K = _window_kernel(Abar, ebar, u - i * dt, dt, window_s)
-            columns[i].extend(K.T @ (w * phi) for phi in basis)
-    return [np.column_stack(c) for c in columns]
+    basis = np.array([np.polynomial.legendre.Legendre.basis(o)(nodes) for o in range(terms)])
+    lengths = np.diff(edges)
+    points = edges[:-1, None] + lengths[:, None] * (nodes + 1.0) / 2.0  # (pieces, nodes)
+    # each piece's orthonormal polynomials times the quadrature weights: (pieces, terms, nodes)
+    projector = (
+        np.sqrt((2 * np.arange(terms) + 1)[None, :, None] / lengths[:, None, None])
+        * basis[None]
+        * (weights * lengths[:, None] / 2.0)[:, None, :]
+    )
+    s = points.ravel()[None, :] - dt * np.arange(steps)[:, None]  # (steps, pieces·nodes)
+    K = kernel(s.ravel()).reshape(steps, *points.shape, -1)  # (steps, pieces, nodes, rows)
+    theta = np.einsum("ipqr,ptq->irpt", K, projector)  # (steps, rows, pieces, terms)
+    return list(theta.reshape(steps, K.shape[-1], -1))
 
 
 def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dict[int, np.ndarray]:
@@ -428,14 +528,6 @@ def _rear_columns(Az: np.ndarray, b: np.ndarray, delay: float, dt: float) -> dic
         taps: ((1.0 - frac) * start + kink + frac * end)[:, 0],
         taps - 1: (1.0 - frac) * end[:, 0],
     }
-
-
-def _ramp(r: np.ndarray, window_s: float) -> np.ndarray:
-    """How much of a road increment at lag ``r`` (s) the windowed road holds: ``r / τ``
-    clipped to [0, 1] (a step at ``τ = 0``)."""
-    if window_s == 0.0:
-        return (r >= 0.0).astype(float)
-    return np.clip(r / window_s, 0.0, 1.0)
 
 
 def _rear_detail_covariance(Az, b, delay: float, dt: float, window_s: float) -> np.ndarray:
@@ -537,7 +629,13 @@ def _windowed_road(road: _Road, dt_s: float, q_w: float, n_taps: int, window_s: 
     Abar = np.zeros((nv + 1, nv + 1))
     Abar[:nv, :nv], Abar[:nv, nv] = road.Ac, road.B[:, road.inputs[0]]
     ebar = np.eye(nv + 1)[nv]
-    thetas = _road_noise_terms(Abar, ebar, dt_s, window_s, ROAD_LEGENDRE_TERMS)
+    thetas = _legendre_terms(
+        lambda s: _window_kernel(Abar, ebar, s, dt_s, window_s),
+        dt_s,
+        [(-window_s) % dt_s],
+        int(np.ceil((dt_s + window_s) / dt_s - 1e-9)),
+        ROAD_LEGENDRE_TERMS,
+    )
     width = thetas[0].shape[1]
     buffer = nv + 1 + n_taps  # first state of e_{k-1}, …, e_{k-m}
     n = buffer + width * (len(thetas) - 1)
@@ -565,6 +663,82 @@ def _windowed_road(road: _Road, dt_s: float, q_w: float, n_taps: int, window_s: 
     return A, G, Q_road
 
 
+def _front_kernel(Abar, ebar, dt: float, window_s: float, s: np.ndarray) -> np.ndarray:
+    """:func:`_window_kernel` with ``s`` last (for :func:`functools.partial`)."""
+    return _window_kernel(Abar, ebar, s, dt, window_s)
+
+
+def _shadow_step_kernel(Az, b, frac: float, dt: float, window_s: float, s: np.ndarray):
+    """:func:`_shadow_kernel` with ``s`` last (for :func:`functools.partial`)."""
+    return _shadow_kernel(Az, b, s, frac, dt, window_s)
+
+
+def _exact_rear_road(road: _Road, dt_s: float, q_w: float, window_s: float, C1: np.ndarray):
+    """``(A, G, Q_road, delay_lines)`` with the road averaged over the window ``window_s``
+    at every tyre, exactly (module docstring, *Rear tyre*): the front plant and road as
+    :func:`_windowed_road`, a shadow plant per tyre behind on the front's road shifted by
+    the fraction of its delay, and a delay line of that shadow's outputs.
+
+    State order: ``[x_F, y_f, x_S (one plant per tyre behind), e[k−1] … e[k−m]]`` (the
+    small part), then each tyre's line ``[s[k−1], …, s[k−D]]`` (``s = C1 x_S``, ``p``
+    states each).
+    """
+    nv, p = road.Ac.shape[0], C1.shape[0]
+    Abar = np.zeros((nv + 1, nv + 1))
+    Abar[:nv, :nv], Abar[:nv, nv] = road.Ac, road.B[:, road.inputs[0]]
+    ebar = np.eye(nv + 1)[nv]
+    whole = [int(np.floor(delay)) for delay in road.delays]
+    fracs = [delay - D for delay, D in zip(road.delays, whole)]
+    # every kernel's kinks: the window's edge at the front, and shifted by each fraction
+    cuts = [(-window_s) % dt_s]
+    cuts += [c % dt_s for f in fracs for c in (-f * dt_s, -f * dt_s - window_s)]
+    front_steps = int(np.ceil((dt_s + window_s) / dt_s - 1e-9))
+    kernels = [functools.partial(_front_kernel, Abar, ebar, dt_s, window_s)]
+    steps = [front_steps]
+    for column, frac in zip(road.inputs[1:], fracs):
+        b = road.B[:, column]
+        kernels.append(functools.partial(_shadow_step_kernel, road.Ac, b, frac, dt_s, window_s))
+        steps.append(1 + int(np.ceil((frac * dt_s + window_s) / dt_s - 1e-9)))
+    terms = [
+        _legendre_terms(kernel, dt_s, cuts, count, ROAD_LEGENDRE_TERMS)
+        for kernel, count in zip(kernels, steps)
+    ]
+    width = terms[0][0].shape[1]
+    rows = [slice(0, nv + 1)] + [
+        slice(nv + 1 + i * nv, nv + 1 + (i + 1) * nv) for i in range(len(fracs))
+    ]
+    buffer = rows[-1].stop
+    blocks = max(steps) - 1
+    small = buffer + width * blocks
+    n = small + p * sum(whole)
+    A, G = np.zeros((n, n)), np.zeros((n, width))
+
+    def block(j: int) -> slice:  # the states of e[k − 1 − j]
+        return slice(buffer + j * width, buffer + (j + 1) * width)
+
+    A[rows[0], rows[0]] = _batch_expm(Abar, [dt_s])[0]
+    step_exp = _batch_expm(road.Ac, [dt_s])[0]
+    for i, column in enumerate(road.inputs[1:]):
+        A[rows[i + 1], rows[i + 1]] = step_exp
+        A[rows[i + 1], nv] = _input_integrals(road.Ac, road.B[:, column], [dt_s])[0][0]
+    for r, theta in zip(rows, terms):
+        G[r] = theta[0]
+        for j, later in enumerate(theta[1:]):
+            A[r, block(j)] += later
+    if blocks:
+        G[block(0)] = np.eye(width)  # e[k] buffered
+    for j in range(1, blocks):
+        A[block(j), block(j - 1)] = np.eye(width)  # e[k − j] one step on
+    lines, start = [], small
+    for r, D in zip(rows[1:], whole):
+        A[start : start + p, r] = C1  # s[k] into the line
+        for i in range(1, D):
+            A[start + i * p : start + (i + 1) * p, start + (i - 1) * p : start + i * p] = np.eye(p)
+        lines.append((start, D))
+        start += p * D
+    return A, G, q_w * np.eye(width), tuple(lines)
+
+
 def road_noise_model(
     vehicle: VehicleModel,
     sensor_set: SensorSet,
@@ -572,7 +746,8 @@ def road_noise_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
 ) -> RoadNoiseModel:
     """The discrete ALS model of a drive: plant, front road, the other tyres delayed.
 
@@ -586,8 +761,13 @@ def road_noise_model(
     speed_mps, dt_s, highpass_hz : float, keyword-only
         Mean speed, m/s; sampling interval, s; the preparation's high-pass, Hz.
     road_window_m : float or None, keyword-only
-        The road window ``b``, m (≥ 0; module docstring, *Which model, which b*); None
-        (default): the road linear between time samples.
+        The road window ``b``, m (≥ 0; module docstring, *Which model, which b*; default
+        :data:`DEFAULT_ROAD_WINDOW_M`, the simulated roads'); None: the road linear
+        between time samples (``rear`` then unused).
+    rear : {"exact", "white"}, keyword-only
+        The windowed road at the tyres behind (:data:`REAR_MODELS`): the front's
+        delayed, exactly (default), or linear between the delayed samples plus white
+        noise.
 
     Returns
     -------
@@ -596,7 +776,8 @@ def road_noise_model(
     Raises
     ------
     InputError
-        A tyre less than one sample behind the front one (too fast for the rate).
+        A tyre less than one sample behind the front one (too fast for the rate); a
+        ``rear`` not in :data:`REAR_MODELS`.
 
     Examples
     --------
@@ -606,12 +787,13 @@ def road_noise_model(
     >>> m = road_noise_model(car, parse_sensors("acc,gyro,disp,angle", location_m=1.8,
     ...     vehicle=car), speed_mps=30 / 3.6, dt_s=0.01, highpass_hz=0.15)
     >>> m.n_states, round(m.delays_samples[1], 2)
-    (44, 34.44)
+    (177, 34.44)
     """
 
     from hcobs.estimation.noise import iso8608_rate_intensity
     from hcobs.models.statespace import plant
 
+    rear = check_choice("rear", rear, REAR_MODELS)
     sys = plant(vehicle, sensor_set)
     Ac, B, C1 = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C))
     inputs = [sys.find_input(name) for name in vehicle.road_inputs]
@@ -627,12 +809,20 @@ def road_noise_model(
     n_taps = max((int(np.floor(delays[i])) + 1 for i in behind), default=0)
     road = _Road(Ac, B, [inputs[front]] + [inputs[i] for i in behind], [delays[i] for i in behind])
     q_w = iso8608_rate_intensity(speed_mps, gd_n0_m3=1.0)
+    lines: tuple[tuple[int, int], ...] = ()
     if road_window_m is None:
         A, G, Q_road = _time_sample_road(road, dt_s, q_w, n_taps)
-    else:
+    elif rear == "white":
         A, G, Q_road = _windowed_road(road, dt_s, q_w, n_taps, float(road_window_m) / speed_mps)
+    else:
+        window_s = float(road_window_m) / speed_mps
+        A, G, Q_road, lines = _exact_rear_road(road, dt_s, q_w, window_s, C1)
     n = A.shape[0]
     C = np.hstack([C1, np.zeros((C1.shape[0], n - nv))])
+    for start, length in lines:
+        C[:, start + (length - 1) * C1.shape[0] : start + length * C1.shape[0]] += np.eye(
+            C1.shape[0]
+        )  # the tyre behind: its shadow's outputs D steps ago
     return RoadNoiseModel(
         A=A,
         C=C,
@@ -643,6 +833,8 @@ def road_noise_model(
         speed_mps=float(speed_mps),
         dt_s=float(dt_s),
         delays_samples=tuple(float(d) for d in delays),
+        road_window_m=None if road_window_m is None else float(road_window_m),
+        rear=None if road_window_m is None else rear,
     )
 
 
@@ -674,7 +866,8 @@ def raw_channel_model(
     speed_mps: float,
     dt_s: float,
     highpass_hz: float,
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
 ) -> tuple[RoadNoiseModel | None, tuple[int, ...]]:
     """The ALS model on the raw channels of ``sensor_set`` (acc, gyro), observable part.
 
@@ -683,7 +876,8 @@ def raw_channel_model(
     integral of the acc or gyro noise, coloured and correlated with it, which the white,
     independent ``R`` of :func:`road_noise_model` does not describe. On the raw
     channels the model leaves out only the high-pass (0.15 Hz, a fraction ``≈ 0.3 %`` of
-    the band) and the road between the samples. :func:`tune_noise` tests the whiteness
+    the band) and what the road model approximates (module docstring, *Which model,
+    which b*). :func:`tune_noise` tests the whiteness
     of this model's innovations and fits it as a check of the model (module docstring).
 
     Returns
@@ -706,6 +900,7 @@ def raw_channel_model(
         dt_s=dt_s,
         highpass_hz=highpass_hz,
         road_window_m=road_window_m,
+        rear=rear,
     )
     return _observable_part(model), columns
 
@@ -802,6 +997,8 @@ class RoadNoise:
                 "speed_kmh": self.model.speed_mps * 3.6,
                 "rear_delay_samples": max(self.model.delays_samples),
                 "n_states": self.model.n_states,
+                "road_window_m": self.model.road_window_m,
+                "rear": self.model.rear,
                 **self.diagnostics,
             },
         }
@@ -822,12 +1019,76 @@ class _Pass:
         return float(theta[0]), {s: float(np.sqrt(t)) for s, t in zip(self.sensors, theta[1:])}
 
 
+#: Models above this many states get their Kalman predictor from
+#: :func:`_riccati_doubling`, the others from :func:`hcobs.estimation.kalman.steady_state`.
+DENSE_RICCATI_MAX_STATES = 32
+
+#: Iterations of :func:`_riccati_doubling` before it gives up (each squares the horizon
+#: of the Riccati recursion: 11 sufficed on the 15 km/h model, 2¹¹ ≈ 2 000 steps).
+DOUBLING_MAX_ITERATIONS = 60
+
+
+def _riccati_doubling(A, C, Q, R) -> np.ndarray:
+    """``P̄⁻`` of the filter's DARE ``P = A P Aᵀ − A P Cᵀ (C P Cᵀ + R)⁻¹ C P Aᵀ + Q`` by the
+    structure-preserving doubling algorithm (Chu, Fan & Lin, Linear Algebra Appl. 396
+    (2005) 55–80), for the large models with delay lines.
+
+    With ``Φ₀ = Aᵀ``, ``G₀ = Cᵀ R⁻¹ C``, ``H₀ = Q`` and ``W = I + G_k H_k``::
+
+        Φ_{k+1} = Φ_k W⁻¹ Φ_k,   G_{k+1} = G_k + Φ_k W⁻¹ G_k Φ_kᵀ,
+        H_{k+1} = H_k + Φ_kᵀ H_k W⁻¹ Φ_k
+
+    ``H_k`` is the Riccati recursion's ``P`` after ``2^k`` steps from 0, so it converges
+    quadratically to the stabilising solution. A few dense products per iteration
+    instead of the QZ decomposition of the ``2n`` pencil
+    (:func:`scipy.linalg.solve_discrete_are`): at 325 states 1.3 s against 12 s, the
+    same ``P`` to 2e-12 of each entry's scale (the tests).
+    """
+    import scipy.linalg
+
+    n = A.shape[0]
+    phi, G, H = A.T.copy(), C.T @ np.linalg.solve(R, C), np.array(Q, dtype=float)
+    identity = np.eye(n)
+    for _ in range(DOUBLING_MAX_ITERATIONS):
+        factor = scipy.linalg.lu_factor(identity + G @ H)
+        # C order: a product with lu_solve's Fortran-ordered result ran 25x slower
+        W_phi, W_G = (np.ascontiguousarray(scipy.linalg.lu_solve(factor, M)) for M in (phi, G))
+        H_next = H + phi.T @ H @ W_phi
+        G = G + phi @ W_G @ phi.T
+        phi = phi @ W_phi
+        H_next, G = 0.5 * (H_next + H_next.T), 0.5 * (G + G.T)
+        change = float(np.abs(H_next - H).max())
+        H = H_next
+        if change <= 1e-14 * float(np.abs(H).max()):
+            return H
+    raise InputError(
+        f"the road model's Riccati equation did not converge in {DOUBLING_MAX_ITERATIONS} "
+        "doubling steps (is the pair (A, C) detectable?)"
+    )
+
+
+def _doubling_predictor(model: RoadNoiseModel, Q: np.ndarray, R: np.ndarray):
+    """``(L, S)``: the Kalman predictor's gain ``A P̄⁻ Cᵀ S⁻¹`` and innovation covariance
+    ``S = C P̄⁻ Cᵀ + R`` from :func:`_riccati_doubling`."""
+    P = _riccati_doubling(model.A, model.C, Q, R)
+    S = model.C @ P @ model.C.T + R
+    S = 0.5 * (S + S.T)
+    # A − L C is checked Schur stable where the gain is used
+    # (hcobs.estimation.als.predictor_innovations and als)
+    return model.A @ np.linalg.solve(S, model.C @ P).T, S
+
+
 def _predict(model: RoadNoiseModel, Y, gd_n0_m3: float, R: np.ndarray, ends: int):
     """Gain, innovations (ends cut) and prior innovation covariance of the Kalman predictor."""
     from hcobs.estimation.als import predictor_innovations
     from hcobs.estimation.kalman import steady_state
 
-    solution = steady_state(model.A, model.C, model.process_covariance(gd_n0_m3), R)
+    Q = model.process_covariance(gd_n0_m3)
+    if model.n_states > DENSE_RICCATI_MAX_STATES:
+        L, S = _doubling_predictor(model, Q, R)
+        e = predictor_innovations(model.A, model.C, L, Y)
+        return L, e[ends : e.shape[0] - ends], S
+    solution = steady_state(model.A, model.C, Q, R)
     L = solution.predictor_gain
     e = predictor_innovations(model.A, model.C, L, Y)
     return L, e[ends : e.shape[0] - ends], solution.innovation_covariance
@@ -901,7 +1162,7 @@ def _check_options(options: EstimateOptions) -> float:
 
 
 def _prepare(
-    recording, vehicle, options: EstimateOptions, lags: int | None, road_window_m: float | None
+    recording, vehicle, options: EstimateOptions, lags: int | None, road: dict
 ) -> _Prepared:
     """Step 1 of the module docstring: the longest usable segment, prepared as the pipeline does."""
     from hcobs.estimation.noise import measurement_noise
@@ -929,9 +1190,13 @@ def _prepare(
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
     ends = int(np.ceil(1.0 / (highpass_hz * dt)))
-    timing = {"speed_mps": _mean_speed_mps(piece), "dt_s": dt, "highpass_hz": highpass_hz}
-    model = road_noise_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
-    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing, road_window_m=road_window_m)
+    timing: dict[str, Any] = {
+        "speed_mps": _mean_speed_mps(piece),
+        "dt_s": dt,
+        "highpass_hz": highpass_hz,
+    }
+    model = road_noise_model(vehicle, sensor_set, **timing, **road)
+    raw, raw_columns = raw_channel_model(vehicle, sensor_set, **timing, **road)
     if lags is None:
         lags = max(MIN_LAGS, int(np.ceil(max(model.delays_samples))) + LAGS_PAST_DELAY)
     if Y.shape[0] - 2 * ends < 10 * lags:
@@ -1166,7 +1431,8 @@ def tune_noise(
     lags: int | None = None,
     passes: int = PASSES,
     solver: str = "CLARABEL",
-    road_window_m: float | None = None,
+    road_window_m: float | None = DEFAULT_ROAD_WINDOW_M,
+    rear: str = "exact",
     **changes,
 ) -> RoadNoise:
     """Estimate the acc and gyro sensor noise and the road's ``Gd(n0)`` from a drive.
@@ -1191,8 +1457,11 @@ def tune_noise(
     solver : str, keyword-only
         Passed to :func:`hcobs.estimation.als.als`.
     road_window_m : float or None, keyword-only
-        The ALS model's road window, m (:func:`road_noise_model`); None: the road linear
-        between time samples. :data:`DEFAULT_ROAD_WINDOW_M` for the simulated roads.
+        The ALS model's road window, m (:func:`road_noise_model`; default
+        :data:`DEFAULT_ROAD_WINDOW_M`, the simulated roads'); None: the road linear
+        between time samples.
+    rear : {"exact", "white"}, keyword-only
+        The windowed road at the tyres behind (:func:`road_noise_model`).
     **changes
         Options to change from ``options`` by name.
 
@@ -1214,7 +1483,9 @@ def tune_noise(
     passes = check_int("passes", passes, minimum=1)
     if road_window_m is not None:
         road_window_m = check_positive("road_window_m", road_window_m, allow_zero=True)
-    prepared = _prepare(recording, vehicle, options, lags, road_window_m)
+    rear = check_choice("rear", rear, REAR_MODELS)
+    road: dict[str, Any] = {"road_window_m": road_window_m, "rear": rear}
+    prepared = _prepare(recording, vehicle, options, lags, road)
     lags = prepared.lags
     model = prepared.model
     levels = _nominal_levels(prepared)
