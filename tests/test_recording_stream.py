@@ -107,39 +107,50 @@ def _block(rng, n_rows: int, fill: list[float]) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def test_sparse_columns_parse_as_the_filled_text():
-    """Reference: Python's float of every field (the filled-text parser, `nan` written into
-    the empty fields, agrees with it); sparse and dense columns and an empty column."""
-    rng = np.random.default_rng(8)
-    block = _block(rng, 3000, [1.0, 1.0, 0.01, 0.0, 0.1])
-    sparse = module._parse_sparse_block(block, 5)
-    assert sparse is not None
-    expected = np.array(
+def _by_float(block: bytes) -> np.ndarray:
+    """Python's float of every field of a block (empty = NaN), row by row: the reference."""
+    return np.array(
         [
             [float(f) if f else np.nan for f in line.split(",")]
             for line in block.decode().splitlines()
         ]
     )
-    np.testing.assert_array_equal(sparse, expected)
+
+
+def test_sparse_columns_parse_as_the_filled_text():
+    """Reference: Python's float of every field (the filled-text parser, `nan` written into
+    the empty fields, agrees with it); sparse and dense columns and an empty column."""
+    rng = np.random.default_rng(8)
+    block = _block(rng, 3000, [1.0, 1.0, 0.01, 0.0, 0.1])
+    expected = _by_float(block)
+    parsed = module._parse_block(block, 5, list(range(5)))
+    assert parsed is not None
+    np.testing.assert_array_equal(np.column_stack(parsed), expected)
     np.testing.assert_array_equal(module._parse_filled_block(block), expected)
+    # decimal text without exponents: the decimal reader takes the block itself
+    plain = "".join(
+        f"{0.01 * i:.10g},{rng.standard_normal() * 10.0 ** rng.integers(-3, 5):.10g},"
+        f"{'8.25' if i % 100 == 0 else ''},-{rng.integers(0, 10**15)}\n"
+        for i in range(3000)
+    ).encode()
+    decimal = module._decimal_columns(plain, 4, list(range(4)))
+    assert decimal is not None
+    np.testing.assert_array_equal(np.column_stack(decimal), _by_float(plain))
 
 
 def test_blocks_the_sparse_parse_refuses_go_to_the_filled_parse():
-    """A column half empty, a row with a field too many, a field that is not a number:
-    None from the sparse parse (the filled parse or the line reader decides)."""
+    """A row with a field too many, a field that is not a number: None from the decimal
+    reader (the filled parse or the line reader decides); a half-empty column it reads."""
     rng = np.random.default_rng(9)
-    assert module._parse_sparse_block(_block(rng, 200, [1.0, 0.5]), 2) is None
-    assert module._parse_sparse_block(b"1,2\n3,4,5\n6,7\n", 2) is None
-    assert module._parse_sparse_block(b"1,2\n3,\n4,5e\n" + b"6,\n" * 30, 2) is None
-    assert module._parse_sparse_block(b"1,2\n3,\n4,x\n" + b"6,\n" * 30, 2) is None
-    assert module._parse_sparse_block(b"1,2\n3,\n4,nan\n" + b"6,\n" * 30, 2) is None
     half = _block(rng, 200, [1.0, 0.5])
+    taken = module._decimal_columns(half, 2, [0, 1])
+    assert taken is None or np.array_equal(np.column_stack(taken), _by_float(half), equal_nan=True)
+    assert module._decimal_columns(b"1,2\n3,4,5\n6,7\n", 2, [0, 1]) is None
+    assert module._decimal_columns(b"1,2\n3,\n4,5e\n" + b"6,\n" * 30, 2, [0, 1]) is None
+    assert module._decimal_columns(b"1,2\n3,\n4,x\n" + b"6,\n" * 30, 2, [0, 1]) is None
+    assert module._decimal_columns(b"1,2\n3,\n4,nan\n" + b"6,\n" * 30, 2, [0, 1]) is None
     np.testing.assert_array_equal(
-        module._parse_block(half, 2),
-        [
-            [float(f) if f else np.nan for f in line.split(",")]
-            for line in half.decode().splitlines()
-        ],
+        np.column_stack(module._parse_block(half, 2, [0, 1])), _by_float(half)
     )
 
 

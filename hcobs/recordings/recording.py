@@ -536,65 +536,158 @@ def _plain_rows(handle, n_fields: int, kept: list[int]):
         block = block if block.endswith(b"\n") else block + b"\n"
         if block.startswith(b"\n") or b"\n\n" in block:  # a blank line: numpy would skip it
             return None
-        rows = _parse_block(block, n_fields)
-        if rows is None or rows.shape != (block.count(b"\n"), n_fields):
+        parsed = _parse_block(block, n_fields, kept)
+        if parsed is None:
             return None
-        for column, j in zip(columns, kept):
-            column[n_rows : n_rows + rows.shape[0]] = rows[:, j]
-        n_rows += rows.shape[0]
+        for column, values in zip(columns, parsed):
+            column[n_rows : n_rows + values.size] = values
+        n_rows += parsed[0].size
     return [column[:n_rows] for column in columns]
 
 
-def _parse_block(block: bytes, n_fields: int) -> np.ndarray | None:
-    """The rows of a block of plain lines as floats (empty fields NaN), or None."""
-    rows = _parse_sparse_block(block, n_fields)
-    return _parse_filled_block(block) if rows is None else rows
+def _parse_block(block: bytes, n_fields: int, kept: list[int]) -> list[np.ndarray] | None:
+    """The columns ``kept`` of a block of plain lines as floats (empty fields NaN), or None.
+
+    Decimal text is read by :func:`_decimal_columns`; a block it does not take (a field
+    with other bytes than :data:`_NUMBER_BYTES`, e.g. ``nan`` or spaces, or a column of
+    long numbers) by numpy's ``loadtxt`` (:func:`_parse_filled_block`).
+    """
+    columns = _decimal_columns(block, n_fields, kept)
+    if columns is None:
+        rows = _parse_filled_block(block)
+        if rows is None or rows.shape != (block.count(b"\n"), n_fields):
+            return None
+        columns = [rows[:, j] for j in kept]
+    return columns
 
 
-#: Bytes of the fields :func:`_parse_sparse_block` reads with ``float``: within them
+#: Bytes of the fields :func:`_decimal_fields` leaves to ``float``: within them Python's
 #: ``float`` and numpy's ``loadtxt`` accept the same numbers and give the same values.
 _NUMBER_BYTES = b"0123456789+-.eE"
-#: A column read field by field holds at most this fraction of values (GPS fixes: 1 %).
-_SPARSE_FRACTION = 0.125
 
 
-def _parse_sparse_block(block: bytes, n_fields: int) -> np.ndarray | None:
-    """:func:`_parse_filled_block`'s rows when the empty fields lie in sparse columns, or None.
+def _decimal_columns(block: bytes, n_fields: int, kept: list[int]) -> list[np.ndarray] | None:
+    """The columns ``kept`` of a block of comma-separated decimal lines (empty = NaN), or None.
 
-    The columns without an empty field are parsed by ``np.loadtxt`` (``usecols``: no
-    ``nan`` written into the text, whose replacement passes cost as much as a third of
-    the parse); each column with empty fields (GPS fixes on one row in a hundred) is
-    read field by field. None when a row does not have ``n_fields`` fields, when such a
-    column is fuller than :data:`_SPARSE_FRACTION` or a field holds other bytes than
-    :data:`_NUMBER_BYTES`, or when a field is not a number.
+    None when a line does not have ``n_fields`` fields, when a field of a kept column is
+    not a number, or when a column is mostly numbers :func:`_decimal_fields` leaves to
+    ``float``. The fields are located once (every comma and line feed); each column's
+    filled fields are then read together.
     """
     buf = np.frombuffer(block, dtype=np.uint8)
-    ends = np.flatnonzero((buf == ord(",")) | (buf == ord("\n")))  # where each field ends
-    if ends.size % n_fields:
+    flat_ends = np.flatnonzero((buf == ord(",")) | (buf == ord("\n")))  # where fields end
+    if flat_ends.size % n_fields:
         return None
-    line_ends = (buf[ends] == ord("\n")).reshape(-1, n_fields)
-    if not line_ends[:, -1].all() or line_ends[:, :-1].any():
+    ends = flat_ends.reshape(-1, n_fields)
+    # each line's last field ends at a line feed, and there are no others
+    if block.count(b"\n") != ends.shape[0] or not (buf[ends[:, -1]] == ord("\n")).all():
         return None
-    starts = np.concatenate([[0], ends[:-1] + 1])
-    filled = (ends > starts).reshape(line_ends.shape)
-    n_filled = filled.sum(axis=0)
-    n_rows = filled.shape[0]
-    if np.any((n_filled < n_rows) & (n_filled > _SPARSE_FRACTION * n_rows)):
+    starts = np.concatenate(([0], flat_ends[:-1] + 1)).reshape(ends.shape)
+    # the bytes with _DECIMAL_WIDTH zeros before them: a field's last _DECIMAL_WIDTH bytes
+    # are then always there to read (np.take without bounds clipping: twice as fast)
+    padded = np.concatenate((np.zeros(_DECIMAL_WIDTH, dtype=np.uint8), buf))
+    columns = []
+    for j in kept:
+        first, last = starts[:, j], ends[:, j]
+        filled = last > first
+        column = np.full(first.size, np.nan)
+        if filled.all():
+            values = _decimal_fields(block, padded, first, last)
+        elif filled.any():
+            values = _decimal_fields(block, padded, first[filled], last[filled])
+        else:
+            values = column[:0]
+        if values is None:
+            return None
+        column[filled] = values
+        columns.append(column)
+    return columns
+
+
+#: Digits and point of the longest field :func:`_decimal_fields` reads itself.
+_DECIMAL_WIDTH = 16
+#: A column of which more than this fraction goes to ``float`` is left to ``loadtxt``.
+_FLOAT_FRACTION = 0.125
+_POWERS_OF_TEN = 10.0 ** np.arange(_DECIMAL_WIDTH)
+
+
+def _decimal_fields(block: bytes, padded: np.ndarray, starts, ends) -> np.ndarray | None:
+    """The numbers ``float(block[starts[i]:ends[i]])`` of non-empty fields, or None.
+
+    ``padded`` holds the bytes of ``block`` after :data:`_DECIMAL_WIDTH` zeros.
+
+    A field ``[+-]digits[.digits]`` of at most :data:`_DECIMAL_WIDTH` digits and point
+    is read in numpy (:func:`_digit_rows`): its digits, summed pairwise, give the integer
+    ``m`` they spell, and the number is ``m / 10^f`` for ``f`` digits after the point.
+    With ``m < 2^53`` and ``f <= 15`` both are exact floats and the one division is
+    correctly rounded, so the value is the correctly rounded decimal, as ``float`` and
+    ``strtod`` give (Clinger's fast path). Any other field (an exponent, a longer
+    mantissa) goes to ``float``; None when one holds other bytes than
+    :data:`_NUMBER_BYTES` or ``float`` refuses it, or when more than
+    :data:`_FLOAT_FRACTION` of the fields are such.
+    """
+    first = np.take(padded, starts + _DECIMAL_WIDTH)
+    negative = first == ord("-")
+    size = ends - starts - (negative | (first == ord("+")))  # digits and the point
+    rows, after, odd = _digit_rows(padded, ends, size)
+    pairs = rows[0::2] * np.uint8(10) + rows[1::2]
+    quads = pairs[0::2].astype(np.uint16) * np.uint16(100) + pairs[1::2]
+    octets = quads[0::2].astype(np.uint32) * np.uint32(10_000) + quads[1::2]
+    mantissa = octets[0].astype(np.int64) * 100_000_000 + octets[1]
+    odd |= mantissa >= 2**53
+    values = mantissa.astype(float)
+    values /= np.take(_POWERS_OF_TEN, after)
+    np.negative(values, out=values, where=negative)
+    others = np.flatnonzero(odd)
+    if others.size > _FLOAT_FRACTION * starts.size:
         return None
-    rows = np.full(filled.shape, np.nan)
-    dense = np.flatnonzero(n_filled == n_rows)
+    fields = [block[a:b] for a, b in zip(starts[others].tolist(), ends[others].tolist())]
+    if b"".join(fields).translate(None, _NUMBER_BYTES):
+        return None  # e.g. "nan" or a space: left to loadtxt
     try:
-        if dense.size:
-            rows[:, dense] = _load_text(block, usecols=dense)
-        for j in np.flatnonzero((n_filled < n_rows) & (n_filled > 0)):
-            at = np.flatnonzero(filled[:, j]) * n_fields + j
-            fields = [block[a:b] for a, b in zip(starts[at].tolist(), ends[at].tolist())]
-            if b"".join(fields).translate(None, _NUMBER_BYTES):
-                return None
-            rows[at // n_fields, j] = [float(field) for field in fields]
+        values[others] = [float(field) for field in fields]
     except ValueError:
         return None
-    return rows
+    return values
+
+
+def _digit_rows(padded: np.ndarray, ends, size) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(digits, f, odd)`` of the fields ending at ``ends`` with ``size`` digits and point.
+
+    ``digits`` has shape (:data:`_DECIMAL_WIDTH`, n_fields): row ``r`` the digit of
+    place ``10^(15 - r)`` of the integer the field's digits spell (the point taken out,
+    zeros above its first digit); ``f`` the digits after the point (0 without one);
+    ``odd`` marks the fields that are not ``digits[.digits]`` of at most
+    :data:`_DECIMAL_WIDTH` characters (their rows and ``f`` are meaningless).
+    """
+    width = min(int(size.max()), _DECIMAL_WIDTH)
+    size8 = np.minimum(size, _DECIMAL_WIDTH + 1).astype(np.uint8)
+    rows = np.zeros((_DECIMAL_WIDTH, ends.size), dtype=np.uint8)
+    odd = size8 > _DECIMAL_WIDTH
+    after = np.zeros(ends.size, dtype=np.uint8)
+    points = np.zeros(ends.size, dtype=np.uint8)
+    at = ends + (_DECIMAL_WIDTH - width)  # in ``padded``
+    for j in range(width):  # the character ``width - j`` before the field's end
+        row = rows[_DECIMAL_WIDTH - width + j]
+        np.take(padded, at, out=row)
+        at += 1
+        inside = size8 > width - 1 - j
+        row -= np.uint8(ord("0"))
+        point = row == np.uint8((ord(".") - ord("0")) % 256)
+        point &= inside
+        points += point
+        after += point * np.uint8(width - 1 - j)
+        inside &= ~point
+        odd |= (row > 9) & inside
+        row *= inside
+    odd |= (points > 1) | (size8 == points)  # two points, or no digit
+    np.minimum(after, _DECIMAL_WIDTH - 1, out=after)
+    # the point's row holds 0: the rows above it (row 15 - f and up) move one place down
+    shifted = np.where(points > 0, after, _DECIMAL_WIDTH)
+    for r in range(_DECIMAL_WIDTH - 1, 0, -1):
+        np.copyto(rows[r], rows[r - 1], where=shifted <= _DECIMAL_WIDTH - 1 - r)
+    rows[0] *= points == 0
+    return rows, after, odd
 
 
 def _load_text(block: bytes, usecols=None) -> np.ndarray:
