@@ -160,21 +160,18 @@ def _cubic_in_index(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     c = np.pad(spline_filter1d(values, order=3, mode="mirror"), 1, mode="reflect")
     # Each interval's cubic in the power basis of t (a0 + a1 t + a2 t² + a3 t³), from the
     # B-spline weights ((1-t)³, 3t³-6t²+4, -3t³+3t²+3t+1, t³) / 6 of its four coefficients:
-    # formed once per sample interval, then one gathered row and Horner per grid point.
+    # formed once per sample interval, then gathered and Horner per grid point, one
+    # contiguous coefficient at a time (np.take: a gather several times faster than a[i]).
     c0, c1, c2, c3 = c[:-3], c[1:-2], c[2:-1], c[3:]
-    power = np.empty((c0.size, 4))
-    power[:, 0] = (c0 + 4.0 * c1 + c2) / 6.0
-    power[:, 1] = 0.5 * (c2 - c0)
-    power[:, 2] = 0.5 * (c0 + c2) - c1
-    power[:, 3] = (c3 - c0) / 6.0 + 0.5 * (c1 - c2)
     i = np.minimum(index.astype(np.intp), values.size - 2)  # index >= 0: truncation floors
     t = index - i
-    rows = np.take(power, i, axis=0)  # np.take: a gather several times faster than power[i]
-    out = rows[:, 3] * t
-    for k in (2, 1):
-        out += rows[:, k]
-        out *= t
-    out += rows[:, 0]
+    out = np.take((c3 - c0) / 6.0 + 0.5 * (c1 - c2), i)
+    out *= t
+    out += np.take(0.5 * (c0 + c2) - c1, i)
+    out *= t
+    out += np.take(0.5 * (c2 - c0), i)
+    out *= t
+    out += np.take((c0 + 4.0 * c1 + c2) / 6.0, i)
     return out
 
 
@@ -242,19 +239,26 @@ def combine_tyres(front_m, front_std_m, rear_m, rear_std_m) -> tuple[np.ndarray,
     f, sf, r, sr = arrays
     if np.any(sf < 0) or np.any(sr < 0):
         raise InputError("front_std_m and rear_std_m must be >= 0")
-    both = np.isfinite(f) & np.isfinite(sf) & np.isfinite(r) & np.isfinite(sr)
-    only_f = np.isfinite(f) & ~both
-    only_r = np.isfinite(r) & ~both
-    vf = np.maximum(sf[both] ** 2, np.finfo(float).tiny)
-    vr = np.maximum(sr[both] ** 2, np.finfo(float).tiny)
-    w = vr / (vf + vr)
-    track = np.full(f.shape, np.nan)
-    std = np.full(f.shape, np.nan)
-    track[both] = w * f[both] + (1.0 - w) * r[both]
-    h = np.hypot(sf[both], sr[both])
-    std[both] = sf[both] * sr[both] / np.where(h > 0, h, 1.0)
-    track[only_f], std[only_f] = f[only_f], sf[only_f]
-    track[only_r], std[only_r] = r[only_r], sr[only_r]
+    finite_f, finite_r = np.isfinite(f), np.isfinite(r)
+    both = finite_f & np.isfinite(sf) & finite_r & np.isfinite(sr)
+    # the combination over the whole grid (both tyres pass nearly everywhere), then the
+    # rows with only one tyre or none overwritten: no gathers of the rows with both
+    with np.errstate(all="ignore"):  # (NaN rows: overwritten below)
+        vf = np.maximum(sf * sf, np.finfo(float).tiny)
+        vr = np.maximum(sr * sr, np.finfo(float).tiny)
+        w = vr / (vf + vr)
+        track = w * f
+        track += (1.0 - w) * r
+        h = np.hypot(sf, sr)
+        std = sf * sr
+        std /= np.where(h > 0, h, 1.0)
+    if not both.all():
+        only_f = finite_f & ~both
+        only_r = finite_r & ~both
+        neither = ~(both | only_f | only_r)
+        track[only_f], std[only_f] = f[only_f], sf[only_f]
+        track[only_r], std[only_r] = r[only_r], sr[only_r]
+        track[neither], std[neither] = np.nan, np.nan
     return track, std
 
 

@@ -53,6 +53,7 @@ import re
 import types
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -271,9 +272,9 @@ class Recording:
         """Time from the first to the last sample, s."""
         return float(self.t_s[-1] - self.t_s[0])
 
-    @property
+    @cached_property
     def dt_s(self) -> float:
-        """Median sampling interval, s."""
+        """Median sampling interval, s (found once: the time stamps are read-only)."""
         return float(np.median(np.diff(self.t_s)))
 
     @property
@@ -320,8 +321,15 @@ class Recording:
         Returns
         -------
         ndarray of shape (n_samples,)
+            A new array each call (interpolated once, copied).
         """
-        return np.interp(self.t_s, self.gps_time_s, self.gps_speed_mps)
+        return self._speed_at_samples.copy()
+
+    @cached_property
+    def _speed_at_samples(self) -> np.ndarray:
+        speed = np.interp(self.t_s, self.gps_time_s, self.gps_speed_mps)
+        speed.flags.writeable = False
+        return speed
 
     def distance_m(self, *, start_m: float = 0.0) -> np.ndarray:
         """Distance travelled at each sample: trapezoid integral of :meth:`speed_at_samples`, m.
