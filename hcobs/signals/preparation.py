@@ -65,10 +65,10 @@ def _check_series(name: str, values, fs: float, fc: float) -> np.ndarray:
         raise InputError(
             f"{name} must have shape (n_steps,) or (n_steps, n_channels), got {x.shape}"
         )
-    if np.isnan(x).any():
-        i = int(np.flatnonzero(np.isnan(x).reshape(x.shape[0], -1).any(axis=1))[0])
-        raise InputError(f"{name} must not contain NaN (resample first), got NaN at row {i}")
-    if np.isinf(x).any():
+    if not np.isfinite(x).all():  # one pass; which value is bad only when one is
+        if np.isnan(x).any():
+            i = int(np.flatnonzero(np.isnan(x).reshape(x.shape[0], -1).any(axis=1))[0])
+            raise InputError(f"{name} must not contain NaN (resample first), got NaN at row {i}")
         raise InputError(f"{name} must be finite, got infinite value(s)")
     need = int(np.ceil(MIN_CUTOFF_PERIODS * fs / fc))
     if x.shape[0] < need:
