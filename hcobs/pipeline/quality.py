@@ -137,23 +137,34 @@ def _band_bins(values: np.ndarray, padded: int, inside: np.ndarray) -> np.ndarra
     phases = max(p for p in range(1, _MAX_PHASES + 1) if padded % p == 0 and p * highest < padded)
     size = padded // phases
     # row r holds values[r::phases], zero-padded to ``size``: each transform reads one
-    # contiguous row (transforms along the columns of a (size, phases) grid took ~2x)
-    per_phase = -(-values.size // phases)  # samples of the longest component
-    whole = np.zeros(per_phase * phases)
-    whole[: values.size] = values
-    components = np.zeros((phases, size))
-    components[:, :per_phase] = whole.reshape(per_phase, phases).T
+    # contiguous row (transforms along the columns of a (size, phases) grid took ~2x);
+    # filled in place, only the padding zeroed
+    full = values.size // phases  # components with a sample in every row
+    components = np.empty((phases, size))
+    components[:, :full] = values[: full * phases].reshape(full, phases).T
+    components[:, full:] = 0.0
+    tail = values[full * phases :]  # the last, partial row of the grid
+    components[: tail.size, full] = tail
     spectra = fft.rfft(components, axis=-1)
     first, half = int(inside[0]), size // 2
-    # the bins are contiguous: those above size / 2 are conjugates of bins below it
-    # (real input, Y(k) = conj(Y(size - k))), read backwards
-    above = spectra[:, size - highest : size - max(first, half + 1) + 1][:, ::-1]
-    rows = np.concatenate([spectra[:, first : min(highest, half) + 1], np.conj(above)], axis=1)
     angle = -2.0 * np.pi * inside / padded
     twiddle = np.cos(angle) + 1j * np.sin(angle)
-    bins = rows[phases - 1]
-    for r in range(phases - 2, -1, -1):
-        bins = bins * twiddle + rows[r]
+    # the bins are contiguous: those above size / 2 are conjugates of bins below it
+    # (real input, Y(k) = conj(Y(size - k))), read backwards; their sum
+    # Σ_r ω^(-rk) conj(Y_r) is the conjugate of Σ_r conj(ω^(-rk)) Y_r (exactly: IEEE
+    # negation), so each part runs its Horner on the spectra as they are
+    below = spectra[:, first : min(highest, half) + 1]
+    above = spectra[:, size - highest : size - max(first, half + 1) + 1][:, ::-1]
+    bins = np.empty(inside.size, dtype=complex)
+    for part, rows, factor in (
+        (slice(0, below.shape[1]), below, twiddle[: below.shape[1]]),
+        (slice(below.shape[1], None), above, np.conj(twiddle[below.shape[1] :])),
+    ):
+        total = rows[phases - 1]
+        for r in range(phases - 2, -1, -1):
+            total = total * factor + rows[r]
+        bins[part] = total
+    bins[below.shape[1] :] = np.conj(bins[below.shape[1] :])
     return bins
 
 
