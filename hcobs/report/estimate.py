@@ -95,19 +95,24 @@ def _window_entries(estimate: ProfileEstimate, table: np.ndarray) -> list[dict]:
     """The windows of ``segment_table`` rows, with their start and end positions (None
     where unknown)."""
     n = table.shape[0]
-    lat, lon = estimate.position_at(np.concatenate([table[:, 0], table[:, 1]]))
-    lat_list, lon_list = _finite_or_none(lat), _finite_or_none(lon)
+    if estimate.has_positions:
+        lat, lon = estimate.position_at(np.concatenate([table[:, 0], table[:, 1]]))
+        lat_list, lon_list = _finite_or_none(lat), _finite_or_none(lon)
+    else:  # every position unknown (position_at's NaN): no arrays to scan
+        lat_list = lon_list = [None] * (2 * n)
     return [
         {
             "start_m": start,
             "end_m": end,
             "iri_m_per_km": value,
-            "start_latitude_deg": lat_list[i],
-            "start_longitude_deg": lon_list[i],
-            "end_latitude_deg": lat_list[n + i],
-            "end_longitude_deg": lon_list[n + i],
+            "start_latitude_deg": start_lat,
+            "start_longitude_deg": start_lon,
+            "end_latitude_deg": end_lat,
+            "end_longitude_deg": end_lon,
         }
-        for i, (start, end, value) in enumerate(table.tolist())
+        for (start, end, value), start_lat, start_lon, end_lat, end_lon in zip(
+            table.tolist(), lat_list[:n], lon_list[:n], lat_list[n:], lon_list[n:]
+        )
     ]
 
 
