@@ -99,3 +99,27 @@ def test_a_file_reads_as_the_csv_module_splits_it(tmp_path):
     )
     assert np.array_equal(got, expected, equal_nan=True)
     assert np.array_equal(np.signbit(got), np.signbit(expected))
+
+
+def test_full_columns_of_other_numbers_go_to_one_loadtxt(monkeypatch):
+    """A column of %.17g and one of exponents beside plain decimals and a sparse column:
+    those two read by one loadtxt (usecols), every value Python's float (seed 7)."""
+    rng = np.random.default_rng(7)
+    lines = [
+        f"{0.01 * i:.10g},{rng.standard_normal():.17g},{rng.standard_normal():.6e},"
+        + (f"{8 + rng.random():.6f}" if i % 100 == 0 else "")
+        for i in range(2000)
+    ]
+    block = ("\n".join(lines) + "\n").encode()
+    calls = []
+    load_text = module._load_text
+
+    def counted(data, usecols=None):
+        calls.append(None if usecols is None else list(usecols))
+        return load_text(data, usecols=usecols)
+
+    monkeypatch.setattr(module, "_load_text", counted)
+    columns = module._decimal_columns(block, 4, [0, 1, 2, 3])
+    assert columns is not None and calls == [[1, 2]]
+    expected = np.array([[float(f) if f else np.nan for f in line.split(",")] for line in lines])
+    assert np.array_equal(np.column_stack(columns), expected, equal_nan=True)

@@ -577,10 +577,12 @@ _NUMBER_BYTES = b"0123456789+-.eE"
 def _decimal_columns(block: bytes, n_fields: int, kept: list[int]) -> list[np.ndarray] | None:
     """The columns ``kept`` of a block of comma-separated decimal lines (empty = NaN), or None.
 
-    None when a line does not have ``n_fields`` fields, when a field of a kept column is
-    not a number, or when a column is mostly numbers :func:`_decimal_fields` leaves to
-    ``float``. The fields are located once (every comma and line feed); each column's
-    filled fields are then read together.
+    The fields are located once (every comma and line feed); each column's filled
+    fields are then read together by :func:`_decimal_fields`. A full column it does not
+    take (mostly exponents or long mantissas, ``nan``, spaces) is read by one
+    ``np.loadtxt`` of those columns (``usecols``). None when a line does not have
+    ``n_fields`` fields, when a column with empty fields is not plain decimals, or when
+    a field is not a number.
     """
     buf = np.frombuffer(block, dtype=np.uint8)
     flat_ends = np.flatnonzero((buf == ord(",")) | (buf == ord("\n")))  # where fields end
@@ -594,22 +596,43 @@ def _decimal_columns(block: bytes, n_fields: int, kept: list[int]) -> list[np.nd
     # the bytes with _DECIMAL_WIDTH zeros before them: a field's last _DECIMAL_WIDTH bytes
     # are then always there to read (np.take without bounds clipping: twice as fast)
     padded = np.concatenate((np.zeros(_DECIMAL_WIDTH, dtype=np.uint8), buf))
-    columns = []
+    columns: list = []  # a column's values, or its index for loadtxt
     for j in kept:
         first, last = starts[:, j], ends[:, j]
         filled = last > first
-        column = np.full(first.size, np.nan)
         if filled.all():
-            values = _decimal_fields(block, padded, first, last)
-        elif filled.any():
+            # a few fields first: a column of other numbers goes to loadtxt at once
+            values = _decimal_fields(block, padded, first[:_HEAD_FIELDS], last[:_HEAD_FIELDS])
+            if values is not None:
+                values = _decimal_fields(block, padded, first, last)
+            columns.append(j if values is None else values)
+            continue
+        column = np.full(first.size, np.nan)
+        if filled.any():
             values = _decimal_fields(block, padded, first[filled], last[filled])
-        else:
-            values = column[:0]
-        if values is None:
-            return None
-        column[filled] = values
+            if values is None:
+                return None
+            column[filled] = values
         columns.append(column)
-    return columns
+    return _loaded_columns(block, columns)
+
+
+#: Fields of a column read first, to leave a column of other numbers to loadtxt at once.
+_HEAD_FIELDS = 256
+
+
+def _loaded_columns(block: bytes, columns: list) -> list[np.ndarray] | None:
+    """``columns`` with each column index in it replaced by that column of the block, all
+    of them read by one ``np.loadtxt`` (None if a field is not a number)."""
+    refused = [j for j in columns if isinstance(j, int)]
+    if not refused:
+        return columns
+    try:
+        rows = _load_text(block, usecols=refused)
+    except ValueError:
+        return None
+    loaded = dict(zip(refused, rows.T))
+    return [loaded[j] if isinstance(j, int) else j for j in columns]
 
 
 #: Digits and point of the longest field :func:`_decimal_fields` reads itself.
