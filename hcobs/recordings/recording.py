@@ -601,9 +601,8 @@ def _decimal_columns(block: bytes, n_fields: int, kept: list[int]) -> list[np.nd
         first, last = starts[:, j], ends[:, j]
         filled = last > first
         if filled.all():
-            # a few fields first: a column of other numbers goes to loadtxt at once
-            values = _decimal_fields(block, padded, first[:_HEAD_FIELDS], last[:_HEAD_FIELDS])
-            if values is not None:
+            values = None
+            if _looks_decimal(block, first, last):  # else straight to loadtxt
                 values = _decimal_fields(block, padded, first, last)
             columns.append(j if values is None else values)
             continue
@@ -617,8 +616,22 @@ def _decimal_columns(block: bytes, n_fields: int, kept: list[int]) -> list[np.nd
     return _loaded_columns(block, columns)
 
 
-#: Fields of a column read first, to leave a column of other numbers to loadtxt at once.
-_HEAD_FIELDS = 256
+#: Fields of a column looked at first, to leave a column of other numbers to loadtxt at once.
+_HEAD_FIELDS = 32
+_DECIMAL = re.compile(rb"[+-]?[0-9]*\.?[0-9]*")
+
+
+def _looks_decimal(block: bytes, starts, ends) -> bool:
+    """False when more than :data:`_FLOAT_FRACTION` of a column's first fields are not
+    ``[+-]digits[.digits]`` of at most :data:`_DECIMAL_WIDTH` characters (a column of
+    exponents or ``%.17g``: numpy's loadtxt reads it faster than the decimal reader's
+    fallback to ``float``). Only a guess of the speed: the decimal reader checks every
+    field itself."""
+    fields = [
+        block[a:b] for a, b in zip(starts[:_HEAD_FIELDS].tolist(), ends[:_HEAD_FIELDS].tolist())
+    ]
+    odd = sum(len(f) > _DECIMAL_WIDTH + 1 or _DECIMAL.fullmatch(f) is None for f in fields)
+    return odd <= _FLOAT_FRACTION * len(fields)
 
 
 def _loaded_columns(block: bytes, columns: list) -> list[np.ndarray] | None:
