@@ -115,3 +115,41 @@ def test_rows_times_equals_matmul_for_any_stride_and_in_place():
     np.testing.assert_allclose(rows_times(x[::-1], M), ref[::-1], rtol=1e-14, atol=1e-13)
     assert rows_times(x, M, out=x) is x
     np.testing.assert_allclose(x, ref, rtol=1e-14, atol=1e-13)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("steps", [7, 8, 9, 15, 17, 2003])
+def test_blocked_run_equals_scipy_dlsim_around_the_block_length(steps, reverse):
+    """The blocked modal run (no more inputs than states) cuts the record into blocks of
+    8 steps and a partial one; every length around that equals dlsim (on the reversed
+    record backwards)."""
+    A, B, _ = _mixed_system()
+    u = np.random.default_rng(6).normal(size=(steps, 2))
+    x0 = np.array([0.3, -0.1, 0.2, 0.0, 1.0])
+    ref = _dlsim_states(A, B, u[::-1], x0)[::-1] if reverse else _dlsim_states(A, B, u, x0)
+    got = LinearRecursion(A, B).run(u, x0, reverse=reverse)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_more_inputs_than_states_filters_each_mode_and_equals_dlsim(reverse):
+    """The mode-by-mode run (more inputs than states, blocks of 16 384 rows: three here)."""
+    A, _, _ = _mixed_system()
+    rng = np.random.default_rng(7)
+    B, u = rng.normal(size=(5, 7)), rng.normal(size=(40_000, 7))
+    x0 = np.array([0.3, -0.1, 0.2, 0.0, 1.0])
+    ref = _dlsim_states(A, B, u[::-1], x0)[::-1] if reverse else _dlsim_states(A, B, u, x0)
+    got = LinearRecursion(A, B).run(u, x0, reverse=reverse)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+def test_blocked_run_fills_a_strided_out_and_runs_backwards_in_place():
+    A, _, _ = _mixed_system()
+    b = np.random.default_rng(8).normal(size=(1001, 5))
+    ref = _dlsim_states(A, np.eye(5), b[::-1], np.ones(5))[::-1]
+    wide = np.zeros((1001, 10))
+    got = LinearRecursion(A).run(b, np.ones(5), out=wide[:, ::2], reverse=True)
+    np.testing.assert_allclose(wide[:, ::2], ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert np.all(wide[:, 1::2] == 0.0) and np.shares_memory(got, wide)
+    assert LinearRecursion(A).run(b, np.ones(5), out=b, reverse=True) is b
+    np.testing.assert_allclose(b, ref, rtol=0, atol=1e-12 * np.abs(ref).max())

@@ -18,6 +18,26 @@ triangularises) ``A``:
     The recursion as written, one matrix product per step in Python: the reference
     the other two are checked against.
 
+How the modal form runs
+-----------------------
+With no more inputs than states (``m <= n``: the Kalman filter's and smoother's
+constant-gain recursions) the record is cut into blocks of ``b`` =
+8 (``_BLOCK_STEPS``) steps. Within a block the states are the loop's own sum of
+Markov parameters, ``x[s+i+1] = Σ_{j<=i} A^{i-j} B u[s+j] + A^{i+1} x[s]`` (the
+powers ``A^k``, ``k <= b``, by repeated products), so a block is one row of a
+matrix product ``[u[s..s+b-1], z[s]] @ [G; H]`` of ``b m + n_modes`` columns. Only
+the state ``z`` at each block's end is carried from block to block, in modal
+coordinates: one first-order filter per mode with the pole ``λ^b``, over ``L / b``
+samples. The rounding is that of the loop within a block and that of the modal form
+(amplified by at most ``cond(V)``) across blocks, and no power above ``A^b`` nor
+below ``λ^b`` is formed, so nothing grows with the record. It does ``b m n``
+multiply-adds per step in a few large BLAS calls where the mode-by-mode run does
+``m + n`` per mode and a compiled filter step (a complex filter costs five times a
+real one) per mode, around transposes of the whole record: about a third of its time
+on the 12-state half-car model (4 and 12 inputs). With more inputs than states (the
+first-order-hold simulation's lifted inputs) each mode is filtered over the whole
+record instead (:func:`scipy.signal.lfilter`).
+
 The conditioning rule
 ---------------------
 ``method="auto"`` takes the modal form when every eigenvalue is finite and the
@@ -96,6 +116,139 @@ def _columns_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Steps per block of the blocked modal run (module docstring): the block's product
+#: costs ``b m n`` multiply-adds per step and the carried filters ``1 / b`` of a
+#: filter step per mode; 8 is the fastest of 4, 6, 8, 12 and 16 on the half-car's
+#: filter (4 inputs) and smoother (12 inputs).
+_BLOCK_STEPS = 8
+
+#: Blocks of a blocked run copied (with their carried states) into one buffer of
+#: the product's rows at a time.
+_CHUNK_BLOCKS = 2048
+
+
+def _grouped_times(rows: np.ndarray, matrix: np.ndarray, out: np.ndarray) -> None:
+    """``out[...] = rows @ matrix`` for C-contiguous ``rows`` and ``out``, as one NumPy
+    call over groups of rows small enough for a single-threaded GEMM each (the size
+    rule of :func:`rows_times`, without its Python loop)."""
+    k, m = matrix.shape
+    group = max(8, _BLOCK_MULTIPLY_ADDS // max(k * m, 1))
+    whole = rows.shape[0] - rows.shape[0] % group
+    if whole:
+        np.matmul(rows[:whole].reshape(-1, group, k), matrix, out=out[:whole].reshape(-1, group, m))
+    if whole < rows.shape[0]:
+        np.matmul(rows[whole:], matrix, out=out[whole:])
+
+
+class _ModalBlocks:
+    """The matrices of the blocked modal run of ``x[k+1] = A x[k] + B u[k]`` (module
+    docstring), for blocks of ``b`` steps, both directions of time.
+
+    Row-vector convention (time-first records): a block's inputs ``u[s..s+b-1]``
+    flattened to ``b m`` (step-major) and its states to ``b n``. ``z`` is the modal
+    state, real (a complex mode as its (re, im) pair): ``x = z @ modes_out``,
+    ``z = x @ state_in``, and ``z @ P_k`` advances it ``k`` steps.
+    """
+
+    def __init__(self, A, B, state_in, modes_out, poles: np.ndarray, n_complex: int, b: int):
+        n, m = B.shape
+        self.b, self.state_in = b, state_in
+        self.n_complex, self.poles_b = n_complex, poles**b
+        powers = [np.eye(n)]
+        for _ in range(b):
+            powers.append(A @ powers[-1])
+        markov = np.stack([(power @ B).T for power in powers[:b]])  # (b, m, n): (A^k B)ᵀ
+        lag = np.arange(b)[None, :] - np.arange(b)[:, None]  # [j, i] = i - j
+        # forward: output i takes input j <= i; backward: output i takes input j >= i
+        forward = np.where((lag >= 0)[:, :, None, None], markov[np.maximum(lag, 0)], 0.0)
+        backward = np.where((lag <= 0)[:, :, None, None], markov[np.maximum(-lag, 0)], 0.0)
+        modal = [self._modal_power(poles, n_complex, k) for k in range(b + 1)]
+        input_in = B.T @ state_in
+        ahead = np.stack([modal[i + 1] @ modes_out for i in range(b)], axis=1)  # z(s) -> x(s+i+1)
+        behind = np.stack([modal[b - i] @ modes_out for i in range(b)], axis=1)
+        ncol = state_in.shape[1]
+        self.products = {
+            False: np.vstack(
+                [forward.transpose(0, 2, 1, 3).reshape(b * m, b * n), ahead.reshape(ncol, b * n)]
+            ),
+            True: np.vstack(
+                [backward.transpose(0, 2, 1, 3).reshape(b * m, b * n), behind.reshape(ncol, b * n)]
+            ),
+        }
+        # the block's inputs -> the modal state at its end (forward) or start (backward)
+        self.carried = {
+            False: np.vstack([input_in @ modal[b - 1 - j] for j in range(b)]),
+            True: np.vstack([input_in @ modal[j] for j in range(b)]),
+        }
+
+    @staticmethod
+    def _modal_power(poles: np.ndarray, n_complex: int, k: int) -> np.ndarray:
+        """``P_k``: ``z @ P_k`` multiplies each mode by ``pole**k`` (a complex mode as its
+        (re, im) pair: ``(re, im) @ [[μr, μi], [-μi, μr]]``)."""
+        mu = poles**k
+        ncol = 2 * n_complex + poles.size - n_complex
+        P = np.zeros((ncol, ncol))
+        c = np.arange(n_complex)
+        P[2 * c, 2 * c] = P[2 * c + 1, 2 * c + 1] = mu[:n_complex].real
+        P[2 * c, 2 * c + 1] = mu[:n_complex].imag
+        P[2 * c + 1, 2 * c] = -mu[:n_complex].imag
+        r = np.arange(2 * n_complex, ncol)
+        P[r, r] = mu[n_complex:].real
+        return P
+
+    def carry(self, blocks: np.ndarray, start: np.ndarray, reverse: bool) -> np.ndarray:
+        """The modal states at the blocks' boundaries, ``(n_blocks + 1, n_modes)``: row
+        ``i`` is the state before block ``i`` runs forward (row 0 is ``start``, the last
+        row the state after the last block); backwards row ``i`` is the state block
+        ``i`` ends in (its first step's), the last row ``start``.
+
+        Each mode's column is filtered where it lies (strided: a transposed copy of the
+        record's blocks cost more than the filters), a complex mode as its (re, im)
+        columns viewed as one complex column.
+        """
+        nc = self.n_complex
+        bounds = np.empty((blocks.shape[0] + 1, self.carried[reverse].shape[1]))
+        forcing, first = (bounds[:-1], bounds[-1]) if reverse else (bounds[1:], bounds[0])
+        _grouped_times(blocks, self.carried[reverse], forcing)
+        first[...] = start
+        order = slice(None, None, -1) if reverse else slice(None)
+        complex_modes = forcing[:, : 2 * nc].view(complex)
+        complex_start = first[: 2 * nc].view(complex)
+        for i, pole in enumerate(self.poles_b[:nc]):
+            column = complex_modes[order, i]
+            filtered, _ = _first_order_block(pole, column, pole * complex_start[i : i + 1])
+            column[...] = filtered
+        for j, pole in enumerate(self.poles_b[nc:].real, start=2 * nc):
+            column = forcing[order, j]
+            filtered, _ = _first_order_block(pole, column, pole * first[j : j + 1])
+            column[...] = filtered
+        return bounds
+
+    def fill(self, blocks: np.ndarray, into: np.ndarray, states: np.ndarray, reverse: bool) -> None:
+        """``states`` (``(n_blocks, b n)``, C-contiguous) of the ``blocks`` (``(n_blocks,
+        b m)``) from the modal states carried into them, in chunks of one buffer (which
+        also lets ``states`` share memory with ``blocks``)."""
+        product = self.products[reverse]
+        width = blocks.shape[1]
+        rows = np.empty((min(_CHUNK_BLOCKS, blocks.shape[0]), product.shape[0]))
+        for start in range(0, blocks.shape[0], _CHUNK_BLOCKS):
+            stop = min(start + _CHUNK_BLOCKS, blocks.shape[0])
+            chunk = rows[: stop - start]
+            chunk[:, :width], chunk[:, width:] = blocks[start:stop], into[start:stop]
+            _grouped_times(chunk, product, states[start:stop])
+
+    def partial(self, inputs: np.ndarray, carried: np.ndarray, reverse: bool) -> np.ndarray:
+        """The ``r < b`` states of a last block (first backwards) of ``r`` steps, ``(r, n)``:
+        the leading (trailing backwards) part of a block's product."""
+        r, m = inputs.shape
+        b, product = self.b, self.products[reverse]
+        n = product.shape[1] // b
+        skip = b - r if reverse else 0
+        used = np.r_[skip * m : (skip + r) * m, b * m : product.shape[0]]
+        rows = np.concatenate([inputs.ravel(), carried])
+        return (rows @ product[used, skip * n : (skip + r) * n]).reshape(r, n)
+
+
 #: Rows of :meth:`LinearRecursion.run` filtered at once in modal coordinates: each
 #: block's mode inputs, one contiguous row per mode, stay in the cache (a strided
 #: column per mode of the whole record cost more than its filter).
@@ -172,7 +325,7 @@ class LinearRecursion:
             method = "modal" if well_conditioned else "schur"
         self.method = method
         if method == "modal":
-            self._setup_modal(lam, V, B)
+            self._setup_modal(A, lam, V, B)
         elif method == "schur":
             T, U = scipy.linalg.schur(A.astype(complex), output="complex")
             self._T, self._U = T, U
@@ -181,7 +334,7 @@ class LinearRecursion:
         else:
             self._A, self._B = A, B
 
-    def _setup_modal(self, lam: np.ndarray, V: np.ndarray, B: np.ndarray) -> None:
+    def _setup_modal(self, A: np.ndarray, lam: np.ndarray, V: np.ndarray, B: np.ndarray) -> None:
         # Real arithmetic throughout: with ``w = V⁻¹ x`` the input of mode i is
         # ``b @ Re(V⁻¹)_iᵀ (+ 1j b @ Im(V⁻¹)_iᵀ)`` and ``x = Re(Σ_i V_i w_i)``. The mode
         # inputs and outputs are columns of real (L, n_col) arrays, a complex mode as an
@@ -204,6 +357,11 @@ class LinearRecursion:
         modes_out[2 * nc :] = V[:, real].real.T
         self._state_in, self._modes_out = state_in, modes_out
         self._input_in = B.T @ state_in  # u -> mode inputs in one product
+        # the blocked run (module docstring) when it has no more inputs than states; its
+        # matrices are built at the first run long enough to use them
+        self._blocked = B.shape[1] <= n
+        self._A, self._B = A, B
+        self._blocks: _ModalBlocks | None = None
 
     def run(
         self, inputs, initial_state=None, *, out: np.ndarray | None = None, reverse: bool = False
@@ -222,6 +380,8 @@ class LinearRecursion:
         if u.ndim != 2 or u.shape[1] != self.n_inputs:
             raise InputError(f"inputs must have shape (L, {self.n_inputs}), got {u.shape}")
         x0 = np.zeros(self.n_states) if initial_state is None else np.asarray(initial_state)
+        if self.method == "modal" and self._blocked and u.shape[0] >= _BLOCK_STEPS:
+            return self._run_blocked(u, x0, out, reverse)
         if self.method == "modal":
             return self._run_modal(u, x0, out, reverse)
         run = self._run_schur if self.method == "schur" else self._run_loop
@@ -229,6 +389,46 @@ class LinearRecursion:
         if out is None:
             return states
         out[...] = states
+        return out
+
+    def _run_blocked(
+        self, u: np.ndarray, x0: np.ndarray, out: np.ndarray | None, reverse: bool
+    ) -> np.ndarray:
+        """The blocked modal run (module docstring): whole blocks from the start of the
+        record, the ``L mod b`` last rows as a partial block (run first backwards)."""
+        if self._blocks is None:
+            self._blocks = _ModalBlocks(
+                self._A,
+                self._B,
+                self._state_in,
+                self._modes_out,
+                np.concatenate([self._lam_c, self._lam_r]),
+                self._lam_c.size,
+                _BLOCK_STEPS,
+            )
+        blocks, b = self._blocks, _BLOCK_STEPS
+        (L, m), n = u.shape, self.n_states
+        states = out if out is not None and out.flags.c_contiguous else np.empty((L, n))
+        whole = L - L % b
+        inputs = u[:whole].reshape(whole // b, b * m)
+        z0 = x0 @ self._state_in
+        block_states = states[:whole].reshape(whole // b, b * n)
+        if reverse:
+            if whole < L:
+                states[whole:] = blocks.partial(u[whole:], z0, True)
+                z0 = states[whole] @ self._state_in
+            bounds = blocks.carry(inputs, z0, True)
+            blocks.fill(inputs, bounds[1:], block_states, True)
+        else:
+            bounds = blocks.carry(inputs, z0, False)
+            tail = blocks.partial(u[whole:], bounds[-1], False) if whole < L else None
+            blocks.fill(inputs, bounds[:-1], block_states, False)
+            if tail is not None:
+                states[whole:] = tail
+        if out is None:
+            return states
+        if states is not out:
+            out[...] = states
         return out
 
     def _run_modal(
