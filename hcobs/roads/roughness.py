@@ -21,12 +21,13 @@ Windows in one pass: the Golden Car is linear, so a window that restarts the car
 (``segment_state="restart"``) runs ``z = F + ST^m d``: the forced run ``F`` of the
 whole profile (filtered once) plus the free response of ``d``, the window's initial
 state minus ``F`` just before it. With ``σ = sign(f)`` (``f`` the forced ``z1 - z3``)
-its sum of ``|r|`` is ``Σ|f| + Σ σ g`` (a cumulative sum and one backward filter of
-``σ`` per mode) plus ``Σ (|f + g| - σ (f + g))``, which is zero except where the free
-response ``g`` changes the sign: at the window's first metres and near the zeros of
-``f`` until ``g`` has decayed. Those terms are found from a bound of ``|g|`` and taken
-exactly, so the result is the per-window computation's (to rounding, ~1e-13
-relative) at a cost linear in the profile length and nearly independent of the step.
+its sum of ``|r|`` is ``Σ|f| + Σ σ g`` (a cumulative sum, and per mode the sums
+``Σ_{t>=i} σ_t λ^(t-i)`` at the windows' bounds only) plus ``Σ (|f + g| - σ (f + g))``,
+which is zero except where the free response ``g`` changes the sign: at the window's
+first metres and near the zeros of ``f`` until ``g`` has decayed. Those terms are
+found from a bound of ``|g|`` and taken exactly, so the result is the per-window
+computation's (to rounding, ~1e-13 relative) at a cost linear in the profile length
+and nearly independent of the step.
 
 References
 ----------
@@ -537,24 +538,72 @@ def _window_sums(values: np.ndarray, first: np.ndarray, ends: np.ndarray) -> np.
     return between[where[first.size :]] - between[where[: first.size]]
 
 
+#: Samples per block of :func:`_ahead_sums` (a block's sums are one product of this width;
+#: the carried sums are a filter over ``1 / _AHEAD_BLOCK`` of the row).
+_AHEAD_BLOCK = 64
+
+
+def _padded_signs(forced: np.ndarray) -> np.ndarray:
+    """``σ = sign(f)`` followed by zeros: a whole number of :data:`_AHEAD_BLOCK` blocks,
+    at least one of them past the row (the layout :func:`_ahead_sums` reads)."""
+    b = _AHEAD_BLOCK
+    sign = np.zeros((forced.size // b + 2) * b)
+    np.sign(forced, out=sign[: forced.size])
+    return sign
+
+
+def _ahead_sums(sign: np.ndarray, lam: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """``P_p(i) = Σ_{t>=i} σ_t λ_p^(t-i)`` at the indices ``at``, shape ``(len(at), 2)``;
+    ``sign`` as :func:`_padded_signs` lays it out (``at`` inside the row).
+
+    Only these few values are needed, not the backward filter of the whole row: the
+    row's blocks of ``b`` samples give ``P`` at each block's start, ``Σ_j σ_j λ^j``
+    over the block (one product) plus ``λ^b`` times the next block's (a first-order
+    filter over the blocks, backwards); an index inside a block adds the block's
+    samples from it on, ``<= b`` terms (the indices grouped by their place in the
+    block). Every power is ``|λ|^k <= 1``: nothing grows.
+    """
+    from scipy.signal import lfilter
+
+    from hcobs.lti.iir import rows_times  # single-threaded products (a threaded one, loaded: 10x)
+
+    b = _AHEAD_BLOCK
+    n_blocks = sign.size // b
+    powers = _powers(lam, b)  # (b + 1, 2): λ^0 .. λ^b
+    weights = np.column_stack([powers[:b].real, powers[:b].imag])  # (b, 4): re 0, 1; im 0, 1
+    sums = rows_times(sign.reshape(n_blocks, b), weights)
+    block_sums = sums[:, :2] + 1j * sums[:, 2:]  # Σ_j σ_(Bb+j) λ^j, (n_blocks, 2)
+    starts = np.empty_like(block_sums)  # P at each block's first sample
+    for p in range(2):
+        starts[::-1, p] = lfilter([1.0], [1.0, -powers[b, p]], block_sums[::-1, p])
+    block, offset = np.divmod(at, b)
+    ahead = np.take(powers, b - offset, axis=0) * starts[block + 1]
+    windows = np.lib.stride_tricks.sliding_window_view(sign, b)
+    for r in np.unique(offset):
+        group = np.flatnonzero(offset == r)
+        partial = rows_times(windows[at[group], : b - r], weights[: b - r])
+        ahead[group] += partial[:, :2] + 1j * partial[:, 2:]
+    return ahead
+
+
 def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
     """Mean ``|r|`` of each restart window: forced response plus each window's free one.
 
     The window's run is ``z = F + ST^m d`` with ``F`` the forced run of the whole row
     and ``d`` its initial state minus ``F`` before its first slope. With ``σ = sign(f)``
     its ``Σ|r|`` is ``Σ|f| + Σ σ g`` plus the corrections where ``g`` changes the sign
-    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window comes from one backward filter.
+    (:func:`_corrections`); ``Σ σ_i λ^i`` over a window from the sums ahead of its
+    bounds (:func:`_ahead_sums`).
     """
     delta = initial_slopes[:, None] * modes.slope_state - _modal_at(u, modes, first - 1)
     alpha = modes.out * delta
     ends = first + n_w
     total = _window_sums(absf, first, ends)
-    sign = np.sign(forced)
+    sign = _padded_signs(forced)
+    from_bounds = _ahead_sums(sign, modes.lam, np.concatenate([first, ends]))
+    from_first, from_end = from_bounds[: first.size], from_bounds[first.size :]
     for p, lam in enumerate(modes.lam):
-        back = _all_pole(lam, sign[::-1])[::-1]  # P_i = Σ_{t>=i} σ_t λ^(t-i) = v_i - λ̄ v_i+1
-        from_first = back[first] - np.conj(lam) * back[first + 1]
-        from_end = back[ends] - np.conj(lam) * back[ends + 1]
-        ahead = from_first - np.exp(n_w * np.log(lam)) * from_end
+        ahead = from_first[:, p] - np.exp(n_w * np.log(lam)) * from_end[:, p]
         total += (alpha[:, p] * lam * ahead).real
     total += _corrections(forced, absf, sign, first, n_w, alpha, modes.lam)
     return total / n_w
