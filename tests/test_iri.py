@@ -371,16 +371,22 @@ def test_windows_whose_free_response_dominates_equal_the_reference(
 
 
 @pytest.mark.parametrize("block", [3, 7, 64])
-def test_restart_windows_equal_the_reference_for_any_block_of_the_sums_ahead(monkeypatch, block):
-    # The sums Σ_{t>=i} σ_t λ^(t-i) at the windows' bounds come from blocks of the row
-    # (a window's bound anywhere in a block, the last blocks past the row's end); the
-    # result must not depend on their size. Reference: the per-window loop.
+def test_windows_and_whole_equal_the_reference_for_any_block_size(monkeypatch, block):
+    # The forced run is evaluated in blocks (the modal states carried between them, a
+    # window's start anywhere in a block) and the sums Σ_{t>=i} σ_t λ^(t-i) at the
+    # windows' bounds in blocks too (the last ones past the row's end); the results
+    # must not depend on their sizes. Reference: the per-window loop.
     import hcobs.roads.roughness as roughness
 
     monkeypatch.setattr(roughness, "_AHEAD_BLOCK", block)
+    monkeypatch.setattr(roughness, "_FORCED_STEPS", block)
+    monkeypatch.setattr(roughness, "_FORCED_CHUNK", 5)  # several chunks of blocks
     rng = np.random.default_rng(9)
     x = np.arange(0.0, 40.0001, 0.05)
     profile = Profile(x, 0.00025 * np.cumsum(rng.standard_normal(x.size)))
-    result = iri(profile, segment_m=12.0, step_m=0.35, initial="astm")
-    expected = _reference_windows(profile, 12.0, 0.35, "astm", "restart")
-    np.testing.assert_allclose(result.segment_table, expected, rtol=1e-9, atol=0)
+    for segment_state in ("restart", "continuous"):
+        result = iri(profile, segment_m=12.0, step_m=0.35, segment_state=segment_state)
+        expected = _reference_windows(profile, 12.0, 0.35, "astm", segment_state)
+        np.testing.assert_allclose(result.segment_table, expected, rtol=1e-9, atol=0)
+    whole = 1000.0 * np.mean(_reference_abs_response(profile.elevation_m, 0.05, "astm"))
+    np.testing.assert_allclose(result.iri_m_per_km, whole, rtol=1e-12)

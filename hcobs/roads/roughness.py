@@ -13,9 +13,12 @@ divided by V (Sayers' slope form), and the IRI (Eq. 59) is the mean of
 Discretisation is exact for a slope constant over each sample interval
 (zero-order hold in distance): ``ST = expm(A dt)``, ``PR = A⁻¹ (ST - I) B``,
 ``dt = dx / V``. The recursion ``z_i = ST z_{i-1} + PR s_i`` is a linear filter:
-it is evaluated in the modal coordinates of ``ST`` as four first-order complex
-IIR filters (``scipy.signal.lfilter``), with no Python loop over samples: each
-complex-conjugate pair of modes is one real all-pole second-order filter.
+it is evaluated in the modal coordinates of ``ST`` (one member of each of its two
+complex-conjugate pairs of modes), in blocks of 32 samples: within a block the
+output is a sum of the impulse response over the block's slopes (one matrix
+product for all blocks), and only the modal states before each block are carried,
+by one first-order filter per mode over the blocks (``scipy.signal.lfilter``). No
+Python loop over samples, and no power of a pole above the block's.
 
 Windows in one pass: the Golden Car is linear, so a window that restarts the car
 (``segment_state="restart"``) runs ``z = F + ST^m d``: the forced run ``F`` of the
@@ -192,29 +195,9 @@ def _discretised(dx_m: float) -> _Modes:
     return _modes(golden_car_discrete(dx_m))
 
 
-def _all_pole(lam: complex, rows: np.ndarray) -> np.ndarray:
-    """``u_i - 2 Re(λ) u_i-1 + |λ|² u_i-2 = rows_i`` along the last axis, from rest.
-
-    Mode ``(1 - λ q⁻¹) w = β s`` is then ``w_i = β (u_i - λ̄ u_i-1)``: one real
-    second-order filter gives a whole conjugate pair.
-    """
-    from scipy.signal import lfilter
-
-    return lfilter([1.0], [1.0, -2.0 * lam.real, abs(lam) ** 2], rows, axis=-1)
-
-
 def _powers(lam: np.ndarray, count: int) -> np.ndarray:
     """``λ_p^m`` for ``m = 0..count``, shape ``(count + 1, 2)``."""
     return np.exp(np.outer(np.arange(count + 1), np.log(lam)))
-
-
-def _modal_at(u: list, modes: _Modes, flat: np.ndarray) -> np.ndarray:
-    """Modal states ``w_p`` at flat indices of the padded grid, shape ``(len(flat), 2)``."""
-    cols = [
-        modes.beta[p] * (u[p].flat[flat] - np.conj(modes.lam[p]) * u[p].flat[flat - 1])
-        for p in range(2)
-    ]
-    return np.column_stack(cols)
 
 
 def _base_samples(dx: float) -> int:
@@ -586,7 +569,7 @@ def _ahead_sums(sign: np.ndarray, lam: np.ndarray, at: np.ndarray) -> np.ndarray
     return ahead
 
 
-def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes) -> np.ndarray:
+def _restart_windows(forced, absf, run: _ForcedRun, first, n_w, initial_slopes) -> np.ndarray:
     """Mean ``|r|`` of each restart window: forced response plus each window's free one.
 
     The window's run is ``z = F + ST^m d`` with ``F`` the forced run of the whole row
@@ -595,7 +578,8 @@ def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes)
     (:func:`_corrections`); ``Σ σ_i λ^i`` over a window from the sums ahead of its
     bounds (:func:`_ahead_sums`).
     """
-    delta = initial_slopes[:, None] * modes.slope_state - _modal_at(u, modes, first - 1)
+    modes = run.modes
+    delta = initial_slopes[:, None] * modes.slope_state - run.modal_at(first - 1)
     alpha = modes.out * delta
     ends = first + n_w
     total = _window_sums(absf, first, ends)
@@ -609,33 +593,91 @@ def _restart_windows(forced, absf, u, modes: _Modes, first, n_w, initial_slopes)
     return total / n_w
 
 
-def _forced(u: list, modes: _Modes) -> np.ndarray:
-    """The forced ``z1 - z3`` of the row, ``Re Σ_p out_p β_p (u_p,i - λ̄_p u_p,i-1)``.
+#: Samples per block of :class:`_ForcedRun` (a block is one row of a product of
+#: ``b + 4`` columns; the modal states are carried over ``1 / b`` of the row).
+_FORCED_STEPS = 32
 
-    Accumulated in place, a block of :data:`_FORCED_BLOCK` samples at a time (one small
-    temporary; BLAS axpy over the whole row is threaded, and on a loaded machine that
-    cost it 2-3 times the time of these unthreaded passes).
+
+class _ForcedRun:
+    """The Golden Car's forced run over the row from rest, in blocks of ``b`` samples.
+
+    Mode ``p`` runs ``w_p,i = λ_p w_p,i-1 + β_p s_i`` and ``f_i = Re Σ_p out_p w_p,i``
+    (:class:`_Modes`). Within a block ``f`` is the sum of the impulse response
+    ``h_d = Re Σ_p out_p β_p λ_p^d`` (``d < b``) over the block's slopes plus the modes'
+    response to their state before the block, ``Re Σ_p out_p λ_p^(i+1) w_p``: one
+    product of ``[slopes, Re w, Im w]`` per block. The states before the blocks come
+    from one first-order filter per mode (pole ``λ^b``) over the blocks' end forcing
+    ``Σ_j β λ^(b-1-j) s_j``. No power above ``λ^b`` is formed (``|λ| < 1``: every term
+    is bounded by its input), so the rounding is that of a run step by step.
+
+    Attributes
+    ----------
+    forced : ndarray
+        ``f`` of every sample of the row (``f_0 = 0``: the row starts at rest).
     """
-    forced = np.empty(u[0].size)
-    forced[0] = 0.0  # at rest
-    terms = []  # (weight, series, lag): the row's forced response is their sum
-    for p, lam in enumerate(modes.lam):
-        gain = modes.out[p] * modes.beta[p]
-        terms += [(float(gain.real), u[p], 0), (-float((gain * np.conj(lam)).real), u[p], 1)]
-    scratch = np.empty(_FORCED_BLOCK)
-    for start in range(1, forced.size, _FORCED_BLOCK):
-        stop = min(start + _FORCED_BLOCK, forced.size)
-        out, tmp = forced[start:stop], scratch[: stop - start]
-        weight, series, lag = terms[0]
-        np.multiply(series[start - lag : stop - lag], weight, out=out)
-        for weight, series, lag in terms[1:]:
-            np.multiply(series[start - lag : stop - lag], weight, out=tmp)
-            out += tmp
-    return forced
+
+    def __init__(self, row: np.ndarray, modes: _Modes):
+        from scipy.signal import lfilter
+
+        from hcobs.lti.iir import rows_times  # single-threaded products
+
+        b, lam = _FORCED_STEPS, modes.lam
+        self.modes, self.row = modes, row
+        n_blocks = -(-row.size // b)
+        padded = np.zeros(n_blocks * b)
+        padded[: row.size] = row
+        blocks = padded.reshape(n_blocks, b)
+        powers = _powers(lam, b)  # (b + 1, 2): λ^0 .. λ^b
+        to_end = modes.beta * powers[b - 1 :: -1]  # (b, 2): slope j -> state at the block's end
+        forcing = rows_times(blocks, np.column_stack([to_end.real, to_end.imag]))
+        before = np.zeros((n_blocks, 2), dtype=complex)  # w before each block
+        for p in range(2):
+            drive = forcing[:-1, p] + 1j * forcing[:-1, p + 2]
+            before[1:, p] = lfilter([1.0], [1.0, -powers[b, p]], drive)
+        self.before, self.powers = before, powers
+        self.forced = self._fill(blocks, before)[: row.size]
+        self.forced[0] = 0.0  # at rest
+
+    def _fill(self, blocks: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """``f`` of every block: ``[slopes, Re w, Im w] @ [T; H]``, a chunk at a time."""
+        from hcobs.lti.iir import rows_times
+
+        b, modes, powers = _FORCED_STEPS, self.modes, self.powers
+        impulse = (modes.out * modes.beta * powers[:b]).sum(axis=1).real  # h_0 .. h_(b-1)
+        lag = np.arange(b)[None, :] - np.arange(b)[:, None]  # [j, i] = i - j
+        toeplitz = np.where(lag >= 0, impulse[np.maximum(lag, 0)], 0.0)
+        ahead = modes.out * powers[1:]  # (b, 2): w before the block -> f at step i
+        product = np.vstack([toeplitz, ahead.real.T, -ahead.imag.T])
+        forced = np.empty(blocks.size)
+        rows = np.empty((min(_FORCED_CHUNK, blocks.shape[0]), b + 4))
+        for start in range(0, blocks.shape[0], _FORCED_CHUNK):
+            stop = min(start + _FORCED_CHUNK, blocks.shape[0])
+            chunk = rows[: stop - start]
+            chunk[:, :b] = blocks[start:stop]
+            chunk[:, b : b + 2], chunk[:, b + 2 :] = (
+                before[start:stop].real,
+                before[start:stop].imag,
+            )
+            into = forced[start * b : stop * b].reshape(stop - start, b)
+            rows_times(chunk, product, out=into)
+        return forced
+
+    def modal_at(self, flat: np.ndarray) -> np.ndarray:
+        """Modal states ``w_p`` after the samples ``flat`` of the row, ``(len(flat), 2)``:
+        ``λ^(r+1)`` times the state before the sample's block plus the block's slopes up
+        to it, ``Σ_(j<=r) β λ^(r-j) s_j`` (the indices grouped by their place ``r``)."""
+        b, beta, powers = _FORCED_STEPS, self.modes.beta, self.powers
+        block, place = np.divmod(flat, b)
+        states = np.take(powers, place + 1, axis=0) * self.before[block]
+        for r in np.unique(place):
+            group = np.flatnonzero(place == r)
+            slopes = self.row[flat[group, None] - np.arange(r, -1, -1)]  # s_(Bb) .. s_(Bb+r)
+            states[group] += slopes @ (beta * powers[r::-1])
+        return states
 
 
-#: Samples of the row accumulated at once by :func:`_forced`.
-_FORCED_BLOCK = 65536
+#: Blocks of :class:`_ForcedRun` copied into one buffer of the product's rows at a time.
+_FORCED_CHUNK = 4096
 
 
 def _evaluate(plans: list, dx_m: float) -> list:
@@ -650,32 +692,32 @@ def _evaluate(plans: list, dx_m: float) -> list:
     row = np.zeros(int(offsets[-1]) + 2)
     for plan, offset in zip(plans, offsets):
         row[offset : offset + plan.slopes.size] = plan.slopes
-    u = [_all_pole(lam, row) for lam in modes.lam]
-    forced = _forced(u, modes)
+    run = _ForcedRun(row, modes)
+    forced = run.forced
     absf = np.abs(forced)
-    out = [_whole(plan, offset, forced, absf, u, modes) for plan, offset in zip(plans, offsets)]
+    out = [_whole(plan, offset, forced, absf, run) for plan, offset in zip(plans, offsets)]
     restart = [i for i, p in enumerate(plans) if p.segment_state == "restart" and p.starts.size]
     if restart:
         first = np.concatenate([offsets[i] + plans[i].starts for i in restart])
         n_w = np.concatenate([plans[i].window_slopes for i in restart])
         slopes0 = np.concatenate([plans[i].initial_slopes(plans[i].starts) for i in restart])
-        values = _restart_windows(forced, absf, u, modes, first, n_w, slopes0)
+        values = _restart_windows(forced, absf, run, first, n_w, slopes0)
         bounds = np.cumsum([0] + [plans[i].starts.size for i in restart])
         for i, a, b in zip(restart, bounds[:-1], bounds[1:]):
             out[i] = (out[i][0], out[i][1], values[a:b])
     return out
 
 
-def _whole(plan: _Plan, offset: int, forced, absf, u, modes: _Modes):
+def _whole(plan: _Plan, offset: int, forced, absf, run: _ForcedRun):
     """(IRI in m/m, slopes averaged, continuous window IRIs) of one plan's whole run.
 
     ``|r|`` is ``absf`` (the forced ``|f|``) but where the run's free response has not
     decayed below 1e-18 of its start: those first samples are taken on their own.
     """
-    n = plan.slopes.size
+    n, modes = plan.slopes.size, run.modes
     start = np.array([offset])
     delta = plan.initial_slopes(np.array([0]))[:, None] * modes.slope_state
-    delta = (delta - _modal_at(u, modes, start - 1))[0]
+    delta = (delta - run.modal_at(start - 1))[0]
     # its free response, over the samples where it exceeds 1e-18 of its start
     count = min(n, modes.decay.shape[0])
     alpha = modes.out * delta
