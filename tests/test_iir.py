@@ -12,7 +12,7 @@ import pytest
 from scipy.signal import dlsim
 
 from hcobs import InputError
-from hcobs.lti.iir import MAX_MODAL_CONDITION, LinearRecursion, rows_times
+from hcobs.lti.iir import MAX_MODAL_CONDITION, LinearRecursion, _block_steps, rows_times
 
 
 def _dlsim_states(A, B, u, x0):
@@ -118,12 +118,13 @@ def test_rows_times_equals_matmul_for_any_stride_and_in_place():
 
 
 @pytest.mark.parametrize("reverse", [False, True])
-@pytest.mark.parametrize("steps", [7, 8, 9, 15, 17, 2003])
+@pytest.mark.parametrize("steps", [15, 16, 17, 31, 33, 2003])
 def test_blocked_run_equals_scipy_dlsim_around_the_block_length(steps, reverse):
     """The blocked modal run (no more inputs than states) cuts the record into blocks of
-    8 steps and a partial one; every length around that equals dlsim (on the reversed
-    record backwards)."""
+    16 steps here (the rule for 2 inputs and 5 states) and a partial one; every length
+    around that equals dlsim (on the reversed record backwards)."""
     A, B, _ = _mixed_system()
+    assert _block_steps(2, 5) == 16
     u = np.random.default_rng(6).normal(size=(steps, 2))
     x0 = np.array([0.3, -0.1, 0.2, 0.0, 1.0])
     ref = _dlsim_states(A, B, u[::-1], x0)[::-1] if reverse else _dlsim_states(A, B, u, x0)

@@ -21,20 +21,22 @@ triangularises) ``A``:
 How the modal form runs
 -----------------------
 With no more inputs than states (``m <= n``: the Kalman filter's and smoother's
-constant-gain recursions) the record is cut into blocks of ``b`` =
-8 (``_BLOCK_STEPS``) steps. Within a block the states are the loop's own sum of
-Markov parameters, ``x[s+i+1] = Σ_{j<=i} A^{i-j} B u[s+j] + A^{i+1} x[s]`` (the
-powers ``A^k``, ``k <= b``, by repeated products), so a block is one row of a
-matrix product ``[u[s..s+b-1], z[s]] @ [G; H]`` of ``b m + n_modes`` columns. Only
+constant-gain recursions) the record is cut into blocks of ``b`` steps (4 to 32 for
+the models of hcobs, a rule of the input and state counts: :data:`_BLOCK_BUDGET`).
+Within a block the states are the loop's own sum of Markov parameters,
+``x[s+i+1] = Σ_{j<=i} A^{i-j} B u[s+j] + A^{i+1} x[s]`` (the powers ``A^k``,
+``k <= b``, by repeated products), so a block is one row of a matrix product
+``[u[s..s+b-1], z[s]] @ [G; H]`` of ``b m + n_modes`` columns. Only
 the state ``z`` at each block's end is carried from block to block, in modal
 coordinates: one first-order filter per mode with the pole ``λ^b``, over ``L / b``
 samples. The rounding is that of the loop within a block and that of the modal form
 (amplified by at most ``cond(V)``) across blocks, and no power above ``A^b`` nor
 below ``λ^b`` is formed, so nothing grows with the record. It does ``b m n``
-multiply-adds per step in a few large BLAS calls where the mode-by-mode run does
-``m + n`` per mode and a compiled filter step (a complex filter costs five times a
-real one) per mode, around transposes of the whole record: about a third of its time
-on the 12-state half-car model (4 and 12 inputs). With more inputs than states (the
+multiply-adds per step in single-threaded BLAS calls (grouped in one NumPy call)
+where the mode-by-mode run does ``m + n`` per mode and a compiled filter step (a
+complex filter costs five times a real one) per mode, around transposes of the
+whole record: on the 12-state half-car model 0.35 (filter, 4 inputs) and 0.55
+(smoother, 12 inputs) of its time for 156 001 steps. With more inputs than states (the
 first-order-hold simulation's lifted inputs) each mode is filtered over the whole
 record instead (:func:`scipy.signal.lfilter`).
 
@@ -116,11 +118,20 @@ def _columns_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return out
 
 
-#: Steps per block of the blocked modal run (module docstring): the block's product
-#: costs ``b m n`` multiply-adds per step and the carried filters ``1 / b`` of a
-#: filter step per mode; 8 is the fastest of 4, 6, 8, 12 and 16 on the half-car's
-#: filter (4 inputs) and smoother (12 inputs).
-_BLOCK_STEPS = 8
+#: The blocked modal run's block length ``b`` (module docstring) balances the block's
+#: product, ``b m n`` multiply-adds per step, against the carried filters, ``1 / b``
+#: of a filter step per mode: ``b`` is the power of two nearest ``sqrt(_BLOCK_BUDGET /
+#: (m n))``. Measured on the half-car (12 states; the fastest of b = 4, 6, 8, 12, 16):
+#: its filter (4 inputs) at b = 8-12 (rule: 8), its smoother (12 inputs) at b = 4-6
+#: (rule: 4); the Golden Car's forced run (1 input, 4 states) takes 32 by the rule.
+_BLOCK_BUDGET = 4096
+
+
+def _block_steps(n_inputs: int, n_states: int) -> int:
+    """The block length of the blocked modal run (:data:`_BLOCK_BUDGET`), 2 to 64."""
+    b = 2.0 ** round(0.5 * np.log2(_BLOCK_BUDGET / (n_inputs * n_states)))
+    return int(min(64, max(2, b)))
+
 
 #: Blocks of a blocked run copied (with their carried states) into one buffer of
 #: the product's rows at a time.
@@ -360,6 +371,7 @@ class LinearRecursion:
         # the blocked run (module docstring) when it has no more inputs than states; its
         # matrices are built at the first run long enough to use them
         self._blocked = B.shape[1] <= n
+        self._block_steps = _block_steps(B.shape[1], n)
         self._A, self._B = A, B
         self._blocks: _ModalBlocks | None = None
 
@@ -380,7 +392,7 @@ class LinearRecursion:
         if u.ndim != 2 or u.shape[1] != self.n_inputs:
             raise InputError(f"inputs must have shape (L, {self.n_inputs}), got {u.shape}")
         x0 = np.zeros(self.n_states) if initial_state is None else np.asarray(initial_state)
-        if self.method == "modal" and self._blocked and u.shape[0] >= _BLOCK_STEPS:
+        if self.method == "modal" and self._blocked and u.shape[0] >= self._block_steps:
             return self._run_blocked(u, x0, out, reverse)
         if self.method == "modal":
             return self._run_modal(u, x0, out, reverse)
@@ -404,9 +416,9 @@ class LinearRecursion:
                 self._modes_out,
                 np.concatenate([self._lam_c, self._lam_r]),
                 self._lam_c.size,
-                _BLOCK_STEPS,
+                self._block_steps,
             )
-        blocks, b = self._blocks, _BLOCK_STEPS
+        blocks, b = self._blocks, self._blocks.b
         (L, m), n = u.shape, self.n_states
         states = out if out is not None and out.flags.c_contiguous else np.empty((L, n))
         whole = L - L % b
