@@ -132,3 +132,51 @@ def test_other_hump_shapes_equal_the_plain_solve(measured):
         ea, eg = ea + np.abs(a) ** 2, eg + np.abs(g) ** 2
     np.testing.assert_allclose(sa[0], ea, rtol=1e-9)
     np.testing.assert_allclose(sg[0], eg, rtol=1e-9)
+
+
+def _frequencies_verdict(params, screening):
+    """The screening as it was: the eigenvalues (natural_frequencies) against the bands."""
+    from hcobs.calibration.screening import _feasible_by_frequencies
+
+    return _feasible_by_frequencies(
+        params, total_mass_kg=1098.0, wheelbase_m=2.87, screening=screening
+    )
+
+
+def test_inertia_screening_equals_the_eigenvalues_over_and_beyond_the_box():
+    """The closed-form inertia count against numpy.linalg.eigvalsh's natural frequencies:
+    the same verdict for 100 000 individuals of the Table 4 box and of a box twice as wide,
+    and for narrower bands."""
+    from hcobs.calibration import Screening, feasible, search_space
+
+    space = search_space(preset("table3"), total_mass_kg=1098, location_m=1.8)
+    rng = np.random.default_rng(7)
+    boxes = (rng.random((50_000, 11)), rng.uniform(-0.5, 1.5, (50_000, 11)))
+    for screening in (Screening(), Screening(low_max_hz=1.3, high_range_hz=(8.0, 11.0))):
+        for u in boxes:
+            params = np.abs(space.to_physical(u))
+            got = feasible(params, total_mass_kg=1098.0, wheelbase_m=2.87, screening=screening)
+            np.testing.assert_array_equal(got, _frequencies_verdict(params, screening))
+            assert 0 < np.count_nonzero(got) < got.size  # both verdicts occur
+
+
+def test_individuals_at_a_band_edge_get_the_eigenvalues_verdict():
+    """Individuals scaled so that a natural frequency sits on a band edge (to rounding): the
+    inertia count is unsure there and the eigenvalues decide, as before."""
+    from hcobs.calibration import Screening, feasible, natural_frequencies
+
+    car = preset("table3")
+    base = unknowns(car, 3.0)
+    f = natural_frequencies(base, total_mass_kg=1098.0, wheelbase_m=2.87)[0]
+    rows = []
+    for index, edge in ((1, 2.0), (2, 5.0), (3, 15.0)):
+        # the stiffnesses and the tyres scale every natural frequency alike: squared ratio
+        factor = (edge / f[index]) ** 2
+        for nudge in (1 - 1e-15, 1.0, 1 + 1e-15):
+            p = base.copy()
+            p[0, [0, 1, 4, 5]] *= factor * nudge
+            p[0, 2:4] *= math.sqrt(factor * nudge)
+            rows.append(p[0])
+    params = np.array(rows)
+    got = feasible(params, total_mass_kg=1098.0, wheelbase_m=2.87)
+    np.testing.assert_array_equal(got, _frequencies_verdict(params, Screening()))

@@ -83,10 +83,78 @@ def natural_frequencies(params, *, total_mass_kg: float, wheelbase_m: float) -> 
     return out
 
 
+#: Relative margins below which the inertia count leaves an individual to the eigenvalues: an
+#: axle pivot within this share of its terms (so the condensed springs carry at most ~1e-10
+#: relative error), and a body determinant within the smaller one of the sum of its terms'
+#: magnitudes. Only individuals that close to a band edge take the eigenvalue path.
+_PIVOT_MARGIN, _DETERMINANT_MARGIN = 1e-6, 1e-8
+
+
+def _count_below(c, total_mass_kg: float, wheelbase_m: float, omega2):
+    """Eigenvalues of ``M⁻¹K`` below each ``omega2`` (rad²/s²) per individual, and where unsure.
+
+    Sylvester's law of inertia: the count is the number of negative pivots of
+    ``K − ω² M`` (``M`` positive definite). The axles are eliminated first (pivots
+    ``Df = kf + ktf − ω² mf``, ``Dr``), leaving the body's 2×2 Schur complement with the
+    condensed springs ``ef = kf (ktf − ω² mf) / Df`` (``er`` alike)::
+
+        S11 = ef + er − ω² mH,   det S = ef er L² − ω² (mH (Lf² ef + Lr² er) + Iz (ef + er))
+                                        + ω⁴ mH Iz
+
+    (the ``(Lr er − Lf ef)²`` of ``S11 S22 − S12²`` cancels into ``ef er L²``). ``det S < 0``:
+    one negative eigenvalue of S, ``> 0``: none or two as the sign of ``S11``. ``unsure`` marks
+    a pivot or determinant within :data:`_PIVOT_MARGIN`, :data:`_DETERMINANT_MARGIN` of zero.
+
+    Parameters
+    ----------
+    omega2 : ndarray of shape (m, 1)
+        The squared angular frequencies, all at once.
+
+    Returns
+    -------
+    count : ndarray of int, shape (m, n)
+    unsure : ndarray of bool, shape (n,)
+        Unsure at any of the ``omega2``.
+    """
+    kf, kr, ktf, ktr, Lf, mH, mf, Iz = (
+        c[k][:, 0] for k in ("kf", "kr", "ktf", "ktr", "Lf", "mH", "mf", "Iz")
+    )
+    Lr = float(wheelbase_m) - Lf
+    mr = float(total_mass_kg) - mH - mf
+    count = np.zeros((omega2.shape[0], kf.size), dtype=np.int64)
+    unsure = np.zeros(count.shape, dtype=bool)
+    springs = []
+    for k, kt, m in ((kf, ktf, mf), (kr, ktr, mr)):
+        tyre = kt - omega2 * m
+        pivot = k + tyre
+        count += pivot < 0
+        unsure |= np.abs(pivot) <= _PIVOT_MARGIN * (k + kt + omega2 * m)
+        with np.errstate(divide="ignore", invalid="ignore"):  # zero pivots are unsure rows
+            springs.append(k * tyre / pivot)
+    ef, er = springs
+    body_f, body_r = Lf * Lf * ef + Lr * Lr * er, ef + er
+    product = ef * er * float(wheelbase_m) ** 2
+    inertia = omega2 * omega2 * (mH * Iz)
+    det = product - omega2 * (mH * body_f + Iz * body_r) + inertia
+    size = np.abs(product) + omega2 * (mH * np.abs(body_f) + Iz * np.abs(body_r)) + inertia
+    with np.errstate(invalid="ignore"):  # NaN after a zero pivot: unsure
+        unsure |= ~(np.abs(det) > _DETERMINANT_MARGIN * size)
+    count += np.where(det < 0, 1, np.where(body_r - omega2 * mH < 0, 2, 0))
+    return count, np.any(unsure, axis=0)
+
+
 def feasible(
     params, *, total_mass_kg: float, wheelbase_m: float, screening: Screening | None = None
 ) -> np.ndarray:
     """Which individuals pass the screening (positive mr, natural frequency bands).
+
+    The bands are tested by counting the eigenvalues of ``M⁻¹K`` below each edge
+    (:func:`_count_below`, a closed-form inertia count: no eigenvalues): ``f1, f2 < low``
+    is at least two below ``(2π low)²``, ``f3 ≥ lo`` at most two below ``(2π lo)²``,
+    ``f4 ≤ hi`` all four below ``(2π hi)²`` (``f4 = hi`` exactly is unsure, see below). An
+    individual within rounding of an edge (``unsure``, ~1e-6 of them) is screened by
+    :func:`natural_frequencies` as it always was, so the verdict is the eigenvalues' (the
+    tests compare the two on populations and on individuals at the edges).
 
     Returns
     -------
@@ -102,12 +170,30 @@ def feasible(
     array([ True, False])
     """
     scr = Screening() if screening is None else screening
+    c = unknown_columns(params)
+    positive = float(total_mass_kg) - c["mH"][:, 0] - c["mf"][:, 0] > 0
+    edges_hz = np.array([[scr.low_max_hz], [scr.high_range_hz[0]], [scr.high_range_hz[1]]])
+    count, unsure = _count_below(c, total_mass_kg, wheelbase_m, (2 * np.pi * edges_hz) ** 2)
+    ok = positive & (count[0] >= 2) & (count[1] <= 2) & (count[2] == 4)
+    redo = np.flatnonzero(unsure & positive)
+    if redo.size:
+        ok[redo] = _feasible_by_frequencies(
+            np.asarray(params, dtype=float).reshape(-1, 11)[redo],
+            total_mass_kg=total_mass_kg,
+            wheelbase_m=wheelbase_m,
+            screening=scr,
+        )
+    return ok
+
+
+def _feasible_by_frequencies(params, *, total_mass_kg, wheelbase_m, screening: Screening):
+    """The screening from :func:`natural_frequencies` (the eigenvalues themselves)."""
     f = natural_frequencies(params, total_mass_kg=total_mass_kg, wheelbase_m=wheelbase_m)
-    lo, hi = scr.high_range_hz
+    lo, hi = screening.high_range_hz
     with np.errstate(invalid="ignore"):
         ok = (
-            (f[:, 0] < scr.low_max_hz)
-            & (f[:, 1] < scr.low_max_hz)
+            (f[:, 0] < screening.low_max_hz)
+            & (f[:, 1] < screening.low_max_hz)
             & (f[:, 2] >= lo)
             & (f[:, 3] <= hi)
         )

@@ -588,17 +588,22 @@ def run_de(
 _LINE_STEPS = 0.5 ** np.arange(8)
 
 
-def _irls_direction(problem: HumpProblem, u: np.ndarray, damping: float, step: float):
-    """The damped Gauss–Newton direction of the reweighted Eq. 9 at ``u``.
+def _linearisation(problem: HumpProblem, u: np.ndarray, step: float):
+    """Residuals at ``u`` and their central-difference Jacobian, in one call of 23 points."""
+    eye = np.eye(u.size) * step
+    rows = problem.residuals(np.clip(np.vstack([u, u + eye, u - eye]), 0.0, 1.0))
+    return rows[0], (rows[1 : u.size + 1] - rows[u.size + 1 :]).T / (2 * step)
 
-    Residuals and their central-difference Jacobian in one call of 23 points.
+
+def _irls_direction(problem: HumpProblem, linearisation, damping: float):
+    """The damped Gauss–Newton direction of the reweighted Eq. 9 from :func:`_linearisation`.
+
     Each channel's misfit ``sqrt(m_c)`` is replaced by its tangent ``m_c / (2 sqrt(m_c0))``
     and, for ``norm="l1"``, each ``|r_i|`` by ``r_i² / |r_i0|`` (iteratively reweighted
     least squares, floor 1e-3 of the median |r|): the quadratic model's minimiser.
     """
-    eye = np.eye(u.size) * step
-    rows = problem.residuals(np.clip(np.vstack([u, u + eye, u - eye]), 0.0, 1.0))
-    r, jacobian = rows[0], (rows[1 : u.size + 1] - rows[u.size + 1 :]).T / (2 * step)
+    r, jacobian = linearisation
+    n = jacobian.shape[1]
     half = r.size // 2
     l1 = problem.measured.options.norm == "l1"
     weights = np.abs(r) if l1 else r * r
@@ -608,7 +613,7 @@ def _irls_direction(problem: HumpProblem, u: np.ndarray, damping: float, step: f
         w = w / np.maximum(np.abs(r), 1e-3 * float(np.median(np.abs(r))))
     H = jacobian.T @ (w[:, None] * jacobian)
     g = jacobian.T @ (w * r)
-    return -np.linalg.solve(H + damping * np.diag(np.diag(H)) + 1e-300 * np.eye(u.size), g)
+    return -np.linalg.solve(H + damping * np.diag(np.diag(H)) + 1e-300 * np.eye(n), g)
 
 
 def refine_gauss_newton(
@@ -622,7 +627,8 @@ def refine_gauss_newton(
     """Gradient-based polish of Eq. 9 from u0 in [0, 1]^11, batched: two objective calls per step.
 
     Iteratively reweighted Gauss–Newton (:func:`_irls_direction`: the analytic
-    spectra's residuals, a central-difference Jacobian of 22 points in one call)
+    spectra's residuals, a central-difference Jacobian of 22 points in one call,
+    :func:`_linearisation`, reused after a failed search as ``u`` has not moved)
     with Levenberg–Marquardt damping, and a line search of
     :data:`_LINE_STEPS` along the direction evaluated as one population through the
     screening (a step is taken only if it lowers J and stays feasible). The damping
@@ -639,14 +645,18 @@ def refine_gauss_newton(
     """
     u, J = np.asarray(u0, dtype=float), float(J0)
     damping = 1e-6
+    linearisation = None
     for _ in range(max_iterations):
-        direction = _irls_direction(problem, u, damping, step)
+        if linearisation is None:  # after a failed search u is unchanged: so is its Jacobian
+            linearisation = _linearisation(problem, u, step)
+        direction = _irls_direction(problem, linearisation, damping)
         trial = np.clip(u[None, :] + _LINE_STEPS[:, None] * direction[None, :], 0.0, 1.0)
         J_trial = problem(trial)
         best = int(np.argmin(J_trial))
         if J_trial[best] < J * (1 - 1e-12):
             u, J = trial[best], float(J_trial[best])
             damping = max(damping / 3, 1e-9)
+            linearisation = None
         else:
             damping *= 10
             if damping > 1e3:
