@@ -91,6 +91,9 @@ TRUTH_TARGET_PERCENT = 2.0
 HIGH_SPEED_MARGIN_POINTS = 1.0
 #: How the fits choose each drive's band (``self_calibrate``'s ``band``; ``--band``).
 BAND = "speed"
+#: How the fits compare front and rear (``self_calibrate``'s ``criterion``; ``--criterion``):
+#: None, its default.
+CRITERION: str | None = None
 #: The parameters the fits adapt (``self_calibrate``'s ``adapt``; ``--adapt``): None, its
 #: default.
 ADAPT: str | None = None
@@ -297,6 +300,7 @@ def run_case(
         max_evaluations=max_evaluations,
         band=BAND,
         adapt=ADAPT,
+        criterion=_criterion(),
     )
     seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
     cars = {"before": nominal, "after": result.vehicle, "true": preset(TRUE_CAR)}
@@ -615,8 +619,15 @@ def _setup(length_m: float) -> dict:
         "road_length_m": length_m, "dx_m": DX_M, "noise_seed": "1000 road_seed + speed_kmh",
         "iri_error": "compare_profiles: Eq. 60 over windows of 200 m every 10 m",
         "targets_percent": TARGET_PERCENT, "truth_target_percent": TRUTH_TARGET_PERCENT,
-        "band": BAND, "adapt": ADAPT,
+        "band": BAND, "adapt": ADAPT, "criterion": _criterion(),
     }  # fmt: skip
+
+
+def _criterion() -> str:
+    """The criterion the fits use (``--criterion``, else self_calibrate's default)."""
+    from hcobs.pipeline.self_calibration import DEFAULT_CRITERION
+
+    return DEFAULT_CRITERION if CRITERION is None else CRITERION
 
 
 def summarise(out: Path, parts: Sequence[str]) -> dict:
@@ -650,8 +661,14 @@ def main(argv=None) -> dict:
         "--band", default=BAND, choices=["noise", "speed"], help="how a drive's band is chosen"
     )
     parser.add_argument("--adapt", help="parameters to adapt, e.g. cf,cr,kf,kr,ktf,ktr,Iz,Lf,mf,mr")
+    parser.add_argument(
+        "--criterion",
+        choices=["cross-relation", "difference"],
+        help="how front and rear are compared (default: self_calibrate's)",
+    )
     args = parser.parse_args(argv)
     globals()["BAND"], globals()["ADAPT"] = args.band, args.adapt
+    globals()["CRITERION"] = args.criterion
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     length_m = QUICK_LENGTH_M if args.quick else LENGTH_M

@@ -62,6 +62,7 @@ cycle/m.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,14 +118,18 @@ class BandResiduals:
     ----------
     residuals : ndarray of shape (n_residuals,)
         ``ρ``: per band, the real then imaginary parts of ``(F_k − R_k) / sqrt(B E_b)``
-        for its bins (runs in order), bands in order; ``‖ρ‖² = J``.
+        for its bins (runs in order), bands in order; ``‖ρ‖² = J``. Weighted by the
+        noise (:attr:`noise_weighted`): ``(F_k − R_k) / sqrt(N ν_k)`` instead.
     band : ndarray of shape (n_residuals,) of int
         The band of each residual, 0 .. n_bands - 1.
     per_band : ndarray of shape (n_bands,)
-        ``d_b`` of each band.
+        ``d_b`` of each band (weighted by the noise: the mean of ``|F_k − R_k|² / ν_k``
+        over its bins, 1 where the noise explains all).
     bins_per_band : ndarray of shape (n_bands,) of int
         Fourier bins in each band (over all runs); each band has ``2 ×`` as many residuals.
     edges_cycle_per_m : ndarray of shape (n_bands + 1,)
+    noise_weighted : bool
+        Each bin weighted by its expected noise (``noise`` of :func:`band_residuals`).
     """
 
     residuals: np.ndarray
@@ -132,10 +137,13 @@ class BandResiduals:
     per_band: np.ndarray
     bins_per_band: np.ndarray
     edges_cycle_per_m: np.ndarray
+    noise_weighted: bool = False
 
     @property
     def criterion(self) -> float:
-        """``J``: the mean of :attr:`per_band`."""
+        """``J = ‖ρ‖²``: the mean of :attr:`per_band` (over bins where :attr:`noise_weighted`)."""
+        if self.noise_weighted:
+            return float(np.average(self.per_band, weights=self.bins_per_band))
         return float(np.mean(self.per_band))
 
 
@@ -193,9 +201,13 @@ def _end_matched(values: np.ndarray) -> np.ndarray:
     return out - out.mean()
 
 
-def _run_spectra(front, rear, runs, dx_m, edges, rear_shift_m: float = 0.0):
-    """Per run: (band index of each in-band bin, F, R at those bins; R moved back by
-    ``rear_shift_m``, i.e. times ``exp(2πi n rear_shift_m)``).
+def _run_spectra(
+    front, rear, runs, dx_m, edges, rear_shift_m: float = 0.0, responses=None, noise=None
+):
+    """Per run: (band index of each in-band bin, F, R at those bins, the expected
+    ``|F − R|²`` of the sensor noise or None); R moved back by ``rear_shift_m``, i.e. times
+    ``exp(2πi n rear_shift_m)``; with ``responses``, the cross-relation's pair
+    ``h_r F, h_f R`` instead (see :func:`band_residuals`).
 
     Each run is cut at its end to the longest length with small prime factors
     (:func:`scipy.fft.prev_fast_len`, under 1 % shorter for runs of 1 000 rows or
@@ -211,9 +223,16 @@ def _run_spectra(front, rear, runs, dx_m, edges, rear_shift_m: float = 0.0):
         band = np.searchsorted(edges, wavenumber[in_band], side="right") - 1
         F = scipy.fft.rfft(_end_matched(front[a : a + n]))[in_band]
         R = scipy.fft.rfft(_end_matched(rear[a : a + n]))[in_band]
-        if rear_shift_m:
-            R = R * np.exp(2j * np.pi * wavenumber[in_band] * rear_shift_m)
-        spectra.append((band, F, R))
+        shift = np.exp(2j * np.pi * wavenumber[in_band] * rear_shift_m)
+        h_front = h_rear = np.ones(F.size)
+        if responses is not None:
+            h_front, h_rear = responses(a, a + n, wavenumber[in_band])
+        expected = None
+        if noise is not None:
+            r = noise(a, a + n, wavenumber[in_band])  # (n_bins, 2 tyres, n_sources)
+            pair = h_rear[:, None] * r[:, 0] - h_front[:, None] * r[:, 1] * shift[:, None]
+            expected = np.sum(np.abs(pair) ** 2, axis=1)
+        spectra.append((band, h_rear * F, h_front * R * shift, expected))
     return spectra
 
 
@@ -239,6 +258,8 @@ def band_residuals(
     band_cycle_per_m=AGREEMENT_BAND_CYCLE_PER_M,
     n_bands: int = AGREEMENT_BANDS,
     rear_shift_m: float = 0.0,
+    responses: Callable[[int, int, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+    noise: Callable[[int, int, np.ndarray], np.ndarray] | None = None,
 ) -> BandResiduals:
     """The per-band disagreement of two profiles of one wheel path and its residual vector.
 
@@ -262,6 +283,22 @@ def band_residuals(
         placed the true wheelbase ahead: the rear appears ``b L`` late (2.9 cm for 1 %
         on a 2.87 m wheelbase, which the criterion would otherwise see as a
         disagreement of ``4 sin²(π n b L)``, 0.03 at 1 cycle/m).
+    responses : callable, optional
+        ``responses(start, stop, wavenumber_cycle_per_m) -> (h_front, h_rear)``: how the
+        estimator renders the road at each tyre (complex, one per in-band bin of the run
+        of grid rows ``[start, stop)``; :func:`hcobs.pipeline.estimator_response.tyre_responses`).
+        Given, each bin compares the *cross-relation* ``h_r F_k − h_f R_k`` (both
+        ``h_r h_f Z_k`` where the model renders the road ``Z`` as it predicts), normalised
+        by ``½ (|h_r F_k|² + |h_f R_k|²)`` per band (module docstring).
+    noise : callable, optional
+        ``noise(start, stop, wavenumber_cycle_per_m) -> r`` of shape (n_bins, 2, n_sources):
+        each independent unit noise source's Fourier coefficient in the front and rear
+        estimates of the run (complex, scaled so that ``E|N_k|² = Σ_s |r_ks|²``;
+        :func:`hcobs.pipeline.estimator_response.estimator_responses`). Given, each bin
+        is weighted by its own expected noise disagreement
+        ``ν_k = Σ_s |h_r r_fs − h_f r_rs e^{2πi n s}|²`` instead of its band's power:
+        ``ρ = (F_k − R_k) / sqrt(N ν_k)`` over the ``N`` bins of all bands (module
+        docstring); ``J`` is then near 1 where the noise explains the disagreement.
 
     Returns
     -------
@@ -277,28 +314,21 @@ def band_residuals(
     front, rear, dx = _check_profiles(front_m, rear_m, dx_m)
     edges = agreement_band_edges(band_cycle_per_m, n_bands)
     runs = _agreeing_runs(front, rear)
-    spectra = _run_spectra(front, rear, runs, dx, edges, float(rear_shift_m))
+    spectra = _run_spectra(front, rear, runs, dx, edges, float(rear_shift_m), responses, noise)
     n = edges.size - 1
-    bins = np.zeros(n, dtype=int)
-    diff = np.zeros(n)
-    power = np.zeros(n)
-    for band, F, R in spectra:
+    bins, diff, power = np.zeros(n, dtype=int), np.zeros(n), np.zeros(n)
+    for band, F, R, _ in spectra:
         bins += np.bincount(band, minlength=n)
         diff += np.bincount(band, np.abs(F - R) ** 2, minlength=n)
         power += np.bincount(band, 0.5 * (np.abs(F) ** 2 + np.abs(R) ** 2), minlength=n)
-    if bins.min() < MIN_BINS_PER_BAND:
-        narrowest = float(np.min(np.diff(edges)))
-        longest = max((b - a for a, b in runs), default=0) * dx
-        raise InputError(
-            f"front_m and rear_m agree on too little road: every band needs "
-            f"{MIN_BINS_PER_BAND} Fourier bins, i.e. about {MIN_BINS_PER_BAND / narrowest:.0f} m "
-            f"where both are known, got {longest:.0f} m at most in one piece"
-        )
+    _check_bins(bins, edges, runs, dx)
+    if noise is not None:
+        return _noise_weighted(spectra, bins, edges)
     safe_power = np.where(power > 0, power, np.inf)
     scale = 1.0 / np.sqrt(n * safe_power)
     parts, labels = [], []
     for b in range(n):
-        values = np.concatenate([(F - R)[band == b] for band, F, R in spectra]) * scale[b]
+        values = np.concatenate([(F - R)[band == b] for band, F, R, _ in spectra]) * scale[b]
         parts += [values.real, values.imag]
         labels += [np.full(2 * values.size, b)]
     return BandResiduals(
@@ -308,6 +338,40 @@ def band_residuals(
         bins_per_band=bins,
         edges_cycle_per_m=edges,
     )
+
+
+def _noise_weighted(spectra, bins: np.ndarray, edges: np.ndarray) -> BandResiduals:
+    """Each bin's ``F_k − R_k`` over its own expected noise: ``ρ = (F_k − R_k) / sqrt(N ν_k)``."""
+    n, total = bins.size, int(bins.sum())
+    per_band = np.zeros(n)
+    parts, labels = [], []
+    for b in range(n):
+        values = np.concatenate(
+            [(F - R)[band == b] / np.sqrt(total * nu[band == b]) for band, F, R, nu in spectra]
+        )
+        per_band[b] = total * float(np.sum(np.abs(values) ** 2)) / bins[b]
+        parts += [values.real, values.imag]
+        labels += [np.full(2 * values.size, b)]
+    return BandResiduals(
+        residuals=np.concatenate(parts),
+        band=np.concatenate(labels),
+        per_band=per_band,
+        bins_per_band=bins,
+        edges_cycle_per_m=edges,
+        noise_weighted=True,
+    )
+
+
+def _check_bins(bins: np.ndarray, edges: np.ndarray, runs, dx: float) -> None:
+    """Every band needs :data:`MIN_BINS_PER_BAND` bins: else an error naming the length."""
+    if bins.min() < MIN_BINS_PER_BAND:
+        narrowest = float(np.min(np.diff(edges)))
+        longest = max((b - a for a, b in runs), default=0) * dx
+        raise InputError(
+            f"front_m and rear_m agree on too little road: every band needs "
+            f"{MIN_BINS_PER_BAND} Fourier bins, i.e. about {MIN_BINS_PER_BAND / narrowest:.0f} m "
+            f"where both are known, got {longest:.0f} m at most in one piece"
+        )
 
 
 def noise_disagreement(
@@ -354,7 +418,7 @@ def noise_disagreement(
     n = edges.size - 1
     power, noise = np.zeros(n), np.zeros(n)
     signal = _run_spectra(front, rear, runs, dx, edges)
-    for (band, F, R), (_, N, M) in zip(
+    for (band, F, R, _), (_, N, M, _) in zip(
         signal, _run_spectra(noise_front, noise_rear, runs, dx, edges)
     ):
         power += np.bincount(band, 0.5 * (np.abs(F) ** 2 + np.abs(R) ** 2), minlength=n)

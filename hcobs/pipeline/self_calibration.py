@@ -121,13 +121,16 @@ from hcobs.pipeline.agreement import (
     band_residuals,
     signal_to_noise_band,
 )
+from hcobs.pipeline.estimator_response import SteadyStateEstimator, estimator_responses
 from hcobs.pipeline.options import EstimateOptions
 from hcobs.recordings.recording import Recording
 from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
     "BOUND_FACTOR",
+    "CRITERIA",
     "DEFAULT_ADAPT",
+    "DEFAULT_CRITERION",
     "DEFAULT_PRIOR_RELATIVE_STD",
     "DIFFERENCE_STEP",
     "IDENTIFIABLE_STD_RATIO",
@@ -182,6 +185,14 @@ SCALE_MASS = "mH"
 
 #: Seed of the sensor noise on which a drive's band is judged (:meth:`PreparedDrive.select_band`).
 NOISE_SEED = 0
+
+#: How a drive's front and rear estimates are compared (:attr:`PreparedDrive.criterion`):
+#: ``"cross-relation"``, each tyre's estimate times the response the model predicts for
+#: the other tyre (:mod:`hcobs.pipeline.estimator_response`: no road is left at the model
+#: that produced the drive), or ``"difference"``, the estimates themselves (the earlier
+#: criterion, whose minimum lies off the true car: module docstring).
+CRITERIA = ("cross-relation", "difference")
+DEFAULT_CRITERION = "cross-relation"
 
 #: Forward-difference step in the log-parameters (0.1 %).
 DIFFERENCE_STEP = 1e-3
@@ -314,6 +325,8 @@ class _Segment:
     profile: object
     speed_mps: float
     travel_m: np.ndarray
+    #: each raw sensor's white-noise std behind ``R`` (empty without a high-pass)
+    sensor_std: Mapping[str, float] = field(default_factory=dict)
 
 
 class PreparedDrive:
@@ -335,19 +348,34 @@ class PreparedDrive:
         self.band_cycle_per_m = agreement_band(self.mean_speed_mps)
         #: Filter and smoother runs so far (one per car evaluated).
         self.runs = 0
-        self._last: tuple[tuple, np.ndarray, np.ndarray] | None = None
+        #: How front and rear are compared: ``"cross-relation"`` (each tyre's estimate
+        #: times the other's predicted response, the default) or ``"difference"``
+        #: (:data:`CRITERIA`).
+        self.criterion = DEFAULT_CRITERION
+        self.wheelbase_m = float(nominal.wheelbase_m)
+        self._last: tuple | None = None
+        self._reference: tuple | None = None
+        #: Criterion evaluations so far.
+        self.evaluations = 0
 
     def profiles(
         self, vehicle: VehicleModel, segments: Sequence[_Segment] | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(distance_m, front_m, rear_m)`` of ``vehicle`` on the drive's grid (NaN unknown),
         estimated from ``segments`` (default the drive's own)."""
+        grid, front, rear, _ = self._estimates(vehicle, segments)
+        return grid, front, rear
+
+    def _estimates(self, vehicle: VehicleModel, segments: Sequence[_Segment] | None = None):
+        """:meth:`profiles` and each segment's :class:`SteadyStateEstimator`."""
         from hcobs.pipeline.tyres import segments_on_grid, tyre_names
 
         segments = self.segments if segments is None else segments
-        means = [
-            _segment_tyres(vehicle, self.sensor_set, segment, self.options) for segment in segments
+        estimators = [
+            _segment_estimator(vehicle, self.sensor_set, segment, self.options)
+            for segment in segments
         ]
+        means = [_segment_tyres(e, segment) for e, segment in zip(estimators, segments)]
         ahead = [vehicle.wheelbase_m - p for p in vehicle.tyre_positions_m]
         grid, tyres = segments_on_grid(
             tyre_names(vehicle),
@@ -359,7 +387,47 @@ class PreparedDrive:
             self.options.dx_m,
         )
         by_name = {t.name: t.profile_m for t in tyres}
-        return grid, by_name["front"], by_name["rear"]
+        return grid, by_name["front"], by_name["rear"], estimators
+
+    def _segment_of(self, start: int, stop: int) -> int:
+        """The segment whose road seen by both tyres lies nearest grid rows ``[start, stop)``."""
+        wheelbase = self.wheelbase_m
+        both = np.array([(s.travel_m[0] + wheelbase, s.travel_m[-1]) for s in self.segments])
+        middle_m = 0.5 * (start + stop - 1) * self.options.dx_m
+        off = np.maximum(both[:, 0] - middle_m, 0.0) + np.maximum(middle_m - both[:, 1], 0.0)
+        return int(np.argmin(off))
+
+    def run_responses(self, vehicle: VehicleModel, estimators: Sequence[SteadyStateEstimator]):
+        """``(start, stop, wavenumber) -> (h, r)`` of the run of grid rows ``[start, stop)``:
+        :func:`hcobs.pipeline.estimator_response.estimator_responses` of its segment, the
+        noise's ``r`` times ``sqrt(M V dt / dx)`` (``M = stop − start``: the grid DFT's
+        scale) or None where the segments know no sensor noise. The last run's is kept
+        (the cross-relation and the noise ask for the same run)."""
+        with_noise = all(s.sensor_std for s in self.segments)
+        last: dict = {}
+
+        def run_responses(start: int, stop: int, wavenumber: np.ndarray):
+            if last.get("run") != (start, stop):
+                k = self._segment_of(start, stop)
+                segment = self.segments[k]
+                h, r = estimator_responses(
+                    vehicle,
+                    self.sensor_set,
+                    estimators[k],
+                    wavenumber,
+                    speed_mps=segment.speed_mps,
+                    highpass_hz=self.options.highpass_hz,
+                    integration=self.options.integration,
+                    sensor_std=dict(segment.sensor_std) if with_noise else None,
+                )
+                if r is not None:
+                    r = r * np.sqrt(
+                        (stop - start) * segment.speed_mps * segment.dt_s / self.options.dx_m
+                    )
+                last.update(run=(start, stop), value=(h, r))
+            return last["value"]
+
+        return run_responses
 
     def noise_profiles(self, vehicle: VehicleModel, seed: int = NOISE_SEED):
         """``(front_m, rear_m)`` of ``vehicle`` run on sensor noise alone: each segment's
@@ -392,11 +460,20 @@ class PreparedDrive:
 
     def residuals(self, vehicle: VehicleModel, rear_shift_m: float = 0.0) -> BandResiduals:
         """The criterion's residuals for ``vehicle``, the rear moved back by ``rear_shift_m``
-        (:func:`hcobs.pipeline.agreement.band_residuals`). The last car's profiles are
-        kept: another shift of the same car costs two FFTs, not a filter run."""
+        (:func:`hcobs.pipeline.agreement.band_residuals`).
+
+        The cross-relation (the default :attr:`criterion`) compares the reference
+        estimator's profiles (:meth:`set_reference`; the first car asked for unless set)
+        through ``vehicle``'s responses, each bin weighted by its expected sensor noise:
+        no filter run. ``"difference"`` runs ``vehicle``'s own estimator and compares its
+        profiles; the last car's are kept (another shift of the same car costs two FFTs).
+        """
+        self.evaluations += 1
+        if self.criterion != "difference":
+            return self._cross_relation(vehicle, rear_shift_m)
         key = tuple(vehicle.parameters().values())
         if self._last is None or self._last[0] != key:
-            _, front, rear = self.profiles(vehicle)
+            _, front, rear, _ = self._estimates(vehicle)
             self.runs += 1
             self._last = (key, front, rear)
         _, front, rear = self._last
@@ -406,6 +483,38 @@ class PreparedDrive:
             self.options.dx_m,
             band_cycle_per_m=self.band_cycle_per_m,
             rear_shift_m=rear_shift_m,
+        )
+
+    def set_reference(self, vehicle: VehicleModel) -> None:
+        """Run ``vehicle``'s estimator once: the cross-relation's reference (one filter run)."""
+        _, front, rear, estimators = self._estimates(vehicle)
+        self.runs += 1
+        self._reference = (front, rear, estimators)
+
+    def _cross_relation(self, vehicle: VehicleModel, rear_shift_m: float) -> BandResiduals:
+        """``h_r(θ) F − h_f(θ) R`` of the reference's profiles, ``h`` through the reference
+        estimator (module docstring)."""
+        if self._reference is None:
+            self.set_reference(vehicle)
+        front, rear, estimators = self._reference  # type: ignore[misc]
+        run_responses = self.run_responses(vehicle, estimators)
+
+        def responses(start, stop, wavenumber):
+            h, _ = run_responses(start, stop, wavenumber)
+            return h[:, 0], h[:, 1]
+
+        def noise(start, stop, wavenumber):
+            return run_responses(start, stop, wavenumber)[1]
+
+        with_noise = all(s.sensor_std for s in self.segments)
+        return band_residuals(
+            front,
+            rear,
+            self.options.dx_m,
+            band_cycle_per_m=self.band_cycle_per_m,
+            rear_shift_m=rear_shift_m,
+            responses=responses,
+            noise=noise if with_noise else None,
         )
 
 
@@ -474,8 +583,10 @@ def _smoothed_means(A, C, K, F, Y, rows, smoother: bool) -> np.ndarray:
     return smoothed[:, rows]
 
 
-def _segment_tyres(vehicle, sensor_set, segment: _Segment, options: EstimateOptions):
-    """Each tyre's smoothed (or filtered) mean in time, steady-state filter."""
+def _segment_estimator(
+    vehicle, sensor_set, segment: _Segment, options: EstimateOptions
+) -> SteadyStateEstimator:
+    """The steady-state filter and smoother of ``vehicle`` on one segment (one DARE)."""
     from hcobs.estimation.noise import augmented_process_covariance, default_process_noise
 
     A, C, labels = _discrete_model(vehicle, sensor_set, segment.dt_s)
@@ -492,9 +603,15 @@ def _segment_tyres(vehicle, sensor_set, segment: _Segment, options: EstimateOpti
         profile=segment.profile,  # type: ignore[arg-type]
         vehicle_covariance=Qv,
     )
-    rows = [labels.index(y) for y in vehicle.road_inputs]
     K, F = _stationary_gains(A, C, Q, segment.R)
-    return _smoothed_means(A, C, K, F, segment.measurements, rows, options.smoother)
+    rows = tuple(labels.index(y) for y in vehicle.road_inputs)
+    return SteadyStateEstimator(A, C, K, F, rows, segment.dt_s, options.smoother)
+
+
+def _segment_tyres(estimator: SteadyStateEstimator, segment: _Segment) -> np.ndarray:
+    """Each tyre's smoothed (or filtered) mean in time, shape (n_steps, n_tyres)."""
+    e = estimator
+    return _smoothed_means(e.A, e.C, e.K, e.F, segment.measurements, list(e.rows), e.smoother)
 
 
 def _prepare_segment(recording, vehicle, sensor_set, options, start_m) -> _Segment:
@@ -509,7 +626,27 @@ def _prepare_segment(recording, vehicle, sensor_set, options, start_m) -> _Segme
         profile=prepared.profile,
         speed_mps=_mean_speed_mps(prepared.recording),
         travel_m=prepared.recording.distance_m(start_m=start_m),
+        sensor_std=_sensor_std(sensor_set.kinds, prepared.R, prepared.dt_s, options.highpass_hz),
     )
+
+
+def _sensor_std(kinds, R: np.ndarray, dt_s: float, highpass_hz) -> dict[str, float]:
+    """Each raw sensor's white-noise std that the filter's ``R`` stands for: ``R_ii`` is
+    ``σ²`` times the channel's noise gain (:func:`hcobs.estimation.noise.noise_variances`);
+    none without a high-pass (``R`` then holds a share of each channel's own spread)."""
+    from hcobs.estimation.noise import noise_variances
+    from hcobs.signals.channels import CHANNEL_SOURCES
+
+    if highpass_hz is None:
+        return {}
+    unit = noise_variances(
+        kinds, acc_noise_mps2=1.0, gyro_noise_radps=1.0, sample_rate_hz=1.0 / dt_s,
+        highpass_hz=highpass_hz,
+    )  # fmt: skip
+    out: dict[str, float] = {}
+    for i, kind in enumerate(kinds):
+        out.setdefault(CHANNEL_SOURCES[kind][0], float(np.sqrt(R[i, i] / unit[i])))
+    return out
 
 
 def prepare_drive(
@@ -644,8 +781,18 @@ class _Problem:
 
     @property
     def evaluations(self) -> int:
-        """Filter and smoother runs so far, over all drives."""
-        return sum(drive.runs for drive in self.drives)
+        """Criterion evaluations so far, over all drives."""
+        return sum(drive.evaluations for drive in self.drives)
+
+    def rereference(self, u) -> None:
+        """Re-centre each drive's reference estimator at ``u`` (the cross-relation of a
+        fixed estimator, :meth:`PreparedDrive.set_reference`); forget the points known."""
+        if any(drive.criterion != "difference" for drive in self.drives):
+            car = self.vehicle(u)
+            for drive in self.drives:
+                drive.set_reference(car)
+            self._known.clear()
+            self._columns.clear()
 
     def vehicle(self, u) -> VehicleModel:
         values = self.theta0 * np.exp(np.asarray(u, dtype=float)[: len(self.names)])
@@ -990,6 +1137,7 @@ def criterion_information(drives, vehicle: VehicleModel, names: Sequence[str]) -
     adapt = _adapted_names(names, vehicle)
     problem = _Problem(drives, vehicle, adapt, np.ones(len(adapt)), None)
     every = range(problem.prior_std.size)
+    problem.rereference(np.zeros(len(every)))
     base, jacobians = problem.jacobian(np.zeros(len(every)), every)
     return _physical(problem, problem.fisher(jacobians, _variances(base)))
 
@@ -1006,6 +1154,7 @@ def self_calibrate(
     progress: Callable[[str], None] | None = None,
     max_evaluations: int | None = None,
     band: str = "speed",
+    criterion: str = DEFAULT_CRITERION,
 ) -> SelfCalibrationResult:
     """Adapt ``nominal``'s parameters to one or more ordinary drives (module docstring).
 
@@ -1063,7 +1212,11 @@ def self_calibrate(
     adapt_names = _adapted_names(adapt, nominal)
     prior_std = _prior_relative_std(prior, adapt_names, nominal)
     drive_names = _drive_names(records, names)
+    if criterion not in CRITERIA:
+        raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {criterion!r}")
     drives = [prepare_drive(r, nominal, options, name=n) for r, n in zip(records, drive_names)]
+    for drive in drives:
+        drive.criterion = criterion
     if band == "noise":
         for drive in drives:
             drive.select_band(nominal)
@@ -1076,12 +1229,14 @@ def self_calibrate(
     u0 = np.zeros(len(every))
     before = problem.residuals(u0)
     u1 = _fit(problem, u0, every, _variances(before), bounds, calls)
+    problem.rereference(u1)
     base, jacobians = problem.jacobian(u1, every)
     information = _physical(problem, problem.fisher(jacobians, _variances(base)))
     flags = identifiable_parameters(information, prior_std, adapt_names, nominal.mass_parameters)
     kept = np.concatenate([flags, np.ones(len(drives), dtype=bool)])
     u2 = np.where(kept, u1, 0.0)
     u2 = _fit(problem, u2, list(np.flatnonzero(kept)), _variances(base), bounds, calls)
+    problem.rereference(u2)
     after, jacobians = problem.jacobian(u2, every)
     fisher = problem.fisher(jacobians, _variances(after))
     reported = _reported_std(problem, u2, flags)
