@@ -50,6 +50,15 @@ whose leakage falls as ``1/n⁴`` in power against the road's ``1/n²`` (a Hann
 window would also do, but it correlates neighbouring bins, and the pseudo
 likelihood of :mod:`hcobs.pipeline.self_calibration` counts them as independent).
 
+With the estimator's responses (``responses``: ``h_f, h_r``, how a car's estimator
+renders the road at each tyre, :mod:`hcobs.pipeline.estimator_response`), each bin
+compares the *cross-relation* ``h_r F_k − h_f R_k`` instead, which holds no road at the
+car the responses belong to (both are ``h_r h_f Z_k`` plus noise); with the noise's
+responses too (``noise``), each bin is weighted by its own expected noise
+``ν_k = E|h_r N_k − h_f M_k|²`` rather than by its band's power (``J ≈ 1`` where the
+sensor noise explains the disagreement). :mod:`hcobs.pipeline.self_calibration` uses
+both by default.
+
 :func:`band_residuals` returns the same as a real residual vector ``ρ`` (the real
 and imaginary parts of ``(F_k − R_k) / sqrt(B E_b)``, ``E_b`` the band's
 normalising power), so ``‖ρ‖² = J``; its Jacobian gives the Gauss-Newton Fisher

@@ -95,15 +95,44 @@ two terms, evaluated with one more Jacobian at the fit:
   covariance. This is what makes ``ktf`` honest: one drive sees ``ktf / mf``, so a
   10 % unsure ``mf`` gives ``ktf`` about a 10 % std.
 
-The criterion's minimum is not exactly the true car: on simulated drives of the
-true car (Table 3, 1 km of class C, 10 % noise, phone at 2.0 m, 30 and 50 km/h, three
-seeds each) starting from the truth, ``Iz`` came out 0.6-1.9 % high (noise std 0.4 %)
-and ``kf`` up to 3.3 % low (noise std 1.3 %), while the IRI errors stayed within
-1.0 %. Starting from Table 6, whose masses differ from the truth's (``mf`` 114 against
-106 kg), the fit compensates through the stiffness of that axle's tyre (``ktf`` 8-18 %
-high, ``ktf/mf`` 1-10 %):
-an adapted parameter is the best value given the held ones, not necessarily the
-true one.
+The cross-relation (the default criterion)
+------------------------------------------
+The difference ``F − R`` of a correct model's estimates is not zero: the smoother
+renders the two tyres a little differently (``h_f ≠ h_r``,
+:mod:`hcobs.pipeline.estimator_response`), and the sensor noise, through the integrated
+channels strongly coloured, fills the rest (on drives of the true car, Table 3, 1 km
+of class C, 10 % noise, 30 and 50 km/h: the noise's predicted disagreement matched the
+observed band by band, e.g. 0.020 against 0.023 in the lowest band at 30 km/h, where a
+white noise of the filter's ``R`` predicts 0.001). Its minimum lay off the true car:
+from the truth, ``Iz`` 0.6-1.5 % high and ``cf`` 3-4 % off on noisy drives, ``Iz``
++0.9 % and ``kf`` −1.5 % even on noise-free ones. So :attr:`PreparedDrive.criterion`
+``"cross-relation"`` compares instead, per Fourier bin ``k``::
+
+    D_k(θ) = h_r(θ) F_k − h_f(θ) R_k,       ρ_k = D_k / sqrt(N ν_k(θ))
+
+``F, R`` the profiles of a *reference* estimator (run once; the nominal, then each
+pass's fit), ``h(θ)`` the responses that car ``θ`` predicts for the road through that
+estimator, and ``ν_k(θ) = E|D_k|²`` of the sensor noise alone (each raw sensor's white
+noise of the level behind ``R``, through the preparation and the estimator; ``N`` bins
+in all). At the car that made the drive ``D_k`` holds no road at all, whatever the
+road, and ``E|ρ_k|²`` is ``1/N`` for every ``θ``: the minimum of ``J`` in expectation
+is the true car (on noise-free drives the fit stays within 0.2 % of it, against the
+difference's 1-2 %). ``J`` is about 1 where the noise explains the disagreement. The
+weighting is the noise's, bin by bin (Gauss-Markov), and invariant to a common scaling
+of the two estimates (so the broadband trap of the module's first section does not
+return). Each evaluation needs the responses only (a few thousand small complex solves):
+the filter runs once per pass. ``criterion="difference"`` keeps the earlier criterion
+(``F − R`` of each candidate's own estimator, per-band normalised).
+
+Measured from the truth (seeds 1-3 at 30 and 50 km/h): worst IRI error 1.95 / 2.49 /
+2.05 % against the difference's 2.55 / 2.52 / 2.29 %; ``Iz`` within −0.2 … +0.4 %
+(the difference: +0.6 … +1.5 %). What is left is the noise's scatter: over 12 noise
+draws of one road (50 km/h) a single Gauss-Newton step from the truth moved ``cf`` by
+a std of 0.9 % (posterior std 1.5 %) with a mean of −0.3 %, but one draw of the
+analysis's seeds moved it by −5 %. Starting from Table 6, whose masses differ from
+the truth's (``mf`` 114 against 106 kg), the fit compensates through the stiffness of
+that axle's tyre (``ktf`` 7-12 % high) and ``Iz`` (−0.7 … −1.5 %): an adapted
+parameter is the best value given the held ones, not necessarily the true one.
 """
 
 from __future__ import annotations
@@ -1182,6 +1211,10 @@ def self_calibrate(
     max_evaluations : int, optional
         Rough cap of criterion evaluations of the two searches (default: 30 steps
         each); the final Jacobian comes on top.
+    criterion : {"cross-relation", "difference"}
+        How front and rear are compared (module docstring, "The cross-relation"):
+        :data:`DEFAULT_CRITERION`, or the earlier difference of each candidate's own
+        estimates.
     band : {"noise", "speed"}
         How each drive's compared band is chosen: by the drive's speed alone
         (:func:`hcobs.pipeline.agreement.agreement_band`, the default), or by the
