@@ -10,15 +10,18 @@ The evaluator
 -------------
 Each drive is prepared once exactly as :func:`hcobs.pipeline.estimate.estimate_profile`
 prepares it (moving segments, uniform resampling, the prepared channels, ``R`` and
-the profile noise ``S``: none of these depends on the car). Per parameter vector
-only the car's part is rebuilt: the augmented model discretised at each segment's
+the profile noise ``S``: none of these depends on the car). Per estimator (with the
+default cross-relation: the reference, once per pass; with the difference: per
+parameter vector) only the car's part is rebuilt: the augmented model discretised at each segment's
 rate (ZOH, ``expm``), the process covariance, the steady-state gains (one DARE),
 then the means of the steady-state filter and RTS smoother (their constant-gain
 recursions in compiled code, :class:`hcobs.lti.iir.LinearRecursion`) and the tyres
 on the distance grid (:func:`hcobs.pipeline.tyres.segments_on_grid`). The front and
 rear profiles are those of ``estimate_profile(..., filter="steady-state")`` to 1e-8
 of their size (tested); the default time-varying filter differs only while it
-converges from its wide prior (the first seconds of each segment).
+converges from its wide prior (the first seconds of each segment). Per parameter
+vector the cross-relation then needs only the car's responses through the reference
+estimator (:func:`hcobs.pipeline.estimator_response.estimator_responses`).
 
 The criterion as a pseudo likelihood
 ------------------------------------
