@@ -174,3 +174,22 @@ def test_cross_relation_fit_of_a_noise_free_drive_stays_at_the_true_car():
 def test_unknown_criterion_is_refused():
     with pytest.raises(InputError, match="criterion must be one of"):
         self_calibrate([None], preset("table3"), location_m=LOCATION_M, criterion="likelihood")
+
+
+def test_a_drive_at_varying_speed_is_not_steady():
+    """The responses hold at a constant speed: such a drive is compared by the difference."""
+    from hcobs.simulation.speed import SpeedProfile
+
+    car = preset("table3")
+    road = generate_iso8608(length_m=300.0, dx_m=DX_M, road_class="C", seed=11).profile
+    options = EstimateOptions(location_m=LOCATION_M)
+    steady = simulate_drive(car, road, speed_mps=SPEED_MPS, location_m=LOCATION_M, seed=1)
+    varying = simulate_drive(
+        car,
+        road,
+        speed_profile=SpeedProfile([0.0, 10.0, 20.0], [10.0, 14.0, 10.0]),
+        location_m=LOCATION_M,
+        seed=1,
+    )
+    assert prepare_drive(steady.recording, car, options).steady
+    assert not prepare_drive(varying.recording, car, options).steady
