@@ -13,8 +13,10 @@ the phone 2.0 m behind the front axle, an ISO 8608 class C road of 1000 m at 0.0
 (:func:`hcobs.roads.iso8608.generate_iso8608`, road seed ``s``), the drive simulated by
 :func:`hcobs.simulation.drive.simulate_drive` (noise seed ``1000 s + speed in km/h``).
 Each fit is :func:`hcobs.pipeline.self_calibration.self_calibrate` with its defaults
-(the parameters it adapts, its prior, its identifiability test), given the estimate's
-options of the drive (phone location, noise level, road class). The IRI error is
+(the parameters it adapts, its prior, its identifiability test, its criterion: the
+cross-relation; ``--criterion difference`` for the earlier one, ``--adapt`` and
+``--band`` for the others), given the estimate's options of the drive (phone
+location, noise level, road class). The IRI error is
 estimation_cases's: :func:`hcobs.roads.accuracy.compare_profiles` (Eq. 60, windows of
 200 m every 10 m) of the smoothed profile of each tyre and of the track against the
 true road, for three cars: the nominal (*before*), the self-calibrated one (*after*)
