@@ -135,7 +135,12 @@ a std of 0.9 % (posterior std 1.5 %) with a mean of −0.3 %, but one draw of th
 analysis's seeds moved it by −5 %. Starting from Table 6, whose masses differ from
 the truth's (``mf`` 114 against 106 kg), the fit compensates through the stiffness of
 that axle's tyre (``ktf`` 7-12 % high) and ``Iz`` (−0.7 … −1.5 %): an adapted
-parameter is the best value given the held ones, not necessarily the true one.
+parameter is the best value given the held ones, not necessarily the true one. At 70-130
+km/h that compensation costs the cross-relation more than the difference (largest gap of
+the IRI error to the true model's, road seeds 1-2: +2.53 / +3.12 / +2.90 points against
++1.32 / +1.95 / +1.92); with ``mf, mr`` adapted too, 70 km/h came within 1 point (the
+masses within 3.5 % of the truth) but 100 and 130 km/h did not (``mf`` not identifiable
+there, held at Table 6's).
 """
 
 from __future__ import annotations
