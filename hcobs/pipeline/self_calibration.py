@@ -10,15 +10,18 @@ The evaluator
 -------------
 Each drive is prepared once exactly as :func:`hcobs.pipeline.estimate.estimate_profile`
 prepares it (moving segments, uniform resampling, the prepared channels, ``R`` and
-the profile noise ``S``: none of these depends on the car). Per parameter vector
-only the car's part is rebuilt: the augmented model discretised at each segment's
+the profile noise ``S``: none of these depends on the car). Per estimator (with the
+default cross-relation: the reference, once per pass; with the difference: per
+parameter vector) only the car's part is rebuilt: the augmented model discretised at each segment's
 rate (ZOH, ``expm``), the process covariance, the steady-state gains (one DARE),
 then the means of the steady-state filter and RTS smoother (their constant-gain
 recursions in compiled code, :class:`hcobs.lti.iir.LinearRecursion`) and the tyres
 on the distance grid (:func:`hcobs.pipeline.tyres.segments_on_grid`). The front and
 rear profiles are those of ``estimate_profile(..., filter="steady-state")`` to 1e-8
 of their size (tested); the default time-varying filter differs only while it
-converges from its wide prior (the first seconds of each segment).
+converges from its wide prior (the first seconds of each segment). Per parameter
+vector the cross-relation then needs only the car's responses through the reference
+estimator (:func:`hcobs.pipeline.estimator_response.estimator_responses`).
 
 The criterion as a pseudo likelihood
 ------------------------------------
@@ -95,15 +98,49 @@ two terms, evaluated with one more Jacobian at the fit:
   covariance. This is what makes ``ktf`` honest: one drive sees ``ktf / mf``, so a
   10 % unsure ``mf`` gives ``ktf`` about a 10 % std.
 
-The criterion's minimum is not exactly the true car: on simulated drives of the
-true car (Table 3, 1 km of class C, 10 % noise, phone at 2.0 m, 30 and 50 km/h, three
-seeds each) starting from the truth, ``Iz`` came out 0.6-1.9 % high (noise std 0.4 %)
-and ``kf`` up to 3.3 % low (noise std 1.3 %), while the IRI errors stayed within
-1.0 %. Starting from Table 6, whose masses differ from the truth's (``mf`` 114 against
-106 kg), the fit compensates through the stiffness of that axle's tyre (``ktf`` 8-18 %
-high, ``ktf/mf`` 1-10 %):
-an adapted parameter is the best value given the held ones, not necessarily the
-true one.
+The cross-relation (the default criterion)
+------------------------------------------
+The difference ``F − R`` of a correct model's estimates is not zero: the smoother
+renders the two tyres a little differently (``h_f ≠ h_r``,
+:mod:`hcobs.pipeline.estimator_response`), and the sensor noise, through the integrated
+channels strongly coloured, fills the rest (on drives of the true car, Table 3, 1 km
+of class C, 10 % noise, 30 and 50 km/h: the noise's predicted disagreement matched the
+observed band by band, e.g. 0.020 against 0.023 in the lowest band at 30 km/h, where a
+white noise of the filter's ``R`` predicts 0.001). Its minimum lay off the true car:
+from the truth, ``Iz`` 0.6-1.5 % high and ``cf`` 3-4 % off on noisy drives, ``Iz``
++0.9 % and ``kf`` −1.5 % even on noise-free ones. So :attr:`PreparedDrive.criterion`
+``"cross-relation"`` compares instead, per Fourier bin ``k``::
+
+    D_k(θ) = h_r(θ) F_k − h_f(θ) R_k,       ρ_k = D_k / sqrt(N ν_k(θ))
+
+``F, R`` the profiles of a *reference* estimator (run once; the nominal, then each
+pass's fit), ``h(θ)`` the responses that car ``θ`` predicts for the road through that
+estimator, and ``ν_k(θ) = E|D_k|²`` of the sensor noise alone (each raw sensor's white
+noise of the level behind ``R``, through the preparation and the estimator; ``N`` bins
+in all). At the car that made the drive ``D_k`` holds no road at all, whatever the
+road, and ``E|ρ_k|²`` is ``1/N`` for every ``θ``: the minimum of ``J`` in expectation
+is the true car (on noise-free drives the fit stays within 0.2 % of it, against the
+difference's 1-2 %). ``J`` is about 1 where the noise explains the disagreement. The
+weighting is the noise's, bin by bin (Gauss-Markov), and invariant to a common scaling
+of the two estimates (so the broadband trap of the module's first section does not
+return). Each evaluation needs the responses only (a few thousand small complex solves):
+the filter runs once per pass. ``criterion="difference"`` keeps the earlier criterion
+(``F − R`` of each candidate's own estimator, per-band normalised).
+
+Measured from the truth (seeds 1-3 at 30 and 50 km/h): worst IRI error 1.95 / 2.49 /
+2.05 % against the difference's 2.55 / 2.52 / 2.29 %; ``Iz`` within −0.2 … +0.4 %
+(the difference: +0.6 … +1.5 %). What is left is the noise's scatter: over 12 noise
+draws of one road (50 km/h) a single Gauss-Newton step from the truth moved ``cf`` by
+a std of 0.9 % (posterior std 1.5 %) with a mean of −0.3 %, but one draw of the
+analysis's seeds moved it by −5 %. Starting from Table 6, whose masses differ from
+the truth's (``mf`` 114 against 106 kg), the fit compensates through the stiffness of
+that axle's tyre (``ktf`` 7-12 % high) and ``Iz`` (−0.7 … −1.5 %): an adapted
+parameter is the best value given the held ones, not necessarily the true one. At 70-130
+km/h that compensation costs the cross-relation more than the difference (largest gap of
+the IRI error to the true model's, road seeds 1-2: +2.53 / +3.12 / +2.90 points against
++1.32 / +1.95 / +1.92); with ``mf, mr`` adapted too, 70 km/h came within 1 point (the
+masses within 3.5 % of the truth) but 100 and 130 km/h did not (``mf`` not identifiable
+there, held at Table 6's).
 """
 
 from __future__ import annotations
@@ -121,13 +158,16 @@ from hcobs.pipeline.agreement import (
     band_residuals,
     signal_to_noise_band,
 )
+from hcobs.pipeline.estimator_response import SteadyStateEstimator, estimator_responses
 from hcobs.pipeline.options import EstimateOptions
 from hcobs.recordings.recording import Recording
 from hcobs.vehicles.base import VehicleModel
 
 __all__ = [
     "BOUND_FACTOR",
+    "CRITERIA",
     "DEFAULT_ADAPT",
+    "DEFAULT_CRITERION",
     "DEFAULT_PRIOR_RELATIVE_STD",
     "DIFFERENCE_STEP",
     "IDENTIFIABLE_STD_RATIO",
@@ -137,6 +177,7 @@ __all__ = [
     "REAR_SHIFT_STD_FRACTION",
     "SCALE_MASS",
     "STD_META_SUFFIX",
+    "STEADY_SPEED_SPREAD",
     "DriveFit",
     "ParameterFit",
     "PreparedDrive",
@@ -183,6 +224,23 @@ SCALE_MASS = "mH"
 #: Seed of the sensor noise on which a drive's band is judged (:meth:`PreparedDrive.select_band`).
 NOISE_SEED = 0
 
+#: How a drive's front and rear estimates are compared (:attr:`PreparedDrive.criterion`):
+#: ``"cross-relation"``, each tyre's estimate times the response the model predicts for
+#: the other tyre (:mod:`hcobs.pipeline.estimator_response`: no road is left at the model
+#: that produced the drive), or ``"difference"``, the estimates themselves (the earlier
+#: criterion, whose minimum lies off the true car: module docstring).
+CRITERIA = ("cross-relation", "difference")
+DEFAULT_CRITERION = "cross-relation"
+
+#: The cross-relation's responses hold at a constant speed (the estimator is
+#: time-invariant, the road a function of distance): a drive with a segment whose GPS
+#: speed's std exceeds this fraction of its mean is compared by the difference instead
+#: (:attr:`PreparedDrive.steady`). Measured (Table 6 nominal, 1 km of class C, 10 % noise,
+#: speeds within ±25 % of 40 km/h, road seed 1): the cross-relation at the mean speed
+#: gave 2.28 / 3.05 / 2.57 % (front / rear / track), averaged over the speed's deciles
+#: 3.36 / 4.24 / 3.74 %, the difference 1.71 / 2.17 / 1.79 %.
+STEADY_SPEED_SPREAD = 0.02
+
 #: Forward-difference step in the log-parameters (0.1 %).
 DIFFERENCE_STEP = 1e-3
 
@@ -222,7 +280,8 @@ class ParameterFit:
 class DriveFit:
     """One drive's criterion before (nominal) and after (adapted car), its band
     (cycle/m, :func:`hcobs.pipeline.agreement.agreement_band`) and its fitted rear
-    shift, m (``b L`` for a GPS speed biased by ``b``)."""
+    shift, m (``b L`` for a GPS speed biased by ``b``); how it was compared
+    (:data:`CRITERIA`: the difference where its speed was not steady)."""
 
     name: str
     n_samples: int
@@ -231,6 +290,7 @@ class DriveFit:
     criterion_after: float
     band_cycle_per_m: tuple[float, float] = (0.05, 1.0)
     rear_shift_m: float = 0.0
+    criterion: str = DEFAULT_CRITERION
 
 
 @dataclass(frozen=True)
@@ -292,6 +352,7 @@ class SelfCalibrationResult:
                     "criterion_after": d.criterion_after,
                     "band_cycle_per_m": list(d.band_cycle_per_m),
                     "rear_shift_m": d.rear_shift_m,
+                    "criterion": d.criterion,
                 }
                 for d in self.drives
             ],
@@ -314,6 +375,10 @@ class _Segment:
     profile: object
     speed_mps: float
     travel_m: np.ndarray
+    #: each raw sensor's white-noise std behind ``R`` (empty without a high-pass)
+    sensor_std: Mapping[str, float] = field(default_factory=dict)
+    #: the GPS speed's std at the samples over its mean
+    speed_spread: float = 0.0
 
 
 class PreparedDrive:
@@ -335,19 +400,40 @@ class PreparedDrive:
         self.band_cycle_per_m = agreement_band(self.mean_speed_mps)
         #: Filter and smoother runs so far (one per car evaluated).
         self.runs = 0
-        self._last: tuple[tuple, np.ndarray, np.ndarray] | None = None
+        #: How front and rear are compared: ``"cross-relation"`` (each tyre's estimate
+        #: times the other's predicted response, the default) or ``"difference"``
+        #: (:data:`CRITERIA`).
+        self.criterion = DEFAULT_CRITERION
+        self.wheelbase_m = float(nominal.wheelbase_m)
+        self._last: tuple | None = None
+        self._reference: tuple | None = None
+        #: Criterion evaluations so far.
+        self.evaluations = 0
+
+    @property
+    def steady(self) -> bool:
+        """Every segment at a steady speed (:data:`STEADY_SPEED_SPREAD`): the cross-relation
+        applies."""
+        return all(s.speed_spread <= STEADY_SPEED_SPREAD for s in self.segments)
 
     def profiles(
         self, vehicle: VehicleModel, segments: Sequence[_Segment] | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(distance_m, front_m, rear_m)`` of ``vehicle`` on the drive's grid (NaN unknown),
         estimated from ``segments`` (default the drive's own)."""
+        grid, front, rear, _ = self._estimates(vehicle, segments)
+        return grid, front, rear
+
+    def _estimates(self, vehicle: VehicleModel, segments: Sequence[_Segment] | None = None):
+        """:meth:`profiles` and each segment's :class:`SteadyStateEstimator`."""
         from hcobs.pipeline.tyres import segments_on_grid, tyre_names
 
         segments = self.segments if segments is None else segments
-        means = [
-            _segment_tyres(vehicle, self.sensor_set, segment, self.options) for segment in segments
+        estimators = [
+            _segment_estimator(vehicle, self.sensor_set, segment, self.options)
+            for segment in segments
         ]
+        means = [_segment_tyres(e, segment) for e, segment in zip(estimators, segments)]
         ahead = [vehicle.wheelbase_m - p for p in vehicle.tyre_positions_m]
         grid, tyres = segments_on_grid(
             tyre_names(vehicle),
@@ -359,7 +445,46 @@ class PreparedDrive:
             self.options.dx_m,
         )
         by_name = {t.name: t.profile_m for t in tyres}
-        return grid, by_name["front"], by_name["rear"]
+        return grid, by_name["front"], by_name["rear"], estimators
+
+    def _segment_of(self, start: int, stop: int) -> int:
+        """The segment whose road seen by both tyres lies nearest grid rows ``[start, stop)``."""
+        wheelbase = self.wheelbase_m
+        both = np.array([(s.travel_m[0] + wheelbase, s.travel_m[-1]) for s in self.segments])
+        middle_m = 0.5 * (start + stop - 1) * self.options.dx_m
+        off = np.maximum(both[:, 0] - middle_m, 0.0) + np.maximum(middle_m - both[:, 1], 0.0)
+        return int(np.argmin(off))
+
+    def run_responses(self, vehicle: VehicleModel, estimators: Sequence[SteadyStateEstimator]):
+        """``(start, stop, wavenumber) -> (h, r)`` of the run of grid rows ``[start, stop)``:
+        :func:`hcobs.pipeline.estimator_response.estimator_responses` of its segment, the
+        noise's ``r`` times ``sqrt(M V dt / dx)`` (``M = stop − start``: the grid DFT's
+        scale) or None where the segments know no sensor noise. The last run's is kept
+        (the cross-relation and the noise ask for the same run)."""
+        with_noise = all(s.sensor_std for s in self.segments)
+        last: dict = {}
+
+        def run_responses(start: int, stop: int, wavenumber: np.ndarray):
+            if last.get("run") != (start, stop):
+                k = self._segment_of(start, stop)
+                segment = self.segments[k]
+                h, r = estimator_responses(
+                    vehicle,
+                    self.sensor_set,
+                    estimators[k],
+                    wavenumber,
+                    speed_mps=segment.speed_mps,
+                    highpass_hz=self.options.highpass_hz,
+                    integration=self.options.integration,
+                    sensor_std=dict(segment.sensor_std) if with_noise else None,
+                )
+                if r is not None:
+                    rows = (stop - start) * segment.speed_mps * segment.dt_s / self.options.dx_m
+                    r = r * np.sqrt(rows)
+                last.update(run=(start, stop), value=(h, r))
+            return last["value"]
+
+        return run_responses
 
     def noise_profiles(self, vehicle: VehicleModel, seed: int = NOISE_SEED):
         """``(front_m, rear_m)`` of ``vehicle`` run on sensor noise alone: each segment's
@@ -392,11 +517,20 @@ class PreparedDrive:
 
     def residuals(self, vehicle: VehicleModel, rear_shift_m: float = 0.0) -> BandResiduals:
         """The criterion's residuals for ``vehicle``, the rear moved back by ``rear_shift_m``
-        (:func:`hcobs.pipeline.agreement.band_residuals`). The last car's profiles are
-        kept: another shift of the same car costs two FFTs, not a filter run."""
+        (:func:`hcobs.pipeline.agreement.band_residuals`).
+
+        The cross-relation (the default :attr:`criterion`) compares the reference
+        estimator's profiles (:meth:`set_reference`; the first car asked for unless set)
+        through ``vehicle``'s responses, each bin weighted by its expected sensor noise:
+        no filter run. ``"difference"`` runs ``vehicle``'s own estimator and compares its
+        profiles; the last car's are kept (another shift of the same car costs two FFTs).
+        """
+        self.evaluations += 1
+        if self.criterion != "difference":
+            return self._cross_relation(vehicle, rear_shift_m)
         key = tuple(vehicle.parameters().values())
         if self._last is None or self._last[0] != key:
-            _, front, rear = self.profiles(vehicle)
+            _, front, rear, _ = self._estimates(vehicle)
             self.runs += 1
             self._last = (key, front, rear)
         _, front, rear = self._last
@@ -406,6 +540,38 @@ class PreparedDrive:
             self.options.dx_m,
             band_cycle_per_m=self.band_cycle_per_m,
             rear_shift_m=rear_shift_m,
+        )
+
+    def set_reference(self, vehicle: VehicleModel) -> None:
+        """Run ``vehicle``'s estimator once: the cross-relation's reference (one filter run)."""
+        _, front, rear, estimators = self._estimates(vehicle)
+        self.runs += 1
+        self._reference = (front, rear, estimators)
+
+    def _cross_relation(self, vehicle: VehicleModel, rear_shift_m: float) -> BandResiduals:
+        """``h_r(θ) F − h_f(θ) R`` of the reference's profiles, ``h`` through the reference
+        estimator (module docstring)."""
+        if self._reference is None:
+            self.set_reference(vehicle)
+        front, rear, estimators = self._reference  # type: ignore[misc]
+        run_responses = self.run_responses(vehicle, estimators)
+
+        def responses(start, stop, wavenumber):
+            h, _ = run_responses(start, stop, wavenumber)
+            return h[:, 0], h[:, 1]
+
+        def noise(start, stop, wavenumber):
+            return run_responses(start, stop, wavenumber)[1]
+
+        with_noise = all(s.sensor_std for s in self.segments)
+        return band_residuals(
+            front,
+            rear,
+            self.options.dx_m,
+            band_cycle_per_m=self.band_cycle_per_m,
+            rear_shift_m=rear_shift_m,
+            responses=responses,
+            noise=noise if with_noise else None,
         )
 
 
@@ -474,8 +640,10 @@ def _smoothed_means(A, C, K, F, Y, rows, smoother: bool) -> np.ndarray:
     return smoothed[:, rows]
 
 
-def _segment_tyres(vehicle, sensor_set, segment: _Segment, options: EstimateOptions):
-    """Each tyre's smoothed (or filtered) mean in time, steady-state filter."""
+def _segment_estimator(
+    vehicle, sensor_set, segment: _Segment, options: EstimateOptions
+) -> SteadyStateEstimator:
+    """The steady-state filter and smoother of ``vehicle`` on one segment (one DARE)."""
     from hcobs.estimation.noise import augmented_process_covariance, default_process_noise
 
     A, C, labels = _discrete_model(vehicle, sensor_set, segment.dt_s)
@@ -492,9 +660,15 @@ def _segment_tyres(vehicle, sensor_set, segment: _Segment, options: EstimateOpti
         profile=segment.profile,  # type: ignore[arg-type]
         vehicle_covariance=Qv,
     )
-    rows = [labels.index(y) for y in vehicle.road_inputs]
     K, F = _stationary_gains(A, C, Q, segment.R)
-    return _smoothed_means(A, C, K, F, segment.measurements, rows, options.smoother)
+    rows = tuple(labels.index(y) for y in vehicle.road_inputs)
+    return SteadyStateEstimator(A, C, K, F, rows, segment.dt_s, options.smoother)
+
+
+def _segment_tyres(estimator: SteadyStateEstimator, segment: _Segment) -> np.ndarray:
+    """Each tyre's smoothed (or filtered) mean in time, shape (n_steps, n_tyres)."""
+    e = estimator
+    return _smoothed_means(e.A, e.C, e.K, e.F, segment.measurements, list(e.rows), e.smoother)
 
 
 def _prepare_segment(recording, vehicle, sensor_set, options, start_m) -> _Segment:
@@ -509,7 +683,35 @@ def _prepare_segment(recording, vehicle, sensor_set, options, start_m) -> _Segme
         profile=prepared.profile,
         speed_mps=_mean_speed_mps(prepared.recording),
         travel_m=prepared.recording.distance_m(start_m=start_m),
+        sensor_std=_sensor_std(sensor_set.kinds, prepared.R, prepared.dt_s, options.highpass_hz),
+        speed_spread=_speed_spread(prepared.recording),
     )
+
+
+def _speed_spread(recording: Recording) -> float:
+    """The speed's std at the samples over the segment's mean speed."""
+    from hcobs.pipeline.estimate import _mean_speed_mps
+
+    return float(np.std(recording.speed_at_samples())) / _mean_speed_mps(recording)
+
+
+def _sensor_std(kinds, R: np.ndarray, dt_s: float, highpass_hz) -> dict[str, float]:
+    """Each raw sensor's white-noise std that the filter's ``R`` stands for: ``R_ii`` is
+    ``σ²`` times the channel's noise gain (:func:`hcobs.estimation.noise.noise_variances`);
+    none without a high-pass (``R`` then holds a share of each channel's own spread)."""
+    from hcobs.estimation.noise import noise_variances
+    from hcobs.signals.channels import CHANNEL_SOURCES
+
+    if highpass_hz is None:
+        return {}
+    unit = noise_variances(
+        kinds, acc_noise_mps2=1.0, gyro_noise_radps=1.0, sample_rate_hz=1.0 / dt_s,
+        highpass_hz=highpass_hz,
+    )  # fmt: skip
+    out: dict[str, float] = {}
+    for i, kind in enumerate(kinds):
+        out.setdefault(CHANNEL_SOURCES[kind][0], float(np.sqrt(R[i, i] / unit[i])))
+    return out
 
 
 def prepare_drive(
@@ -644,8 +846,18 @@ class _Problem:
 
     @property
     def evaluations(self) -> int:
-        """Filter and smoother runs so far, over all drives."""
-        return sum(drive.runs for drive in self.drives)
+        """Criterion evaluations so far, over all drives."""
+        return sum(drive.evaluations for drive in self.drives)
+
+    def rereference(self, u) -> None:
+        """Re-centre each drive's reference estimator at ``u`` (the cross-relation of a
+        fixed estimator, :meth:`PreparedDrive.set_reference`); forget the points known."""
+        if any(drive.criterion != "difference" for drive in self.drives):
+            car = self.vehicle(u)
+            for drive in self.drives:
+                drive.set_reference(car)
+            self._known.clear()
+            self._columns.clear()
 
     def vehicle(self, u) -> VehicleModel:
         values = self.theta0 * np.exp(np.asarray(u, dtype=float)[: len(self.names)])
@@ -895,6 +1107,7 @@ def _result(
             criterion_after=a.criterion,
             band_cycle_per_m=d.band_cycle_per_m,
             rear_shift_m=float(u[i]),
+            criterion=d.criterion,
         )
         for d, b, a, i in zip(drives, before, after, problem.shifts)
     )
@@ -990,6 +1203,7 @@ def criterion_information(drives, vehicle: VehicleModel, names: Sequence[str]) -
     adapt = _adapted_names(names, vehicle)
     problem = _Problem(drives, vehicle, adapt, np.ones(len(adapt)), None)
     every = range(problem.prior_std.size)
+    problem.rereference(np.zeros(len(every)))
     base, jacobians = problem.jacobian(np.zeros(len(every)), every)
     return _physical(problem, problem.fisher(jacobians, _variances(base)))
 
@@ -1006,6 +1220,7 @@ def self_calibrate(
     progress: Callable[[str], None] | None = None,
     max_evaluations: int | None = None,
     band: str = "speed",
+    criterion: str = DEFAULT_CRITERION,
 ) -> SelfCalibrationResult:
     """Adapt ``nominal``'s parameters to one or more ordinary drives (module docstring).
 
@@ -1033,6 +1248,10 @@ def self_calibrate(
     max_evaluations : int, optional
         Rough cap of criterion evaluations of the two searches (default: 30 steps
         each); the final Jacobian comes on top.
+    criterion : {"cross-relation", "difference"}
+        How front and rear are compared (module docstring, "The cross-relation"):
+        :data:`DEFAULT_CRITERION`, or the earlier difference of each candidate's own
+        estimates.
     band : {"noise", "speed"}
         How each drive's compared band is chosen: by the drive's speed alone
         (:func:`hcobs.pipeline.agreement.agreement_band`, the default), or by the
@@ -1063,7 +1282,11 @@ def self_calibrate(
     adapt_names = _adapted_names(adapt, nominal)
     prior_std = _prior_relative_std(prior, adapt_names, nominal)
     drive_names = _drive_names(records, names)
+    if criterion not in CRITERIA:
+        raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {criterion!r}")
     drives = [prepare_drive(r, nominal, options, name=n) for r, n in zip(records, drive_names)]
+    for drive in drives:
+        drive.criterion = criterion if drive.steady else "difference"
     if band == "noise":
         for drive in drives:
             drive.select_band(nominal)
@@ -1076,12 +1299,14 @@ def self_calibrate(
     u0 = np.zeros(len(every))
     before = problem.residuals(u0)
     u1 = _fit(problem, u0, every, _variances(before), bounds, calls)
+    problem.rereference(u1)
     base, jacobians = problem.jacobian(u1, every)
     information = _physical(problem, problem.fisher(jacobians, _variances(base)))
     flags = identifiable_parameters(information, prior_std, adapt_names, nominal.mass_parameters)
     kept = np.concatenate([flags, np.ones(len(drives), dtype=bool)])
     u2 = np.where(kept, u1, 0.0)
     u2 = _fit(problem, u2, list(np.flatnonzero(kept)), _variances(base), bounds, calls)
+    problem.rereference(u2)
     after, jacobians = problem.jacobian(u2, every)
     fisher = problem.fisher(jacobians, _variances(after))
     reported = _reported_std(problem, u2, flags)
