@@ -11,8 +11,8 @@ The evaluator
 Each drive is prepared once exactly as :func:`hcobs.pipeline.estimate.estimate_profile`
 prepares it (moving segments, uniform resampling, the prepared channels, ``R`` and
 the profile noise ``S``: none of these depends on the car). Per estimator (with the
-default cross-relation: the reference, once per pass; with the difference: per
-parameter vector) only the car's part is rebuilt: the augmented model discretised at each segment's
+default difference: per parameter vector; with the cross-relation: the reference, once
+per pass) only the car's part is rebuilt: the augmented model discretised at each segment's
 rate (ZOH, ``expm``), the process covariance, the steady-state gains (one DARE),
 then the means of the steady-state filter and RTS smoother (their constant-gain
 recursions in compiled code, :class:`hcobs.lti.iir.LinearRecursion`) and the tyres
@@ -98,8 +98,8 @@ two terms, evaluated with one more Jacobian at the fit:
   covariance. This is what makes ``ktf`` honest: one drive sees ``ktf / mf``, so a
   10 % unsure ``mf`` gives ``ktf`` about a 10 % std.
 
-The cross-relation (the default criterion)
-------------------------------------------
+The cross-relation (an option)
+------------------------------
 The difference ``F − R`` of a correct model's estimates is not zero: the smoother
 renders the two tyres a little differently (``h_f ≠ h_r``,
 :mod:`hcobs.pipeline.estimator_response`), and the sensor noise, through the integrated
@@ -228,9 +228,14 @@ NOISE_SEED = 0
 #: ``"cross-relation"``, each tyre's estimate times the response the model predicts for
 #: the other tyre (:mod:`hcobs.pipeline.estimator_response`: no road is left at the model
 #: that produced the drive), or ``"difference"``, the estimates themselves (the earlier
-#: criterion, whose minimum lies off the true car: module docstring).
+#: criterion, whose minimum lies off the true car: module docstring). The difference stays
+#: the default: measured (Case 2, road seeds 1-5 at 30/50 km/h, 1-3 from the true car, 1-2
+#: at 70-130 km/h), the cross-relation is better from the true car (1.95 / 2.49 / 2.05 %
+#: against 2.55 / 2.52 / 2.29) and at 30/50 km/h, but worse at 70-130 km/h (largest gap to
+#: the true model +2.53 / +3.12 / +2.90 points against +1.32 / +1.95 / +1.92), its ``Iz``
+#: within 2 reported std in 3 of 10 fits only, and it needs a steady speed.
 CRITERIA = ("cross-relation", "difference")
-DEFAULT_CRITERION = "cross-relation"
+DEFAULT_CRITERION = "difference"
 
 #: The cross-relation's responses hold at a constant speed (the estimator is
 #: time-invariant, the road a function of distance): a drive with a segment whose GPS
@@ -401,8 +406,8 @@ class PreparedDrive:
         #: Filter and smoother runs so far (one per car evaluated).
         self.runs = 0
         #: How front and rear are compared: ``"cross-relation"`` (each tyre's estimate
-        #: times the other's predicted response, the default) or ``"difference"``
-        #: (:data:`CRITERIA`).
+        #: times the other's predicted response) or ``"difference"`` (the default;
+        #: :data:`CRITERIA`).
         self.criterion = DEFAULT_CRITERION
         self.wheelbase_m = float(nominal.wheelbase_m)
         self._last: tuple | None = None
@@ -519,7 +524,7 @@ class PreparedDrive:
         """The criterion's residuals for ``vehicle``, the rear moved back by ``rear_shift_m``
         (:func:`hcobs.pipeline.agreement.band_residuals`).
 
-        The cross-relation (the default :attr:`criterion`) compares the reference
+        The cross-relation (:attr:`criterion` ``"cross-relation"``) compares the reference
         estimator's profiles (:meth:`set_reference`; the first car asked for unless set)
         through ``vehicle``'s responses, each bin weighted by its expected sensor noise:
         no filter run. ``"difference"`` runs ``vehicle``'s own estimator and compares its
@@ -1249,9 +1254,9 @@ def self_calibrate(
         Rough cap of criterion evaluations of the two searches (default: 30 steps
         each); the final Jacobian comes on top.
     criterion : {"cross-relation", "difference"}
-        How front and rear are compared (module docstring, "The cross-relation"):
-        :data:`DEFAULT_CRITERION`, or the earlier difference of each candidate's own
-        estimates.
+        How front and rear are compared: the difference of each candidate's own
+        estimates (:data:`DEFAULT_CRITERION`), or the cross-relation (module docstring,
+        "The cross-relation"; unbiased at the true car, worse at 70-130 km/h).
     band : {"noise", "speed"}
         How each drive's compared band is chosen: by the drive's speed alone
         (:func:`hcobs.pipeline.agreement.agreement_band`, the default), or by the
