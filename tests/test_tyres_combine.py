@@ -49,6 +49,16 @@ def _masked(f, sf, r, sr):
     return track, std
 
 
+def _assert_equals_the_references(f, sf, r, sr):
+    """combine_tyres against the row-by-row formula and, bitwise, the old masked version."""
+    track, std = combine_tyres(f, sf, r, sr)
+    expected = np.array([_combined_row(*row) for row in zip(f, sf, r, sr)])
+    np.testing.assert_array_equal(track, expected[:, 0])
+    np.testing.assert_allclose(std, expected[:, 1], rtol=1e-15, atol=0)
+    for got, old in zip((track, std), _masked(f, sf, r, sr)):
+        np.testing.assert_array_equal(got, old)
+
+
 def test_combine_tyres_equals_the_row_by_row_formula():
     """Both tyres, one (either), none, a non-finite std, zero stds (seed 3); bitwise equal
     to the masked formulation, and to the row formula but for math.hypot's last bit."""
@@ -61,24 +71,14 @@ def test_combine_tyres_equals_the_row_by_row_formula():
     sf[rng.random(n) < 0.05] = np.inf
     sr[rng.random(n) < 0.05] = 0.0
     sf[:3] = sr[:3] = 0.0
-    track, std = combine_tyres(f, sf, r, sr)
-    expected = np.array([_combined_row(*row) for row in zip(f, sf, r, sr)])
-    np.testing.assert_array_equal(track, expected[:, 0])
-    np.testing.assert_allclose(std, expected[:, 1], rtol=1e-15, atol=0)
-    for got, old in zip((track, std), _masked(f, sf, r, sr)):
-        np.testing.assert_array_equal(got, old)
+    _assert_equals_the_references(f, sf, r, sr)
 
 
 def test_combine_tyres_where_both_pass_everywhere():
     rng = np.random.default_rng(4)
     f, r, sf, sr = rng.standard_normal((4, 500))
     sf, sr = np.abs(sf), np.abs(sr)
-    track, std = combine_tyres(f, sf, r, sr)
-    expected = np.array([_combined_row(*row) for row in zip(f, sf, r, sr)])
-    np.testing.assert_array_equal(track, expected[:, 0])
-    np.testing.assert_allclose(std, expected[:, 1], rtol=1e-15, atol=0)
-    for got, old in zip((track, std), _masked(f, sf, r, sr)):
-        np.testing.assert_array_equal(got, old)
+    _assert_equals_the_references(f, sf, r, sr)
 
 
 def test_cubic_in_index_is_the_interpolating_b_spline():

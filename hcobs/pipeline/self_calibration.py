@@ -539,12 +539,18 @@ class PreparedDrive:
             self.runs += 1
             self._last = (key, front, rear)
         _, front, rear = self._last
+        return self._band_residuals(front, rear, rear_shift_m)
+
+    def _band_residuals(self, front, rear, rear_shift_m: float, **compare) -> BandResiduals:
+        """:func:`hcobs.pipeline.agreement.band_residuals` of this drive's grid and band
+        (``compare``: the cross-relation's ``responses`` and ``noise``)."""
         return band_residuals(
             front,
             rear,
             self.options.dx_m,
             band_cycle_per_m=self.band_cycle_per_m,
             rear_shift_m=rear_shift_m,
+            **compare,
         )
 
     def set_reference(self, vehicle: VehicleModel) -> None:
@@ -569,14 +575,8 @@ class PreparedDrive:
             return run_responses(start, stop, wavenumber)[1]
 
         with_noise = all(s.sensor_std for s in self.segments)
-        return band_residuals(
-            front,
-            rear,
-            self.options.dx_m,
-            band_cycle_per_m=self.band_cycle_per_m,
-            rear_shift_m=rear_shift_m,
-            responses=responses,
-            noise=noise if with_noise else None,
+        return self._band_residuals(
+            front, rear, rear_shift_m, responses=responses, noise=noise if with_noise else None
         )
 
 
