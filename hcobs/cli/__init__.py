@@ -13,6 +13,8 @@ longer pays for the argparse set-up (and the imports) of all the others (about 2
 options). Anything else (``hcobs``, ``hcobs --help``, a mistyped command) builds the
 whole parser.
 
+The program's own run keeps freed memory for reuse (:mod:`hcobs._allocator`).
+
 Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 an
 internal error.
 """
@@ -87,7 +89,16 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the command line; return the exit status."""
+    """Run the command line; return the exit status.
+
+    ``argv=None`` is the program's own run (``sys.argv``): its process then keeps freed
+    memory for reuse (:func:`hcobs._allocator.keep_freed_memory`); a call with a list
+    (tests, notebooks) leaves the caller's process as it is.
+    """
+    if argv is None:
+        from hcobs._allocator import keep_freed_memory
+
+        keep_freed_memory()
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
