@@ -444,17 +444,19 @@ def test_exact_rear_model_size_and_its_delay_line():
 
 
 def test_riccati_doubling_matches_the_qz_solution():
-    # reference: scipy's DARE (QZ of the pencil) through hcobs.estimation.kalman.steady_state
-    from hcobs.estimation.kalman import steady_state
+    # reference: scipy's DARE (QZ of the pencil), as hcobs.estimation.kalman.steady_state
+    # solves it; its predictor part only (the smoother's Lyapunov equation is not needed,
+    # and on this model's near-uncontrollable modes LAPACK may warn in it)
+    from hcobs.estimation.kalman import _stationary_prior
     from hcobs.pipeline.road_noise import _doubling_predictor
 
     _, model = _model(speed_mps=60 / 3.6, road_window_m=DEFAULT_ROAD_WINDOW_M)
     Q = model.process_covariance(GD_C_M3)
     R = model.measurement_covariance({"acc": ACC_MPS2, "gyro": GYRO_RADPS})
     L, S = _doubling_predictor(model, Q, R)
-    reference = steady_state(model.A, model.C, Q, R)
-    assert np.allclose(S, reference.innovation_covariance, rtol=1e-10, atol=0)
-    assert np.allclose(L, reference.predictor_gain, rtol=0, atol=1e-9 * np.abs(L).max())
+    _, reference_S, reference_K, _ = _stationary_prior(model.A, model.C, Q, R)
+    assert np.allclose(S, reference_S, rtol=1e-10, atol=0)
+    assert np.allclose(L, model.A @ reference_K, rtol=0, atol=1e-9 * np.abs(L).max())
 
 
 def test_the_default_model_is_the_windowed_road_with_the_exact_rear():

@@ -710,8 +710,9 @@ def _next_size(size: int, distance: float, tol: float, rate: float, limit: int) 
 # --------------------------------------------------------------------------- stationary
 
 
-def _steady_state(A, C, Q, R) -> SteadyStateSolution:
-    n = A.shape[0]
+def _stationary_prior(A, C, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """``(P̄⁻, S, K, relative Riccati residual)`` of the filtering DARE (:func:`steady_state`):
+    the predictor's part alone, without the smoother's Lyapunov equation."""
     Pp = _sym(scipy.linalg.solve_discrete_are(A.T, C.T, Q, R))
     if not np.all(np.isfinite(Pp)):
         raise np.linalg.LinAlgError("non-finite Riccati solution")
@@ -732,10 +733,14 @@ def _steady_state(A, C, Q, R) -> SteadyStateSolution:
         raise np.linalg.LinAlgError("non-finite Riccati solution")
     S = _sym(C @ Pp @ C.T + R)
     K = np.linalg.solve(S, C @ Pp).T
-    IKC = np.eye(n) - K @ C
-    P = _sym(IKC @ Pp @ IKC.T + K @ R @ K.T)
     resid = A @ Pp @ A.T - A @ Pp @ C.T @ np.linalg.solve(S, C @ Pp @ A.T) + Q - Pp
-    rel = float(np.max(np.abs(resid) / scale))
+    return Pp, S, K, float(np.max(np.abs(resid) / scale))
+
+
+def _steady_state(A, C, Q, R) -> SteadyStateSolution:
+    Pp, S, K, rel = _stationary_prior(A, C, Q, R)
+    IKC = np.eye(A.shape[0]) - K @ C
+    P = _sym(IKC @ Pp @ IKC.T + K @ R @ K.T)
     closed = np.abs(np.linalg.eigvals(A - A @ K @ C))
     if closed.max(initial=0.0) >= 1.0:
         raise np.linalg.LinAlgError("Riccati solution is not stabilising")
