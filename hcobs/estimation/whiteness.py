@@ -33,6 +33,20 @@ that (``docs/method.md §14``):
     (correlation over lags ``1..m``) whatever the covariance. For ``p = 1`` it is the
     Ljung–Box statistic times ``n / (n + 2)``.
 
+    A right model's innovations of *high-passed* channels are not white: the
+    predictor is linear and time-invariant, so it commutes with the preparation's
+    high-pass, and its innovations are the white ones high-passed, every channel by
+    the same filter. Their autocorrelation is that filter's, ``ρ_j I`` after the
+    whitening by ``Ĉ_0`` (:func:`highpass_autocorrelation`: ``ρ_j ≈ −0.0042`` at
+    lags 1–10 for 0.15 Hz at 100 Hz), and the plain statistic sees it: on 28 700
+    samples of two channels its mean rises by ``n p Σ ρ_j² ≈ 10`` and a right model
+    failed at ``alpha = 0.05`` in about 28 % of records (``docs/method.md §14``).
+    ``null_autocorrelation=ρ`` tests against that null instead,
+    ``Q_m = n² Σ_j |Ĉ_jʷ − ((n − j) / n) ρ_j I|_F² / (n − j)`` with ``Ĉ_jʷ`` the
+    whitened ``Ĉ_j``: for ``ρ`` this small the sample autocorrelations' covariance is
+    ``1 / n`` to within ``Σ ρ²`` (Bartlett's formula; Box, Jenkins & Reinsel, *Time
+    Series Analysis*, §2.1.6), so the statistic keeps its ``χ²(p² m)`` law.
+
 Time indexing: arrays are time first, row ``k`` of ``innovations`` is ``e[k]``;
 units cancel (both statistics are dimensionless).
 """
@@ -44,10 +58,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
-from hcobs._validation import InputError, as_finite_array, check_int
+from hcobs._validation import InputError, as_finite_array, check_int, check_positive
+from hcobs.constants import HIGHPASS_CUTOFF_HZ
 from hcobs.estimation.als import _check_innovations, innovation_autocovariance
 
-__all__ = ["NisResult", "PortmanteauResult", "nis_test", "portmanteau_test"]
+__all__ = [
+    "NisResult",
+    "PortmanteauResult",
+    "highpass_autocorrelation",
+    "nis_test",
+    "portmanteau_test",
+]
 
 #: Default number of lags of :func:`portmanteau_test`.
 DEFAULT_PORTMANTEAU_LAGS = 10
@@ -124,6 +145,8 @@ class PortmanteauResult:
         ``m``.
     alpha : float
     n_samples : int
+    null_autocorrelation : tuple of float
+        ``ρ_1 … ρ_m`` of the null (empty: white; module docstring).
     """
 
     statistic: float
@@ -133,6 +156,7 @@ class PortmanteauResult:
     lags: int
     alpha: float
     n_samples: int
+    null_autocorrelation: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         """JSON-ready (plain floats, ints and bools)."""
@@ -144,6 +168,7 @@ class PortmanteauResult:
             "lags": self.lags,
             "alpha": self.alpha,
             "n_samples": self.n_samples,
+            "null_autocorrelation": list(self.null_autocorrelation),
         }
 
 
@@ -241,8 +266,44 @@ def _check_statistic_std(value) -> float:
     return float(value)
 
 
+def highpass_autocorrelation(
+    lags: int, *, sample_rate_hz: float, highpass_hz: float = HIGHPASS_CUTOFF_HZ
+) -> np.ndarray:
+    """``ρ_1 … ρ_lags``: the autocorrelation of white noise after the preparation's
+    high-pass (:func:`hcobs.signals.preparation.highpass`, zero-phase Butterworth).
+
+    The null of :func:`portmanteau_test` for the innovations of high-passed channels
+    (module docstring). The filter's zero-phase impulse response ``k`` (the high-pass
+    of a unit impulse far from the record's ends, where the even extension plays no
+    part) gives ``ρ_j = Σ_i k_i k_(i+j) / Σ_i k_i²``; ``k`` decays as
+    ``e^(−2π fc |t| / √2)`` (the Butterworth poles) and is kept over ``±20 / fc``
+    seconds, where it has fallen below ``1e-30`` of its peak.
+
+    Examples
+    --------
+    >>> rho = highpass_autocorrelation(3, sample_rate_hz=100.0, highpass_hz=0.15)
+    >>> [round(float(r), 5) for r in rho]
+    [-0.00418, -0.00418, -0.00418]
+    """
+    from hcobs.signals.preparation import highpass
+
+    lags = check_int("lags", lags, minimum=1)
+    fs = check_positive("sample_rate_hz", sample_rate_hz)
+    fc = check_positive("highpass_hz", highpass_hz)
+    half = int(np.ceil(20.0 * fs / fc)) + lags
+    impulse = np.zeros(2 * half + 1)
+    impulse[half] = 1.0
+    k = highpass(impulse, sample_rate_hz=fs, cutoff_hz=fc)
+    energy = float(k @ k)
+    return np.array([float(k[:-j] @ k[j:]) / energy for j in range(1, lags + 1)])
+
+
 def portmanteau_test(
-    innovations, lags: int = DEFAULT_PORTMANTEAU_LAGS, alpha: float = 0.05
+    innovations,
+    lags: int = DEFAULT_PORTMANTEAU_LAGS,
+    alpha: float = 0.05,
+    *,
+    null_autocorrelation=None,
 ) -> PortmanteauResult:
     """Multivariate portmanteau (Hosking / Ljung–Box) test of whiteness.
 
@@ -254,6 +315,11 @@ def portmanteau_test(
         ``m``: correlations at lags ``1..m`` (1 .. n_samples // 4; default 10).
     alpha : float
         Significance level (default 0.05).
+    null_autocorrelation : array_like of shape (lags,), keyword-only, optional
+        ``ρ_1 … ρ_m``, the autocorrelation every channel has under the null, from a
+        known filter common to all channels (e.g. :func:`highpass_autocorrelation` for
+        the innovations of high-passed channels; module docstring); each ``|ρ_j| <
+        0.1``. None (default): white.
 
     Returns
     -------
@@ -278,6 +344,15 @@ def portmanteau_test(
             f"lags must be an integer in 1..{n // 4 - 1} (below a quarter of the {n} "
             f"innovation samples), got {lags}"
         )
+    rho = np.zeros(lags)
+    if null_autocorrelation is not None:
+        rho = as_finite_array("null_autocorrelation", null_autocorrelation, shape=(lags,))
+        if np.abs(rho).max() >= 0.1:
+            # the χ² law rests on var(sample autocorrelation) ≈ 1 / n: a small ρ only
+            raise InputError(
+                "null_autocorrelation must be small (each |rho_j| < 0.1), got "
+                f"{float(np.abs(rho).max()):.3g}"
+            )
     centred = e - e.mean(axis=0)
     covariance = centred.T @ centred / n
     try:
@@ -293,6 +368,8 @@ def portmanteau_test(
     divisor = n - np.arange(1, lags + 1)
     # innovation_autocovariance divides lag j by n - j; Hosking's Ĉ_j divides by n
     biased = autocovariances * (divisor / n)[:, None, None]
+    # the null's whitened lag-j autocovariance: ρ_j I (with Hosking's divisor n)
+    biased = biased - (rho * divisor / n)[:, None, None] * np.eye(p)
     statistic = float(n**2 * np.sum(np.sum(biased**2, axis=(1, 2)) / divisor))
     dof = p * p * lags
     p_value = float(scipy.stats.chi2.sf(statistic, dof))
@@ -304,4 +381,7 @@ def portmanteau_test(
         lags=lags,
         alpha=alpha,
         n_samples=n,
+        null_autocorrelation=tuple(float(r) for r in rho)
+        if null_autocorrelation is not None
+        else (),
     )

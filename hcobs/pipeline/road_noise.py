@@ -237,17 +237,30 @@ the noise levels (kept for the record in ``solver.whiteness_all_channels``), and
 that described that noise exactly would have a singular innovation covariance (four
 channels driven by three white noises: road, acc, gyro). The raw channels carry
 everything the integrated ones do, and on them the ALS model is right but for the
-high-pass and what the road model approximates. From noise 5 times too small or too
-large (seeds 31–36, 5 minutes, the default model), both tests failed before in all 36
-drives of the table3 car; after, NIS passed in 10, 12 and 12 of the 12 drives at 15,
-30 and 60 km/h, the portmanteau over :data:`WHITENESS_LAGS` lags in 10, 10 and 8. The
-failures had p > 0.008 but for seed 35 at 15 km/h (p ≈ 3e-15, from either assumed
-noise), where the gyro noise came out +20 % and its channel failed alone. The road
-linear between time samples: NIS 12 of 12 and the portmanteau 10 of 12 at 30 km/h, the
+high-pass and what the road model approximates.
+
+The raw channels are high-passed, and the predictor, linear and time-invariant,
+commutes with the high-pass: a right model's innovations are white ones high-passed,
+with the high-pass's autocorrelation ``ρ_j ≈ −0.0042`` at lags 1–10, not white. The
+portmanteau is therefore taken against that null
+(:func:`hcobs.estimation.whiteness.highpass_autocorrelation`; ``docs/method.md`` §14,
+*High-passed channels*). Against a white null a right model failed in 31 / 39 / 30 %
+of records simulated from this model itself (exact model, 100 records each at 30 / 60 /
+15 km/h, ``analysis/whiteness_calibration.py``); against the high-pass's in 5 / 4 /
+2 %. From noise 5 times too small or too large (seeds 31–36, 5 minutes, the default
+model), both tests failed before in all 36 drives of the table3 car; after, NIS passed
+in 10, 12 and 12 of the 12 drives at 15, 30 and 60 km/h, the portmanteau over
+:data:`WHITENESS_LAGS` lags in 10, 12 and 12 (against a white null 10, 10 and 8,
+``analysis/whiteness_failures.py``). The two failures are one drive, seed 35 at
+15 km/h from either assumed noise (p ≈ 1e-14), where the ALS put the gyro noise +19 %
+high: the gyro channel alone fails (its lag-1 autocorrelation 7 standard errors above
+the null: a too large ``R`` lets the predictor follow too little), and with the true
+noise the same drive passes (p = 0.53), as all 36 do. The road linear between time
+samples (white null): NIS 12 of 12 and the portmanteau 10 of 12 at 30 km/h, the
 portmanteau in none of the 24 at 15 and 60 km/h. On the quarter-car both tests passed
-in all 36. Each
-channel alone (``channels``) is tested in the raw channels' predictor where it is raw,
-in the all-channel one where it is integrated (its ``"filter"`` says which).
+in all 36 (white null). Each channel alone (``channels``) is tested in the raw
+channels' predictor where it is raw (against the high-pass's null), in the all-channel
+one where it is integrated (its ``"filter"`` says which; white null).
 
 NIS ``after`` compares the innovations with a covariance built from an estimate, whose
 few-percent standard error is far larger than the χ² band's ±1.2 % on 30 000 samples:
@@ -316,9 +329,10 @@ LAGS_PAST_DELAY = 30
 PASSES = 3
 
 #: Lags of the portmanteau test of the whiteness (0.1 s at 100 Hz: the sensor noise
-#: and the wheel hop). Over more lags the road model's own approximations show: on
-#: 5-minute drives (30 km/h) the raw channels' innovations with the *true* noise failed
-#: the test at 65 lags in 3 of 5 seeds, at 10 lags in 1 of 5.
+#: and the wheel hop). On 5-minute drives (30 km/h, seeds 31–35) the raw channels'
+#: innovations with the *true* noise pass against the high-pass's null at 10, 65 and
+#: 150 lags in all 5 (p ≥ 0.41); against a white null, whose non-centrality grows with
+#: the lags (module docstring, *Whiteness*), p fell to 0.014 at 10 lags and 0.031 at 65.
 WHITENESS_LAGS = 10
 
 #: The rear tyre's road in the windowed model (``rear``): ``"exact"``, the front's
@@ -1118,13 +1132,16 @@ def _als_pass(model: RoadNoiseModel, Y, gd_n0_m3, R, ends: int, lags: int, solve
     return _Pass(innovations=e, innovation_covariance=S, fit=fit, sensors=sensors)
 
 
-def _tests(e: np.ndarray, S: np.ndarray, statistic_std: float = 0.0) -> dict:
-    """NIS (against the prior innovation covariance ``S``) and portmanteau of ``e``."""
+def _tests(e: np.ndarray, S: np.ndarray, statistic_std: float = 0.0, null=None) -> dict:
+    """NIS (against the prior innovation covariance ``S``) and portmanteau of ``e``
+    (against the null autocorrelation ``null``; None: white)."""
     from hcobs.estimation.whiteness import nis_test, portmanteau_test
 
     return {
         "nis": nis_test(e, S, statistic_std=statistic_std).to_dict(),
-        "portmanteau": portmanteau_test(e, lags=WHITENESS_LAGS).to_dict(),
+        "portmanteau": portmanteau_test(
+            e, lags=WHITENESS_LAGS, null_autocorrelation=null
+        ).to_dict(),
     }
 
 
@@ -1149,6 +1166,7 @@ class _Prepared:
     lags: int
     raw: RoadNoiseModel | None
     raw_columns: tuple[int, ...]
+    highpass_hz: float
 
 
 def _check_options(options: EstimateOptions) -> float:
@@ -1215,7 +1233,7 @@ def _prepare(
         prepared=Y,
     )
     gd = float(iso8608_gd_n0(options.road_class))
-    return _Prepared(Y, model, R, gd, ends, segment.as_dict(), lags, raw, raw_columns)
+    return _Prepared(Y, model, R, gd, ends, segment.as_dict(), lags, raw, raw_columns, highpass_hz)
 
 
 def _kept(levels: tuple[float, dict[str, float]], previous: tuple[float, dict[str, float]]):
@@ -1366,16 +1384,17 @@ def _nis_spread(prepared: _Prepared, levels, final: _Pass, total_std: np.ndarray
     return np.sqrt(squares)
 
 
-def _channel_tests(kinds, raw_columns, raw_pair, all_pair, spread=None) -> dict:
-    """Each channel alone: a raw one in the raw channels' predictor, an integrated one in
-    the all-channel predictor (its noise is only modelled there)."""
+def _channel_tests(kinds, raw_columns, raw_pair, all_pair, spread=None, null=None) -> dict:
+    """Each channel alone: a raw one in the raw channels' predictor (its portmanteau
+    against the high-pass's ``null``), an integrated one in the all-channel predictor
+    (its noise is only modelled there)."""
     out = {}
     for i, kind in enumerate(kinds):
         if i in raw_columns:
             j = raw_columns.index(i)
             e, S = raw_pair
             std = 0.0 if spread is None else float(spread[1 + j])
-            tests = _tests(e[:, [j]], S[np.ix_([j], [j])], std)
+            tests = _tests(e[:, [j]], S[np.ix_([j], [j])], std, null)
             out[kind] = {**tests, "filter": "raw channels"}
         else:
             e, S = all_pair
@@ -1402,6 +1421,14 @@ def _whiteness_report(prepared: _Prepared, first: _Pass, check: _Check, levels, 
                 "channels": _channel_tests(kinds, (), None, all_after),
             },
         }, everything
+    from hcobs.estimation.whiteness import highpass_autocorrelation
+
+    # the raw channels are high-passed, and so (the predictor being linear and
+    # time-invariant) are a right model's innovations: the portmanteau's null is the
+    # high-pass's autocorrelation, not white (docs/method.md §14, *Whiteness*)
+    null = highpass_autocorrelation(
+        WHITENESS_LAGS, sample_rate_hz=1.0 / raw.dt_s, highpass_hz=prepared.highpass_hz
+    )
     nominal = _nominal_levels(prepared)
     Y_raw = prepared.Y[:, list(prepared.raw_columns)]
     R_nominal = raw.measurement_covariance(nominal[1])
@@ -1411,12 +1438,12 @@ def _whiteness_report(prepared: _Prepared, first: _Pass, check: _Check, levels, 
     columns = prepared.raw_columns
     whiteness = {
         "before": {
-            **_tests(e0, S0),
-            "channels": _channel_tests(kinds, columns, (e0, S0), all_before),
+            **_tests(e0, S0, null=null),
+            "channels": _channel_tests(kinds, columns, (e0, S0), all_before, null=null),
         },
         "after": {
-            **_tests(*raw_after, float(spread[0])),
-            "channels": _channel_tests(kinds, columns, raw_after, all_after, spread),
+            **_tests(*raw_after, float(spread[0]), null),
+            "channels": _channel_tests(kinds, columns, raw_after, all_after, spread, null),
         },
     }
     return whiteness, everything
