@@ -52,6 +52,7 @@ if TYPE_CHECKING:
     from hcobs.estimation.whiteness import (
         NisResult,
         PortmanteauResult,
+        highpass_autocorrelation,
         nis_test,
         portmanteau_test,
     )
@@ -93,6 +94,7 @@ _HOME = {
     "vehicle_state_labels": "noise",
     "NisResult": "whiteness",
     "PortmanteauResult": "whiteness",
+    "highpass_autocorrelation": "whiteness",
     "nis_test": "whiteness",
     "portmanteau_test": "whiteness",
 }
@@ -124,6 +126,7 @@ __all__ = [
     "augmented_process_covariance",
     "default_process_noise",
     "estimate_states",
+    "highpass_autocorrelation",
     "innovation_autocovariance",
     "iso8608_rate_intensity",
     "kalman_filter",
