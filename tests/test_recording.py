@@ -301,10 +301,10 @@ def test_odd_but_valid_layouts_read_as_the_line_reader_reads_them(tmp_path, text
 
 
 def test_plain_file_of_many_blocks_names_the_bad_line(tmp_path, monkeypatch):
-    import hcobs.recordings.recording as module
+    import hcobs._plain_table as plain
 
     # Rows past the first numpy block: the line number must count the rows of every block.
-    monkeypatch.setattr(module, "_BLOCK_CHARS", 4096)
+    monkeypatch.setattr(plain, "_BLOCK_CHARS", 4096)
     n = 5000
     rec = Recording(np.arange(n) * 0.005, np.sin(np.arange(n)), np.zeros(n), np.full(n, 8.0))
     path = tmp_path / "drive.csv"

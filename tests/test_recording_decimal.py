@@ -12,7 +12,7 @@ import csv
 import numpy as np
 import pytest
 
-import hcobs.recordings.recording as module
+import hcobs._plain_table as module
 from hcobs.recordings.recording import read_recording
 
 
@@ -112,13 +112,13 @@ def test_full_columns_of_other_numbers_go_to_one_loadtxt(monkeypatch):
     ]
     block = ("\n".join(lines) + "\n").encode()
     calls = []
-    load_text = module._load_text
+    load_text = module.load_text
 
     def counted(data, usecols=None):
         calls.append(None if usecols is None else list(usecols))
         return load_text(data, usecols=usecols)
 
-    monkeypatch.setattr(module, "_load_text", counted)
+    monkeypatch.setattr(module, "load_text", counted)
     columns = module._decimal_columns(block, 4, [0, 1, 2, 3])
     assert columns is not None and calls == [[1, 2]]
     expected = np.array([[float(f) if f else np.nan for f in line.split(",")] for line in lines])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import hcobs._plain_table as table
 import hcobs.recordings.recording as module
 from hcobs._validation import InputError
 from hcobs.recordings.recording import RECORDING_COLUMNS, read_recording
@@ -36,7 +37,7 @@ def _same_as_line_reader(path, text: str) -> None:
 
 @pytest.mark.parametrize("block_chars", [64, 1000, 4096])
 def test_blocks_of_any_size_read_as_the_line_reader(tmp_path, monkeypatch, block_chars):
-    monkeypatch.setattr(module, "_BLOCK_CHARS", block_chars)
+    monkeypatch.setattr(table, "_BLOCK_CHARS", block_chars)
     text = (
         "# hcobs recording v1\n# vehicle: table3\n" + HEADER + "\n" + "\n".join(_rows(3000)) + "\n"
     )
@@ -50,7 +51,7 @@ def test_blocks_of_any_size_read_as_the_line_reader(tmp_path, monkeypatch, block
 
 
 def test_a_line_longer_than_a_block_and_no_final_line_feed(tmp_path, monkeypatch):
-    monkeypatch.setattr(module, "_BLOCK_CHARS", 16)
+    monkeypatch.setattr(table, "_BLOCK_CHARS", 16)
     long_zero = "0." + "0" * 100  # a 102-character field: longer than a block
     text = f"{HEADER}\n0,{long_zero},0,8\n0.01,1.5,2,\n0.02,2.5,3,9"
     path = tmp_path / "drive.csv"
@@ -82,7 +83,7 @@ def test_not_utf8_metadata_fails_as_before(tmp_path):
 
 
 def test_bad_field_after_many_blocks_is_named_by_line(tmp_path, monkeypatch):
-    monkeypatch.setattr(module, "_BLOCK_CHARS", 256)
+    monkeypatch.setattr(table, "_BLOCK_CHARS", 256)
     rows = _rows(400)
     rows[333] = rows[333].replace(",", ",x", 1)
     path = tmp_path / "drive.csv"
@@ -123,17 +124,17 @@ def test_sparse_columns_parse_as_the_filled_text():
     rng = np.random.default_rng(8)
     block = _block(rng, 3000, [1.0, 1.0, 0.01, 0.0, 0.1])
     expected = _by_float(block)
-    parsed = module._parse_block(block, 5, list(range(5)))
+    parsed = table._parse_block(block, 5, list(range(5)))
     assert parsed is not None
     np.testing.assert_array_equal(np.column_stack(parsed), expected)
-    np.testing.assert_array_equal(module._parse_filled_block(block), expected)
+    np.testing.assert_array_equal(table._parse_filled_block(block), expected)
     # decimal text without exponents: the decimal reader takes the block itself
     plain = "".join(
         f"{0.01 * i:.10g},{rng.standard_normal() * 10.0 ** rng.integers(-3, 5):.10g},"
         f"{'8.25' if i % 100 == 0 else ''},-{rng.integers(0, 10**15)}\n"
         for i in range(3000)
     ).encode()
-    decimal = module._decimal_columns(plain, 4, list(range(4)))
+    decimal = table._decimal_columns(plain, 4, list(range(4)))
     assert decimal is not None
     np.testing.assert_array_equal(np.column_stack(decimal), _by_float(plain))
 
@@ -143,19 +144,19 @@ def test_blocks_the_sparse_parse_refuses_go_to_the_filled_parse():
     reader (the filled parse or the line reader decides); a half-empty column it reads."""
     rng = np.random.default_rng(9)
     half = _block(rng, 200, [1.0, 0.5])
-    taken = module._decimal_columns(half, 2, [0, 1])
+    taken = table._decimal_columns(half, 2, [0, 1])
     assert taken is None or np.array_equal(np.column_stack(taken), _by_float(half), equal_nan=True)
-    assert module._decimal_columns(b"1,2\n3,4,5\n6,7\n", 2, [0, 1]) is None
-    assert module._decimal_columns(b"1,2\n3,\n4,5e\n" + b"6,\n" * 30, 2, [0, 1]) is None
-    assert module._decimal_columns(b"1,2\n3,\n4,x\n" + b"6,\n" * 30, 2, [0, 1]) is None
-    assert module._decimal_columns(b"1,2\n3,\n4,nan\n" + b"6,\n" * 30, 2, [0, 1]) is None
+    assert table._decimal_columns(b"1,2\n3,4,5\n6,7\n", 2, [0, 1]) is None
+    assert table._decimal_columns(b"1,2\n3,\n4,5e\n" + b"6,\n" * 30, 2, [0, 1]) is None
+    assert table._decimal_columns(b"1,2\n3,\n4,x\n" + b"6,\n" * 30, 2, [0, 1]) is None
+    assert table._decimal_columns(b"1,2\n3,\n4,nan\n" + b"6,\n" * 30, 2, [0, 1]) is None
     np.testing.assert_array_equal(
-        np.column_stack(module._parse_block(half, 2, [0, 1])), _by_float(half)
+        np.column_stack(table._parse_block(half, 2, [0, 1])), _by_float(half)
     )
 
 
 def test_a_bad_gps_fix_is_named_by_line(tmp_path, monkeypatch):
-    monkeypatch.setattr(module, "_BLOCK_CHARS", 512)
+    monkeypatch.setattr(table, "_BLOCK_CHARS", 512)
     rows = _rows(400)
     rows[300] = rows[300] + "x"  # row 300 holds a fix: "8x"
     path = tmp_path / "drive.csv"

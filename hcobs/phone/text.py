@@ -22,7 +22,7 @@ The apps write delimited text in a handful of dialects, all read here:
 A plain table (no quotes, every line with the header's number of cells, numbers
 or empty cells only) is parsed by numpy straight from its bytes, every column at
 once in blocks of a few MB, on the first :meth:`Table.number` (the recording
-reader's parser, ``hcobs.recordings.recording._plain_rows``): no Python string is
+reader's parser, :func:`hcobs._plain_table.plain_rows`): no Python string is
 made per cell (a list of cells held several times the file's size). Any other
 table is split into cells (one ``str.split`` of the whole body when every line has
 the header's number of cells) and its numbers are parsed a column at a time by
@@ -49,8 +49,8 @@ from typing import Literal, overload
 
 import numpy as np
 
+from hcobs._plain_table import load_text, plain_rows
 from hcobs._validation import InputError
-from hcobs.recordings.recording import _load_text, _plain_rows
 
 __all__ = ["Table", "decode_text", "read_member_table", "read_table"]
 
@@ -226,12 +226,12 @@ class Table:
             data = data.translate(bytes.maketrans(b"," + self.delimiter.encode(), to))
         if b"\n\n" not in data:  # (numpy would skip a blank line of a one-column table)
             try:  # no empty cell: one loadtxt of the whole body, the fastest
-                rows = _load_text(data)
+                rows = load_text(data)
                 if rows.shape == (self.n_rows, self._width):
                     return list(rows.T)
             except ValueError:  # an empty or bad cell, or a byte that is not ASCII
                 pass
-        return _plain_rows(io.BytesIO(data), self._width, list(range(self._width)))
+        return plain_rows(io.BytesIO(data), self._width, list(range(self._width)))
 
     @cached_property
     def _cells(self) -> list[str]:
