@@ -12,8 +12,9 @@ frequency ``ω`` (temporal, ``ω = 2π n V`` for spatial frequency ``n`` in cycl
 - ``G(s) = C₁ (s I − A_c)⁻¹ B_c``: the car, from each tyre's road to each channel
   (:func:`hcobs.models.statespace.first_order`, the sensors' output rows);
 - ``P(ω)``: each prepared channel against the quantity it stands for, real and
-  zero-phase (:func:`hcobs.estimation.noise.preparation_gain`; the trapezoid rule's
-  ``(θ cot θ)^p`` too, ``θ = π f / fs``);
+  zero-phase (:func:`hcobs.estimation.noise.preparation_gain`, times the integrator's
+  own gain :func:`hcobs.signals.preparation.integrator_response`: the trapezoid rule's
+  ``(θ cot θ)^p``, ``θ = π f / fs``);
 - ``T(ω)``: the filter ``x(k|k) = Φ x(k−1|k−1) + K y(k)``, ``Φ = (I − K C) A``, and the
   smoother ``x̂(k) = F x̂(k+1) + (I − F A) x(k|k)``, so with ``z = e^{iω dt}``
   ``T = (I − F z)⁻¹ (I − F A) (I − Φ z⁻¹)⁻¹ K``;
@@ -99,6 +100,7 @@ def _channel_gains(kinds, frequency_hz, *, sample_rate_hz, highpass_hz, integrat
     """``P``: each prepared channel against its quantity, shape (n_freq, n_channels)."""
     from hcobs.estimation.noise import preparation_gain
     from hcobs.signals.channels import CHANNEL_SOURCES
+    from hcobs.signals.preparation import integrator_response
 
     columns = []
     for kind in kinds:
@@ -112,9 +114,9 @@ def _channel_gains(kinds, frequency_hz, *, sample_rate_hz, highpass_hz, integrat
         else:
             gain = preparation_gain(kind, frequency_hz, sample_rate_hz=sample_rate_hz,
                                     highpass_hz=highpass_hz)  # fmt: skip
-        if order and integration == "trapezoid":
-            theta = np.pi * frequency_hz / sample_rate_hz
-            gain = gain * (theta / np.tan(theta)) ** order
+        if order and integration != "exact":  # the integrator's own gain: (θ cot θ)^p, or 1
+            gain = gain * integrator_response(frequency_hz, sample_rate_hz=sample_rate_hz,
+                                              n_integrations=order, method=integration)  # fmt: skip
         columns.append(gain)
     return np.column_stack(columns)
 

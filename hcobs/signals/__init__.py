@@ -15,6 +15,7 @@ from hcobs.signals.preparation import (
     highpass,
     integrate,
     integrate_highpassed,
+    integrator_response,
     preparation_response,
 )
 from hcobs.signals.resample import (
@@ -40,6 +41,7 @@ __all__ = [
     "highpass",
     "integrate",
     "integrate_highpassed",
+    "integrator_response",
     "preparation_response",
     "prepare_channels",
     "resample_uniform",

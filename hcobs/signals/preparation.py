@@ -15,7 +15,8 @@ lie behind each filter channel is :mod:`hcobs.signals.channels`.
   followed by the high-pass. :func:`acceleration_to_displacement` and
   :func:`angular_rate_to_angle` are the two uses.
 * :func:`preparation_response` — the resulting gain relative to ideal integration,
-  so that a reference (e.g. the true profile) can be band-limited identically.
+  so that a reference (e.g. the true profile) can be band-limited identically;
+  :func:`integrator_response` — the integrator's part of it (1, or ``(θ cot θ)^p``).
 
 The integrator matters (``docs/method.md``): the trapezoid rule has the response
 ``(θ cot θ) / (jω)``, ``θ = π f / fs``, so at 10 Hz and 100 Hz it keeps 96.7 % of
@@ -40,6 +41,7 @@ __all__ = [
     "highpass",
     "integrate",
     "integrate_highpassed",
+    "integrator_response",
     "preparation_response",
 ]
 
@@ -150,8 +152,10 @@ def preparation_response(
     n_integrations: int,
     cutoff_hz: float = HIGHPASS_CUTOFF_HZ,
     order: int = HIGHPASS_ORDER,
+    method: str = "spectral",
 ) -> np.ndarray:
-    """Gain of :func:`integrate` relative to ideal integration: ``|H_b(f)|^(2 (p + 1))``.
+    """Gain of :func:`integrate` relative to ideal integration: ``|H_b(f)|^(2 (p + 1))``
+    times the integrator's own gain (:func:`integrator_response`).
 
     :func:`integrate` high-passes once before and once after each of its ``p``
     integrations, each pass zero-phase (``|H_b|²``), so the prepared signal is the
@@ -167,6 +171,8 @@ def preparation_response(
         ``p``: 2 for acceleration → displacement, 1 for rate → angle.
     cutoff_hz, order : keyword-only
         As for :func:`highpass`.
+    method : {"spectral", "trapezoid"}, keyword-only
+        The integrator, as for :func:`integrate`.
 
     Returns
     -------
@@ -182,7 +188,60 @@ def preparation_response(
     p = _check_integrations(n_integrations)
     f = np.abs(np.asarray(frequency_hz, dtype=float))
     gain = _sos_gain_squared(sos, np.atleast_1d(f), fs) ** (p + 1)
+    if check_choice("method", method, ("spectral", "trapezoid")) == "trapezoid":
+        gain = gain * _trapezoid_gain(np.atleast_1d(f), fs) ** p
     return gain.reshape(f.shape)
+
+
+def integrator_response(
+    frequency_hz, *, sample_rate_hz: float, n_integrations: int, method: str = "spectral"
+) -> np.ndarray:
+    """Gain of :func:`integrate`'s integrator alone relative to ideal integration.
+
+    The spectral integrator divides by ``j 2π f`` exactly: gain 1. The trapezoid rule
+    ``y[k] = y[k-1] + (x[k-1] + x[k]) dt / 2`` has the transfer
+    ``(dt / 2) (1 + z⁻¹) / (1 − z⁻¹)``, at ``z = e^{j 2π f dt}`` equal to
+    ``(θ cot θ) / (j 2π f)`` with ``θ = π f / fs``: a real, zero-phase gain
+    ``(θ cot θ)^p`` after ``p`` integrations (1 at DC, 0.967 per integration at 10 Hz
+    and 100 Hz, 0 at Nyquist). :func:`preparation_response` is this times the
+    high-passes' gain.
+
+    Parameters
+    ----------
+    frequency_hz : array_like
+        Frequencies, Hz.
+    sample_rate_hz : float, keyword-only
+    n_integrations : int, keyword-only
+        ``p``.
+    method : {"spectral", "trapezoid"}, keyword-only
+        The integrator, as for :func:`integrate`.
+
+    Returns
+    -------
+    ndarray of the shape of ``frequency_hz``
+        Gain (dimensionless).
+
+    Examples
+    --------
+    >>> g = integrator_response(25.0, sample_rate_hz=100, n_integrations=1, method="trapezoid")
+    >>> bool(abs(g - np.pi / 4) < 1e-15)  # θ = π/4: θ cot θ = π/4
+    True
+    """
+    fs = check_positive("sample_rate_hz", sample_rate_hz)
+    p = _check_integrations(n_integrations)
+    method = check_choice("method", method, ("spectral", "trapezoid"))
+    f = np.abs(np.asarray(frequency_hz, dtype=float))
+    if method == "spectral":
+        return np.ones_like(f)
+    return (_trapezoid_gain(np.atleast_1d(f), fs) ** p).reshape(f.shape)
+
+
+def _trapezoid_gain(frequency_hz: np.ndarray, fs: float) -> np.ndarray:
+    """``θ cot θ`` at ``θ = π f / fs`` (1, its limit, at DC): :func:`integrator_response`."""
+    theta = np.pi * frequency_hz / fs
+    with np.errstate(divide="ignore", invalid="ignore"):  # θ = 0: 0 / 0, set below
+        gain = theta / np.tan(theta)
+    return np.where(theta == 0.0, 1.0, gain)
 
 
 def _check_integrations(n):
