@@ -235,11 +235,12 @@ def _median_s(run, repeats: int = 3) -> float:
 
 def _part_times(result, seed: int, length_s: float) -> tuple[float, float, float, float]:
     """Seconds of the exact model's predictor (QZ, doubling) and innovations (Schur-form
-    recursion, blocks) on white data of the drive's length."""
+    recursion, LinearRecursion's dense blocks) on white data of the drive's length."""
     import functools
 
     from hcobs.estimation import als
     from hcobs.estimation.kalman import steady_state
+    from hcobs.lti.iir import LinearRecursion
     from hcobs.pipeline.road_noise import _doubling_predictor
 
     model = result.model
@@ -249,14 +250,12 @@ def _part_times(result, seed: int, length_s: float) -> tuple[float, float, float
     doubling = _median_s(functools.partial(_doubling_predictor, model, Q, R))
     L, _ = _doubling_predictor(model, Q, R)
     y = np.random.default_rng(seed).normal(size=(int(length_s * 100), model.C.shape[0]))
-    innovations = functools.partial(als.predictor_innovations, model.A, model.C, L, y)
-    blocks = _median_s(innovations)
-    limit, als.RECURSION_MAX_STATES = als.RECURSION_MAX_STATES, 10**9
-    try:
-        schur = _median_s(innovations, 1)
-    finally:
-        als.RECURSION_MAX_STATES = limit
-    return qz, doubling, schur, blocks
+    blocks = _median_s(functools.partial(als.predictor_innovations, model.A, model.C, L, y))
+    # the predictor's recursion in the Schur form (LinearRecursion's choice below
+    # DENSE_MIN_STATES states), with the same output C x̂
+    schur = LinearRecursion(model.A - L @ model.C, L, method="schur", output_matrix=model.C)
+    schur_s = _median_s(functools.partial(schur.run, y), 1)
+    return qz, doubling, schur_s, blocks
 
 
 def timing_table(speeds_kmh, seed: int, length_s: float = 300.0) -> list[str]:

@@ -185,12 +185,12 @@ def test_predictor_innovations_match_the_loop():
 @pytest.mark.parametrize("samples", [1000, 5, 129])
 def test_large_predictors_run_in_blocks_and_match_the_loop(samples):
     # reference: the recursion written out, one product per step; a model above
-    # RECURSION_MAX_STATES runs in blocks of INNOVATION_BLOCK samples (also a record
-    # shorter than one block, and one sample past a block), from a non-zero x0
-    from hcobs.estimation.als import RECURSION_MAX_STATES
+    # DENSE_MIN_STATES (modes ill conditioned or not) in blocks of LinearRecursion (also
+    # a record shorter than one block, and one sample past a block), from a non-zero x0
+    from hcobs.lti.iir import DENSE_MIN_STATES
 
     rng = np.random.default_rng(5)
-    n, p = RECURSION_MAX_STATES + 8, 3
+    n, p = DENSE_MIN_STATES + 8, 3
     A = rng.normal(size=(n, n))
     A *= 0.97 / np.max(np.abs(np.linalg.eigvals(A)))
     C = rng.normal(size=(p, n))

@@ -154,3 +154,102 @@ def test_blocked_run_fills_a_strided_out_and_runs_backwards_in_place():
     assert np.all(wide[:, 1::2] == 0.0) and np.shares_memory(got, wide)
     assert LinearRecursion(A).run(b, np.ones(5), out=b, reverse=True) is b
     np.testing.assert_allclose(b, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+def _delay_line_system(seed=0, n_plant=20, n_delay=60, m=3):
+    """A stable ill-conditioned (n_plant + n_delay)-state A, rotated dense, and a B: a
+    random plant (spectral radius 0.95) driven by the end of a delay line (a nilpotent
+    Jordan block, so no eigenvector basis: cond(V) ~1e16), like the ALS road models."""
+    rng = np.random.default_rng(seed)
+    n = n_plant + n_delay
+    T = np.zeros((n, n))
+    plant = rng.normal(size=(n_plant, n_plant))
+    T[:n_plant, :n_plant] = 0.95 * plant / np.max(np.abs(np.linalg.eigvals(plant)))
+    T[n_plant + 1 :, n_plant:-1] = np.eye(n_delay - 1)
+    T[:n_plant, -1] = rng.normal(size=n_plant)
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    return Q @ T @ Q.T, Q @ rng.normal(size=(n, m)), rng
+
+
+def _plain_loop(A, B, u, x0):
+    """x[1..L] of x[k+1] = A x[k] + B u[k], one product per step (the reference)."""
+    states, x = [], np.array(x0, dtype=float)
+    for uk in u:
+        x = A @ x + B @ uk
+        states.append(x)
+    return np.array(states).reshape(len(u), A.shape[0])
+
+
+@pytest.mark.parametrize("steps", [1, 3, 1001])
+def test_dense_form_equals_the_plain_loop_on_an_ill_conditioned_large_system(steps):
+    """Reference: the recursion written out (above). An ill-conditioned A above
+    DENSE_MIN_STATES runs in dense blocks (the Schur form below), forwards and backwards,
+    for the states and for outputs C x; within 1e-12 of the loop relative to its size."""
+    from hcobs.lti.iir import DENSE_MIN_STATES
+
+    A, B, rng = _delay_line_system()
+    assert A.shape[0] > DENSE_MIN_STATES
+    engine = LinearRecursion(A, B)
+    assert engine.method == "dense" and engine.condition > MAX_MODAL_CONDITION
+    u, x0 = rng.normal(size=(steps, 3)), rng.normal(size=A.shape[0])
+    C = rng.normal(size=(4, A.shape[0]))
+    with_outputs = LinearRecursion(A, B, output_matrix=C)
+    for reverse in (False, True):
+        ref = _plain_loop(A, B, u[::-1], x0)[::-1] if reverse else _plain_loop(A, B, u, x0)
+        got = engine.run(u, x0, reverse=reverse)
+        assert got.shape == ref.shape
+        assert np.max(np.abs(got - ref)) < 1e-12 * np.max(np.abs(ref))
+        outputs = ref @ C.T
+        got = with_outputs.run(u, x0, reverse=reverse)
+        assert np.max(np.abs(got - outputs)) < 1e-12 * np.max(np.abs(outputs))
+    small, _, _ = _delay_line_system(n_plant=10, n_delay=DENSE_MIN_STATES - 10)
+    engine = LinearRecursion(small)  # ill conditioned too, at the threshold
+    assert engine.method == "schur" and engine.condition > MAX_MODAL_CONDITION
+
+
+def test_dense_form_writes_out_and_runs_in_place():
+    A, _, rng = _delay_line_system(seed=1)
+    n = A.shape[0]
+    b = rng.normal(size=(700, n))
+    ref = _plain_loop(A, np.eye(n), b, np.ones(n))
+    engine = LinearRecursion(A, method="dense")
+    assert engine.run(b, np.ones(n), out=b) is b
+    assert np.max(np.abs(b - ref)) < 1e-12 * np.max(np.abs(ref))
+
+
+@pytest.mark.parametrize("method", ["modal", "schur", "loop", "dense"])
+def test_output_matrix_gives_c_times_the_states_in_every_form(method):
+    """Reference: scipy's dlsim states times C."""
+    A, B, u = _mixed_system()
+    C = np.random.default_rng(9).normal(size=(2, 5))
+    x0 = np.array([0.3, -0.1, 0.2, 0.0, 1.0])
+    ref = _dlsim_states(A, B, u, x0) @ C.T
+    engine = LinearRecursion(A, B, method=method, output_matrix=C)
+    assert engine.n_outputs == 2
+    out = np.empty((u.shape[0], 2))
+    assert engine.run(u, x0, out=out) is out
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    with pytest.raises(InputError, match="output_matrix must have 5 columns"):
+        LinearRecursion(A, B, output_matrix=np.ones((2, 4)))
+
+
+def test_dense_block_length_follows_its_cost_rule():
+    # the power of two nearest n / sqrt(m q), 2 to DENSE_MAX_BLOCK_STEPS (hand-computed)
+    from hcobs.lti.iir import DENSE_MAX_BLOCK_STEPS, _dense_block_steps
+
+    assert _dense_block_steps(4, 325, 4) == 64  # 81.25
+    assert _dense_block_steps(3, 80, 80) == 4  # 5.2
+    assert _dense_block_steps(1, 10_000, 1) == DENSE_MAX_BLOCK_STEPS
+    assert _dense_block_steps(80, 80, 80) == 2
+
+
+@pytest.mark.parametrize("eps", [1e-3, 1e-5, 1e-9, 1e-12])
+def test_the_one_lu_bound_of_the_condition_never_overstates_it(eps):
+    """Reference: numpy's 2-norm cond; V = [[1, 1], [0, eps]] (cond ~ 2 / eps): the bound
+    says "above 1e6" only when it is, and for eps = 1e-12 it says so."""
+    from hcobs.lti.iir import _condition_surely_above
+
+    V = np.array([[1.0, 1.0], [0.0, eps]])
+    above = _condition_surely_above(V, MAX_MODAL_CONDITION)
+    assert not above or np.linalg.cond(V) > MAX_MODAL_CONDITION
+    assert above == (eps <= 1e-9)

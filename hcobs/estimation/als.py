@@ -276,7 +276,9 @@ def _check_square(name: str, value) -> np.ndarray:
     return matrix
 
 
-def _check_system(A, C, L, G) -> _ErrorSystem:
+def _check_system(A, C, L, G, *, stable: bool = True) -> _ErrorSystem:
+    """The checked model; ``stable=False`` leaves the check that ``A - L C`` is Schur
+    stable to the caller (:func:`_check_stable`, e.g. from eigenvalues it has)."""
     A = _check_square("A", A)
     n = A.shape[0]
     C = as_finite_array("C", C, ndim=2, shape=(None, n))
@@ -288,13 +290,19 @@ def _check_system(A, C, L, G) -> _ErrorSystem:
     if G.shape[1] == 0:
         raise InputError(f"G must have at least one column (noise input), got shape {G.shape}")
     closed = A - L @ C
-    radius = float(np.max(np.abs(np.linalg.eigvals(closed))))
+    if stable:
+        _check_stable(np.linalg.eigvals(closed))
+    return _ErrorSystem(A, C, L, G, closed)
+
+
+def _check_stable(eigenvalues: np.ndarray) -> None:
+    """InputError unless the eigenvalues of ``A - L C`` lie inside the unit circle."""
+    radius = float(np.max(np.abs(eigenvalues)))
     if not radius < 1.0:
         raise InputError(
             f"L must make A - L C Schur stable (spectral radius < 1), got spectral radius "
             f"{radius:.6g}"
         )
-    return _ErrorSystem(A, C, L, G, closed)
 
 
 def _check_basis(name: str, basis, size: int) -> list[np.ndarray]:
@@ -460,10 +468,10 @@ def als_design(
 def predictor_innovations(A, C, L, y, x0=None) -> np.ndarray:
     """Innovations ``e[k] = y[k] - C x̂[k|k-1]`` of the predictor with gain ``L``.
 
-    ``x̂[k+1|k] = A x̂[k|k-1] + L e[k] = (A - L C) x̂[k|k-1] + L y[k]``, run in compiled
-    code (:class:`hcobs.lti.iir.LinearRecursion`), or above :data:`RECURSION_MAX_STATES`
-    states in blocks of dense products (:func:`_block_innovations`; same values to
-    rounding). The first innovations carry the
+    ``x̂[k+1|k] = A x̂[k|k-1] + L e[k] = (A - L C) x̂[k|k-1] + L y[k]``, run by
+    :class:`hcobs.lti.iir.LinearRecursion` with the output ``C x̂`` (modal form, or for a
+    large model with ill-conditioned modes blocks of dense products that never form
+    the states). The first innovations carry the
     predictor's start-up transient (``x̂[0|-1] = x0``): drop them before :func:`als`
     when ``x0`` is not a good prior (a few times the slowest time constant of
     ``A - L C``).
@@ -489,66 +497,26 @@ def predictor_innovations(A, C, L, y, x0=None) -> np.ndarray:
     >>> e.ravel().tolist()
     [1.0, 0.75, 0.6875]
     """
-    system = _check_system(A, C, L, None)
+    system = _check_system(A, C, L, None, stable=False)
     n, p = system.L.shape
     y = as_finite_array("y", y, ndim=2, shape=(None, p))
     start = np.zeros(n) if x0 is None else as_finite_array("x0", x0, ndim=1, shape=(n,))
-    if n > RECURSION_MAX_STATES:
-        return _block_innovations(system, y, start)
-    predicted = np.empty((y.shape[0], n))
-    predicted[0] = start
+    recursion = LinearRecursion(system.closed, system.L, output_matrix=system.C)
+    # its eigenvalues (a large model's second eigendecomposition cost as much as the run)
+    _check_stable(recursion.eigenvalues)
+    predicted = np.empty((y.shape[0], p))  # C x̂[k|k-1]
+    predicted[0] = system.C @ start
     if y.shape[0] > 1:
-        LinearRecursion(system.closed, system.L).run(y[:-1], start, out=predicted[1:])
-    return y - predicted @ system.C.T
+        recursion.run(y[:-1], start, out=predicted[1:])
+    return y - predicted
 
 
-#: Predictors above this many states run in blocks (:func:`_block_innovations`); the
-#: others by :class:`hcobs.lti.iir.LinearRecursion`, whose Schur form costs ``n²``
-#: first-order filters over the record (26 s at 325 states and 30 000 samples; the
-#: blocks 0.3 s).
-RECURSION_MAX_STATES = 32
-
-#: Samples per block of :func:`_block_innovations`.
-INNOVATION_BLOCK = 128
-
-
-def _block_innovations(system: _ErrorSystem, y: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """:func:`predictor_innovations` in blocks of ``B`` samples, by dense products.
-
-    With ``Ā = A − L C`` and ``x̂`` the block's first prediction, the innovations of the
-    block are ``e[i] = y[i] − C Ā^i x̂ − Σ_{j=1}^{i} C Ā^{j−1} L y[i − j]`` and the next
-    block starts from ``Ā^B x̂ + Σ_j Ā^{B−1−j} L y[j]``: only that one ``n``-vector is
-    carried from block to block, everything else is one product over all blocks.
-    Exact (the same sums as the recursion, rounded differently); the record is padded
-    with zeros to whole blocks (causal: the padding changes no kept innovation).
-    """
-    closed, L = system.closed, system.L
-    n, p = L.shape
-    size = min(INNOVATION_BLOCK, y.shape[0])
-    count = -(-y.shape[0] // size)
-    # [C; C Ā; …; C Ā^{B−1}] and [Ā^{B−1} L, …, L]
-    seen = _observability_powers(system, size)
-    reach = np.empty((size, n, p))
-    reach[-1] = L
-    for j in range(size - 2, -1, -1):
-        reach[j] = closed @ reach[j + 1]
-    power = np.linalg.matrix_power(closed, size)
-    markov = seen @ L  # C Ā^j L, j = 0 … B−1
-    toeplitz = np.zeros((size * p, size * p))
-    for j in range(1, size):
-        for i in range(j, size):
-            toeplitz[i * p : (i + 1) * p, (i - j) * p : (i - j + 1) * p] = markov[j - 1]
-    padded = np.zeros((count * size, p))
-    padded[: y.shape[0]] = y
-    blocks = padded.reshape(count, size * p).T  # (B p, blocks)
-    driven = reach.transpose(1, 0, 2).reshape(n, size * p) @ blocks
-    starts = np.empty((n, count))
-    x = start
-    for b in range(count):
-        starts[:, b] = x
-        x = power @ x + driven[:, b]
-    innovations = blocks - seen.reshape(size * p, n) @ starts - toeplitz @ blocks
-    return innovations.T.reshape(count * size, p)[: y.shape[0]]
+# ``RECURSION_MAX_STATES`` (32) and ``INNOVATION_BLOCK`` (128), retired: the predictor of a
+# large model with ill-conditioned modes ran here in blocks of dense products, because
+# the Schur form of LinearRecursion cost n² filters (26 s at 325 states and 30 000
+# samples; the blocks 0.3 s). That dense-block run is now LinearRecursion's own "dense"
+# form, chosen above hcobs.lti.iir.DENSE_MIN_STATES (the same 32) with its block length
+# up to hcobs.lti.iir.DENSE_MAX_BLOCK_STEPS (the same 128).
 
 
 def innovation_autocovariance(innovations, lags: int) -> np.ndarray:

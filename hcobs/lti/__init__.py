@@ -11,6 +11,8 @@ from hcobs.lti.foh import (
     simulate_foh,
 )
 from hcobs.lti.iir import (
+    DENSE_MAX_BLOCK_STEPS,
+    DENSE_MIN_STATES,
     MAX_MODAL_CONDITION,
     RECURSION_METHODS,
     LinearRecursion,
@@ -28,6 +30,8 @@ from hcobs.lti.observability import (
 
 __all__ = [
     "DEFAULT_SUBSTEPS",
+    "DENSE_MAX_BLOCK_STEPS",
+    "DENSE_MIN_STATES",
     "MAX_MODAL_CONDITION",
     "MAX_SUBSTEPS",
     "RECURSION_METHODS",

@@ -9,9 +9,9 @@ steps of one output interval are lifted into one step,
 ``x[k+1] = e^{A dt} x[k] + Σ_m W_m u[kN + m]`` (m = 0..N), a linear recursion
 whose input is the N + 1 grid samples of the interval. It runs in the one
 modal-IIR engine :class:`hcobs.lti.iir.LinearRecursion` (modal coordinates, or
-the Schur form when the eigenvectors are ill conditioned: its conditioning rule),
-so nothing loops in Python per step; ``recursion="loop"`` runs it as a Python
-loop per output sample (not per internal step), the reference.
+the Schur form or dense blocks when the eigenvectors are ill conditioned: its
+conditioning rule), so nothing loops in Python per step; ``recursion="loop"`` runs it
+as a Python loop per output sample (not per internal step), the reference.
 
 The only error is that of the piecewise-linear input itself; an input linear in
 time is integrated exactly. :func:`hcobs.simulation.drive.simulate_drive` uses
@@ -62,7 +62,7 @@ class FOHSimulation:
     dt_s : float
     substeps : int
     recursion : str
-        How the lifted recursion ran: ``"modal"``, ``"schur"`` or ``"loop"``
+        How the lifted recursion ran: ``"modal"``, ``"schur"``, ``"dense"`` or ``"loop"``
         (:class:`hcobs.lti.iir.LinearRecursion`).
     """
 
@@ -166,10 +166,11 @@ def simulate_foh(
         Internal steps per output sample (>= 1).
     initial_state : array_like of shape (n_states,), optional
         ``x(0)``; default zero.
-    recursion : {"auto", "modal", "schur", "loop"}
+    recursion : {"auto", "modal", "schur", "dense", "loop"}
         How the lifted recursion runs (:class:`hcobs.lti.iir.LinearRecursion`):
-        ``"auto"``: modal unless the eigenvectors are ill conditioned, then Schur;
-        ``"modal"``, ``"schur"``: that form; ``"loop"``: a Python loop per output sample.
+        ``"auto"``: modal unless the eigenvectors are ill conditioned, then Schur (dense
+        blocks above :data:`hcobs.lti.iir.DENSE_MIN_STATES` states); ``"modal"``,
+        ``"schur"``, ``"dense"``: that form; ``"loop"``: a Python loop per output sample.
 
     Returns
     -------

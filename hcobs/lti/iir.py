@@ -14,9 +14,18 @@ triangularises) ``A``:
     The complex Schur form ``A = U T Uᴴ`` (U unitary, so always well conditioned):
     a triangular cascade, the last component a first-order filter of its input and
     each solved component feeding the ones above it through ``T``.
+``"dense"``
+    No change of coordinates: the record in blocks of ``b`` steps, each block's
+    outputs one row of a matrix product of its inputs and its start state, and only
+    the state at each block's end carried (densely, one ``n × n`` product per block;
+    see *How the dense form runs*). For a large ``A`` whose modal form is ill
+    conditioned, where the Schur form's ``n²`` filters are slow.
 ``"loop"``
     The recursion as written, one matrix product per step in Python: the reference
-    the other two are checked against.
+    the others are checked against.
+
+An output matrix ``C`` (optional) makes :meth:`LinearRecursion.run` give ``C x[k]``
+instead of the states; the dense form then never forms the states.
 
 How the modal form runs
 -----------------------
@@ -40,21 +49,44 @@ whole record: on the 12-state half-car model 0.35 (filter, 4 inputs) and 0.55
 first-order-hold simulation's lifted inputs) each mode is filtered over the whole
 record instead (:func:`scipy.signal.lfilter`).
 
+How the dense form runs
+-----------------------
+With ``x[s]`` the state before block ``s`` (``b`` steps), the block's outputs are
+``C x[s+i+1] = C A^{i+1} x[s] + Σ_{j<=i} C A^{i-j} B u[s+j]``, ``i < b``: for all
+blocks at once ``[u[s..s+b-1]] @ G + [x[s]] @ H``, ``G`` the block-Toeplitz matrix of
+the Markov parameters ``C A^k B`` and ``H`` the rows ``C A^{i+1}``. The state at the
+block's end, ``x[s+b] = A^b x[s] + Σ_j A^{b-1-j} B u[s+j]``, is its driven part (one
+product over all blocks) plus ``A^b`` times the carried state: a Python loop of one
+``n × n`` product per block, the only sequential part. The powers ``A^k``, ``k <= b``,
+come by doubling (the next ``2^j`` from the first ``2^j``, one product with
+``A^(2^j)``, which then squares), so the rounding is that of products of ``A`` within a
+block and of ``L / b`` dense products across blocks, with no amplification by a basis
+change. Per step it costs ``b m q + n q + m n + n² / b`` multiply-adds
+(``q`` outputs), in BLAS products; ``b`` is the power of two nearest their optimum
+``n / sqrt(m q)``, 2 to :data:`DENSE_MAX_BLOCK_STEPS`. On the 325-state road model of
+:mod:`hcobs.pipeline.road_noise` (the Kalman predictor's innovations: 4 inputs and
+outputs, 30 000 samples, ``b = 64``) a run takes 0.03 s and the eigendecomposition of
+the conditioning rule 0.1 s, where the Schur form's run took 14 s (one core, loaded).
+
 The conditioning rule
 ---------------------
 ``method="auto"`` takes the modal form when every eigenvalue is finite and the
 eigenvector matrix has a 2-norm condition number ``cond(V) <= MAX_MODAL_CONDITION``
-(1e6), and the Schur form otherwise. Rounding in the modal coordinates is
-amplified by at most ``cond(V)``, so the modal states are within about
-``1e6 · eps ≈ 2e-10`` of the loop's relative to their size; the Schur form has no
-such amplification but costs ``n²`` instead of ``n`` filter updates. (The models of
-hcobs are far from the threshold: ``cond(V)`` is ~70 for the half-car's
-first-order-hold transition and ~200 to 2 000 for the Kalman filter's and
-smoother's constant-gain recursions.)
+(1e6); otherwise the Schur form up to :data:`DENSE_MIN_STATES` states and the dense
+form above. A matrix far above the threshold is told by one LU of ``V`` (a lower bound
+of its condition number, :func:`_condition_surely_above`), without the SVD.
+Rounding in the modal coordinates is amplified by at most ``cond(V)``, so the modal
+states are within about ``1e6 · eps ≈ 2e-10`` of the loop's relative to their size;
+the Schur and dense forms have no such amplification, but the Schur form costs ``n²``
+instead of ``n`` filter updates. (The vehicle models of hcobs are far from the
+threshold: ``cond(V)`` is ~70 for the half-car's first-order-hold transition and ~200
+to 2 000 for the Kalman filter's and smoother's constant-gain recursions; the ALS road
+models' predictors, with their delay lines, are at 1e17-1e19.)
 
 Used by the constant-gain Kalman filter and RTS smoother
-(:mod:`hcobs.estimation.kalman`) and by the first-order-hold simulation
-(:mod:`hcobs.lti.foh`).
+(:mod:`hcobs.estimation.kalman`), the first-order-hold simulation
+(:mod:`hcobs.lti.foh`) and the ALS's predictor innovations
+(:func:`hcobs.estimation.als.predictor_innovations`).
 """
 
 from __future__ import annotations
@@ -65,13 +97,30 @@ import scipy.signal
 
 from hcobs._validation import InputError, as_finite_array, check_choice
 
-__all__ = ["MAX_MODAL_CONDITION", "RECURSION_METHODS", "LinearRecursion", "rows_times"]
+__all__ = [
+    "DENSE_MAX_BLOCK_STEPS",
+    "DENSE_MIN_STATES",
+    "MAX_MODAL_CONDITION",
+    "RECURSION_METHODS",
+    "LinearRecursion",
+    "rows_times",
+]
 
 #: The conditioning rule: modal coordinates when ``cond(V) <= MAX_MODAL_CONDITION``.
 MAX_MODAL_CONDITION = 1e6
 
+#: Above this many states an ill-conditioned ``A`` runs in the dense form, up to it in
+#: the Schur form, whose ``n²`` first-order filters over the record grow with ``n²``
+#: (14 s at 325 states and 30 000 samples; the dense form 0.03 s). The threshold the
+#: ALS used for its own dense blocks before they moved here (``hcobs.estimation.als``).
+DENSE_MIN_STATES = 32
+
+#: Longest block of the dense form (steps): its Toeplitz product is ``b m × b q``. The
+#: ALS's former fixed block (``INNOVATION_BLOCK``).
+DENSE_MAX_BLOCK_STEPS = 128
+
 #: Accepted ``method`` values of :class:`LinearRecursion`.
-RECURSION_METHODS = ("auto", "modal", "schur", "loop")
+RECURSION_METHODS = ("auto", "modal", "schur", "dense", "loop")
 
 
 #: Row blocks of a time-first product hold at most this many multiply-adds: below
@@ -260,10 +309,88 @@ class _ModalBlocks:
         return (rows @ product[used, skip * n : (skip + r) * n]).reshape(r, n)
 
 
+def _dense_block_steps(n_inputs: int, n_states: int, n_outputs: int) -> int:
+    """The dense form's block length: the power of two nearest ``n / sqrt(m q)``, the
+    minimum of its cost per step ``b m q + n² / b`` (module docstring), 2 to
+    :data:`DENSE_MAX_BLOCK_STEPS`."""
+    b = 2.0 ** round(np.log2(n_states / np.sqrt(n_inputs * n_outputs)))
+    return int(min(DENSE_MAX_BLOCK_STEPS, max(2, b)))
+
+
+class _DenseBlocks:
+    """The matrices of the dense form (module docstring) of ``x[k+1] = A x[k] + B u[k]``
+    with outputs ``C x[k]``, for blocks of ``b`` steps, forward in time.
+
+    Row-vector convention (time-first records): a block's inputs ``u[s..s+b-1]``
+    flattened to ``b m`` (step-major), its outputs to ``b q``.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, b: int):
+        (n, m), q = B.shape, C.shape[0]
+        self.b, self.n_outputs = b, q
+        # C A^k stacked (rows k q..), A^k B side by side (columns k m..), k < b, by
+        # doubling: from the powers k < 2^j the next 2^j are one product with A^(2^j)
+        # each, and A^(2^j) squares (b a power of two: A^b comes out last)
+        seen, reach, power = C, B, A
+        while seen.shape[0] < b * q:
+            seen = np.vstack([seen, seen @ power])
+            reach = np.hstack([reach, power @ reach])
+            power = power @ power
+        markov = (seen @ B).reshape(b, q, m).transpose(0, 2, 1)  # (b, m, q): (C A^k B)ᵀ
+        lag = np.arange(b)[None, :] - np.arange(b)[:, None]  # [j, i] = i - j
+        toeplitz = np.where((lag >= 0)[:, :, None, None], markov[np.maximum(lag, 0)], 0.0)
+        self.inputs_out = toeplitz.transpose(0, 2, 1, 3).reshape(b * m, b * q)  # G
+        # H: C A^(i+1) for output i, (n, b q)
+        ahead = np.vstack([seen[q:], C @ power])
+        self.state_out = ahead.reshape(b, q, n).transpose(2, 0, 1).reshape(n, b * q)
+        # the block's inputs -> the state at its end (input j by A^(b-1-j) B); A^b
+        self.inputs_end = reach.reshape(n, b, m)[:, ::-1].transpose(1, 2, 0).reshape(b * m, n)
+        self.power_end = power.T
+
+    def run(self, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
+        """The outputs ``C x[1..L]`` (``(L, q)``) of ``u[0..L-1]`` from ``x[0] = x0``; the
+        record padded with zeros to whole blocks (causal: no kept output changes)."""
+        (L, m), b = u.shape, self.b
+        count = -(-L // b)
+        padded = np.zeros((count * b, m))
+        padded[:L] = u
+        blocks = padded.reshape(count, b * m)
+        driven = rows_times(blocks, self.inputs_end)
+        starts = np.empty((count, self.power_end.shape[0]))
+        x = np.array(x0, dtype=float)
+        for k in range(count):  # the one sequential part: a dense product per block
+            starts[k] = x
+            x = x @ self.power_end + driven[k]
+        outputs = rows_times(blocks, self.inputs_out)
+        outputs += rows_times(starts, self.state_out)
+        return outputs.reshape(count * b, self.n_outputs)[:L]
+
+
 #: Rows of :meth:`LinearRecursion.run` filtered at once in modal coordinates: each
 #: block's mode inputs, one contiguous row per mode, stay in the cache (a strided
 #: column per mode of the whole record cost more than its filter).
 _MODAL_BLOCK_ROWS = 16384
+
+
+def _condition_surely_above(V: np.ndarray, limit: float) -> bool:
+    """True when one LU of ``V`` shows ``cond₂(V) > limit``, without its SVD.
+
+    LAPACK's ``gecon`` estimates ``‖V⁻¹‖₁`` from below (the norm of ``V⁻¹ x`` for one
+    unit vector ``x``), so its ``1 / rcond <= cond₁(V)``, and ``cond₂ >= cond₁ / n``. The
+    road models' predictors (``cond(V)`` 1e17-1e19) are decided here; a matrix near
+    the limit goes on to the SVD. An eigendecomposition's ``V`` has unit columns.
+    """
+    getrf, gecon = scipy.linalg.lapack.get_lapack_funcs(("getrf", "gecon"), (V,))
+    lu, _, info = getrf(V)
+    if info > 0:  # an exact zero pivot: singular
+        return True
+    rcond, _ = gecon(lu, np.linalg.norm(V, 1), norm="1")
+    return bool(rcond * V.shape[0] * limit < 1.0)
+
+
+def _copied(values: np.ndarray, out: np.ndarray) -> np.ndarray:
+    out[...] = values
+    return out
 
 
 def _first_order(pole, drive: np.ndarray, start) -> np.ndarray:
@@ -287,16 +414,23 @@ class LinearRecursion:
         ``A`` (real).
     input_matrix : array_like of shape (n, m), optional
         ``B`` (real); default the identity (the inputs are the forcing ``B u`` itself).
-    method : {"auto", "modal", "schur", "loop"}
+    method : {"auto", "modal", "schur", "dense", "loop"}
         ``"auto"`` applies the conditioning rule; ``"modal"`` refuses a matrix that
         fails it (:class:`InputError`).
+    output_matrix : array_like of shape (q, n), keyword-only, optional
+        ``C`` (real): :meth:`run` gives ``C x[k]`` instead of the states (default: the
+        states). The dense form computes only these outputs.
 
     Attributes
     ----------
     method : str
-        The method used: ``"modal"``, ``"schur"`` or ``"loop"``.
+        The method used: ``"modal"``, ``"schur"``, ``"dense"`` or ``"loop"``.
     condition : float
         ``cond(V)`` of the eigenvector matrix (inf if an eigenvalue is not finite).
+    eigenvalues : ndarray of shape (n,), complex
+        Of ``A`` (:func:`numpy.linalg.eig`, which the conditioning rule needs anyway).
+    n_states, n_inputs, n_outputs : int
+        ``n``, ``m``, and ``q`` (``n`` without an output matrix).
 
     Examples
     --------
@@ -310,7 +444,7 @@ class LinearRecursion:
     ('modal', True)
     """
 
-    def __init__(self, transition, input_matrix=None, *, method: str = "auto"):
+    def __init__(self, transition, input_matrix=None, *, method: str = "auto", output_matrix=None):
         A = as_finite_array("transition", transition, ndim=2)
         n = A.shape[0]
         if A.shape != (n, n):
@@ -322,21 +456,36 @@ class LinearRecursion:
             if B.shape[0] != n:
                 raise InputError(f"input_matrix must have {n} rows, got shape {B.shape}")
         check_choice("method", method, RECURSION_METHODS)
+        self._C = None
+        if output_matrix is not None:
+            self._C = as_finite_array("output_matrix", output_matrix, ndim=2)
+            if self._C.shape[1] != n:
+                raise InputError(f"output_matrix must have {n} columns, got shape {self._C.shape}")
         self.n_states, self.n_inputs = n, B.shape[1]
+        self.n_outputs = n if self._C is None else self._C.shape[0]
         lam, V = np.linalg.eig(A)
+        self.eigenvalues = lam
         finite = bool(np.isfinite(lam).all() and np.isfinite(V).all())
-        self.condition = float(np.linalg.cond(V)) if finite else float("inf")
-        well_conditioned = self.condition <= MAX_MODAL_CONDITION
+        self._V, self._condition = V, (None if finite else float("inf"))
+        well_conditioned = (
+            finite
+            and not _condition_surely_above(V, MAX_MODAL_CONDITION)
+            and self.condition <= MAX_MODAL_CONDITION
+        )
         if method == "modal" and not well_conditioned:
             raise InputError(
                 f"method='modal' needs eigenvectors with cond(V) <= {MAX_MODAL_CONDITION:g}, "
-                f"got {self.condition:.3g}; use 'auto', 'schur' or 'loop'"
+                f"got {self.condition:.3g}; use 'auto', 'schur', 'dense' or 'loop'"
             )
         if method == "auto":
-            method = "modal" if well_conditioned else "schur"
+            large = n > DENSE_MIN_STATES
+            method = "modal" if well_conditioned else "dense" if large else "schur"
         self.method = method
         if method == "modal":
             self._setup_modal(A, lam, V, B)
+        elif method == "dense":  # its matrices are built at the first run
+            self._A, self._B = A, B
+            self._dense: _DenseBlocks | None = None
         elif method == "schur":
             T, U = scipy.linalg.schur(A.astype(complex), output="complex")
             self._T, self._U = T, U
@@ -344,6 +493,14 @@ class LinearRecursion:
             self._UHB = self._UH @ B
         else:
             self._A, self._B = A, B
+
+    @property
+    def condition(self) -> float:
+        """``cond(V)``, 2-norm, of the eigenvector matrix (inf if an eigenvalue is not
+        finite); computed on first use when a bound decided the conditioning rule."""
+        if self._condition is None:
+            self._condition = float(np.linalg.cond(self._V))
+        return self._condition
 
     def _setup_modal(self, A: np.ndarray, lam: np.ndarray, V: np.ndarray, B: np.ndarray) -> None:
         # Real arithmetic throughout: with ``w = V⁻¹ x`` the input of mode i is
@@ -386,22 +543,39 @@ class LinearRecursion:
         may be ``inputs`` itself when ``m == n``. ``reverse=True`` runs the recursion
         from the last row to the first (an anti-causal filter, e.g. a smoother):
         ``states[L-1] = A x[0] + B u[L-1]``, ``states[k] = A states[k+1] + B u[k]``,
-        returned in the inputs' row order.
+        returned in the inputs' row order. With an output matrix ``C`` the rows are
+        ``C x[k]`` instead (shape ``(L, q)``, and so ``out``).
         """
         u = np.asarray(inputs, dtype=float)
         if u.ndim != 2 or u.shape[1] != self.n_inputs:
             raise InputError(f"inputs must have shape (L, {self.n_inputs}), got {u.shape}")
         x0 = np.zeros(self.n_states) if initial_state is None else np.asarray(initial_state)
+        if self.method == "dense":
+            dense = self._dense_blocks()
+            outputs = dense.run(u[::-1], x0)[::-1] if reverse else dense.run(u, x0)
+            return outputs if out is None else _copied(outputs, out)
+        if self._C is not None:  # the states, then their outputs
+            return rows_times(self._run_states(u, x0, None, reverse), self._C.T, out=out)
+        return self._run_states(u, x0, out, reverse)
+
+    def _dense_blocks(self) -> _DenseBlocks:
+        if self._dense is None:
+            C = np.eye(self.n_states) if self._C is None else self._C
+            b = _dense_block_steps(self.n_inputs, self.n_states, C.shape[0])
+            self._dense = _DenseBlocks(self._A, self._B, C, b)
+        return self._dense
+
+    def _run_states(
+        self, u: np.ndarray, x0: np.ndarray, out: np.ndarray | None, reverse: bool
+    ) -> np.ndarray:
+        """:meth:`run`'s states in the modal, Schur or loop form."""
         if self.method == "modal" and self._blocked and u.shape[0] >= self._block_steps:
             return self._run_blocked(u, x0, out, reverse)
         if self.method == "modal":
             return self._run_modal(u, x0, out, reverse)
         run = self._run_schur if self.method == "schur" else self._run_loop
         states = run(u[::-1], x0)[::-1] if reverse else run(u, x0)
-        if out is None:
-            return states
-        out[...] = states
-        return out
+        return states if out is None else _copied(states, out)
 
     def _run_blocked(
         self, u: np.ndarray, x0: np.ndarray, out: np.ndarray | None, reverse: bool

@@ -128,7 +128,8 @@ class DriveSimulation:
     substeps : int
         Internal steps per phone sample.
     recursion : str
-        ``"modal"``, ``"schur"`` or ``"loop"`` (see :func:`hcobs.lti.foh.simulate_foh`).
+        ``"modal"``, ``"schur"``, ``"dense"`` or ``"loop"`` (see
+        :func:`hcobs.lti.foh.simulate_foh`).
     seed : int or None
         Entropy that reproduces the noise (None if a Generator was given).
     """
