@@ -30,7 +30,11 @@ Parts (each writes ``DIR/<part>.json``; ``summary`` reads them all and writes
   other speed); the adapted parameters against the truth with their reported std.
 - ``speeds``: 70, 100, 130 km/h, road seeds 1-2: the error after against the true
   model's own error on the same drive (target: within 1 point).
-- ``truth``: from ``table3`` itself, 30 and 50 km/h, road seeds 1-2 (target: <= 2 %).
+- ``truth``: from ``table3`` itself, 30 and 50 km/h, road seeds 1-2 (target: <= 2 %;
+  the summary pairs each drive's true-model error with the error after).
+- ``combined``: two drives of one road at 50 and 70, 100 or 130 km/h, road seeds 1-2,
+  from ``table6``: the gap to the true model on each (where one fast drive leaves an
+  axle mass to its prior, a second speed determines it; try ``--adapt ...,mf,mr``).
 - the robustness parts, road seed 1: ``noise``: 5 % noise at 30 and 50 km/h, and a GPS
   speed bias of +-1 % (the recording's speeds scaled, as a phone would report them; the
   truth is compared on the estimate's own distance grid, so the bias's 1 % stretch of
@@ -268,6 +272,27 @@ def _parameters(result, truth: VehicleModel) -> dict[str, dict]:
     return rows
 
 
+def _identifiability(result) -> dict[str, dict[str, float]]:
+    """Each asked parameter's posterior relative std, %, from the Fisher information at the
+    adapted car with every asked parameter free and its prior (``posterior``), the same
+    without its own prior (``drives``: what the drives alone say), and the posterior's
+    ratio to the prior's std (identifiable alone below 1/3; the test is on every direction,
+    :func:`hcobs.pipeline.self_calibration.identifiable_parameters`)."""
+    prior = np.asarray(result.prior_std, dtype=float)
+    covariance = np.linalg.inv(result.fisher + np.diag(1.0 / prior**2))
+    out = {}
+    for i, name in enumerate(result.parameters):
+        others = np.diag(1.0 / np.delete(prior, i) ** 2)
+        without = np.linalg.inv(result.fisher + np.diag(np.insert(np.diag(others), i, 0.0)))
+        posterior = math.sqrt(covariance[i, i])
+        out[name] = {
+            "posterior_std_percent": round(100 * posterior, 2),
+            "drives_std_percent": round(100 * math.sqrt(without[i, i]), 2),
+            "ratio_to_prior": round(posterior / prior[i], 3),
+        }
+    return out
+
+
 def _errors_on(drive: Drive, cars: dict[str, VehicleModel], length_m: float) -> dict:
     row: dict = {"drive": drive.label, **asdict(drive)}
     row.update({label: iri_errors(drive, car, length_m) for label, car in cars.items()})
@@ -316,6 +341,7 @@ def run_case(
         "criterion_after": float(result.criterion_after),
         "bands_cycle_per_m": [list(d.band_cycle_per_m) for d in result.drives],
         "fisher_eigenvalues": [float(e) for e in np.linalg.eigvalsh(result.fisher)],
+        "identifiability": _identifiability(result),
         "evaluations": int(result.evaluations),
         "seconds": round(seconds, 2),
         "cpu_seconds": round(cpu_seconds, 2),
@@ -375,6 +401,25 @@ def _truth_part(seeds: Sequence[int], length_m: float) -> list[dict]:
         for speed in (30.0, 50.0)
         for seed in seeds
     ]
+
+
+def _combined_part(seeds: Sequence[int], length_m: float) -> list[dict]:
+    """Two drives of one road at a low and a high speed, from table6: the remedy where one
+    drive at 100-130 km/h leaves an axle mass to its prior (the gap on each fitted drive)."""
+    return [
+        run_case(
+            f"table6 {low:g}+{high:g} km/h seed {seed}",
+            [Drive(low, seed), Drive(high, seed)],
+            preset(NOMINAL),
+            length_m=length_m,
+        )
+        for low, high in COMBINED_SPEEDS_KMH
+        for seed in seeds
+    ]
+
+
+#: The ``combined`` part's pairs of speeds, km/h.
+COMBINED_SPEEDS_KMH = ((50.0, 70.0), (50.0, 100.0), (50.0, 130.0))
 
 
 #: One robustness case: label, fitted drives, nominal, validation drives.
@@ -461,6 +506,7 @@ PARTS: dict[str, tuple[Callable[[Sequence[int], float], list[dict]], tuple[int, 
     "main": (_main_part, (1, 2, 3)),
     "speeds": (_speeds_part, (1, 2)),
     "truth": (_truth_part, (1, 2)),
+    "combined": (_combined_part, (1, 2)),
     "noise": (_robust(_noise_cases), (1,)),
     "nominal": (_robust(_nominal_cases), (1,)),
     "conditions": (_robust(_condition_cases), (1,)),
@@ -526,6 +572,29 @@ def _target_line(text: str, rows: Sequence[dict], role: str, targets: dict) -> d
     }
 
 
+def _truth_pairs(rows: Sequence[dict]) -> dict:
+    """From the truth itself, per fitted drive: the true model's own error against the
+    error after self-calibration. Where the true model alone exceeds
+    :data:`TRUTH_TARGET_PERCENT` the 2 % line cannot be met by any fit; what can be judged
+    is "not worse": after <= max(2 %, the true model's error) on every side."""
+    pairs = []
+    for row in rows:
+        for d in row["fit"]:
+            bar = {s: max(TRUTH_TARGET_PERCENT, d["true"][s]) for s in SIDES}
+            pairs.append(
+                {
+                    "case": row["case"],
+                    "true": _errors_text(d["true"]),
+                    "after": _errors_text(d["after"]),
+                    "true_within_2_percent": all(
+                        d["true"][s] <= TRUTH_TARGET_PERCENT for s in SIDES
+                    ),
+                    "not_worse": _within(d["after"], bar),
+                }
+            )
+    return {"per_drive": pairs, "met": all(p["not_worse"] for p in pairs)}
+
+
 def acceptance(parts: dict[str, list[dict]]) -> list[dict]:
     """The issue's "What must be shown" lines, each with the measured figures and met or not."""
     lines = []
@@ -555,6 +624,25 @@ def acceptance(parts: dict[str, list[dict]]) -> list[dict]:
             dict.fromkeys(SIDES, TRUTH_TARGET_PERCENT),
         )
         lines += [_target_line(text, parts["truth"], r, uniform) for r in ROLES]
+        lines.append(
+            {
+                "line": "from table3: per fitted drive, the true model's own error and after "
+                "(not worse: after <= max(2 %, true))",
+                **_truth_pairs(parts["truth"]),
+            }
+        )
+    if parts.get("combined"):
+        gap = _high_speed_gap(parts["combined"])
+        lines.append(
+            {
+                "line": "two speeds combined: after within 1 point of the true model's error "
+                "on every fitted drive",
+                **gap,
+                "met": all(
+                    g <= HIGH_SPEED_MARGIN_POINTS for g in gap["largest_gap_points"].values()
+                ),
+            }
+        )
     for row in (row for part in ROBUST_PARTS for row in parts.get(part, [])):
         text = f"robustness, {row['case']}: front, rear <= 3 %, track <= 2.5 %"
         lines += [_target_line(text, [row], r, TARGET_PERCENT) for r in ROLES]
@@ -601,6 +689,16 @@ def print_rows(part: str, rows: Sequence[dict]) -> None:
             z = "n.i." if p["z"] is None else f"{p['z']:+.1f}"
             cells.append(f"{p['after_error_percent']:+7.2f} ({z})")
         print(f"{row['case']:<38}" + "".join(f"{c:>15}" for c in cells))
+    if rows and all("identifiability" in row for row in rows):
+        print(f"-- {part}: posterior std, % (its ratio to the prior's), all asked parameters free")
+        print(f"{'case':<38}" + "".join(f"{n:>15}" for n in names))
+        for row in rows:
+            ident = row["identifiability"]
+            cells = [
+                f"{ident[n]['posterior_std_percent']:5.2f} ({ident[n]['ratio_to_prior']:.2f})"
+                for n in names
+            ]
+            print(f"{row['case']:<38}" + "".join(f"{c:>15}" for c in cells))
 
 
 def print_acceptance(lines: Sequence[dict]) -> None:
@@ -612,6 +710,11 @@ def print_acceptance(lines: Sequence[dict]) -> None:
             if key in ("line", "met"):
                 continue
             sides = isinstance(value, dict) and set(value) == set(SIDES)
+            if key == "per_drive":
+                for pair in value:
+                    print(f"    {pair['case']:<28} true {pair['true']}  after {pair['after']}"
+                          f"  {'not worse' if pair['not_worse'] else 'WORSE'}")  # fmt: skip
+                continue
             print(f"    {key}: {_errors_text(value) if sides else json.dumps(value)}")
 
 

@@ -100,3 +100,35 @@ def test_self_calibration_accuracy_quick_runs_and_reports_every_figure(tmp_path)
         assert drive["true"]["rear"] < drive["before"]["rear"]
         assert all(set(drive[k]) == {"front", "rear", "track"} for k in ("before", "after"))
     assert row["seconds"] > 0 and row["evaluations"] > 0
+
+
+def test_self_calibration_accuracy_pairs_the_truths_own_error_with_after():
+    from analysis.self_calibration_accuracy import _truth_pairs
+
+    rows = [
+        _row("seed 1", (2.3, 1.0, 1.0), (2.4, 0.5, 0.5)),  # the true model over 2 %: not worse
+        _row("seed 2", (2.1, 1.0, 1.0), (0.5, 0.5, 0.5)),  # 2.1 > max(2, 0.5): worse
+    ]
+    pairs = _truth_pairs(rows)
+    assert [p["not_worse"] for p in pairs["per_drive"]] == [True, False]
+    assert [p["true_within_2_percent"] for p in pairs["per_drive"]] == [False, True]
+    assert pairs["met"] is False and pairs["per_drive"][0]["true"] == "2.40/0.50/0.50"
+
+
+def test_self_calibration_accuracy_identifiability_is_the_posterior_of_the_fisher():
+    from types import SimpleNamespace
+
+    from analysis.self_calibration_accuracy import _identifiability
+
+    # closed form for a diagonal information I and prior std s: posterior std
+    # (I + 1/s^2)^-1/2, the drives' alone I^-1/2
+    result = SimpleNamespace(
+        fisher=np.diag([400.0, 100.0]),
+        prior_std=np.array([0.3, 0.1]),
+        parameters={"cf": 0, "mf": 0},
+    )
+    out = _identifiability(result)
+    assert out["mf"]["posterior_std_percent"] == pytest.approx(100 / np.sqrt(200.0), abs=0.005)
+    assert out["mf"]["drives_std_percent"] == pytest.approx(10.0, abs=0.005)
+    assert out["mf"]["ratio_to_prior"] == pytest.approx(1 / np.sqrt(2.0), abs=5e-4)
+    assert out["cf"]["drives_std_percent"] == pytest.approx(5.0, abs=0.005)

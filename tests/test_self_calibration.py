@@ -290,6 +290,28 @@ def test_prior_comes_from_the_nominal_meta():
     np.testing.assert_allclose(_prior_relative_std({"cf": 0.1}, ("kr", "cf"), car), [0.05, 0.1])
 
 
+def test_axle_masses_default_to_the_spec_sheet_prior():
+    # the documented priors: a spec sheet's mass ±10 %, a similar car's other values ±30 %
+    car = preset("table6")
+    names = ("mf", "cf", "mr", "mH")
+    np.testing.assert_allclose(_prior_relative_std(None, names, car), [0.1, 0.3, 0.1, 0.1])
+    given = car.replace(meta={"mf" + STD_META_SUFFIX: 0.05 * car.mf})
+    np.testing.assert_allclose(_prior_relative_std(None, names, given), [0.05, 0.3, 0.1, 0.1])
+    np.testing.assert_allclose(_prior_relative_std(0.2, names, car), [0.2] * 4)
+
+
+def test_a_mass_is_identifiable_against_its_own_prior():
+    # closed form: a diagonal information I in ln(theta) with prior std s leaves the
+    # posterior variance 1 / (1 + I s^2) of the prior's; identifiable at I s^2 >= 8.
+    # I = 100 (a 10 % std from the drives alone): against a 30 % prior that is 9 (kept),
+    # against the spec sheet's 10 % only 1 (held: the drive adds little to the prior)
+    information = np.diag([1e4, 100.0])
+    names, masses = ("cf", "mf"), ("mf",)
+    wide = identifiable_parameters(information, np.array([0.3, 0.3]), names, masses)
+    narrow = identifiable_parameters(information, np.array([0.3, 0.1]), names, masses)
+    assert wide.tolist() == [True, True] and narrow.tolist() == [True, False]
+
+
 def test_identifiability_holds_the_scale_the_criterion_cannot_see(prepared):
     names = ("mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz")
     information = criterion_information(prepared, preset("table3"), names)

@@ -67,7 +67,8 @@ def add_adapt_option(parser) -> None:
         metavar="NAMES",
         help="comma-separated vehicle parameters to adapt, e.g. cf,cr,Iz,Lf (default: the "
         "half-car's dampers, springs, tyres, Iz and Lf, DEFAULT_ADAPT of "
-        "hcobs.pipeline.self_calibration; the masses stay at the nominal's)",
+        "hcobs.pipeline.self_calibration; the masses stay at the nominal's: add mf,mr "
+        "with drives at two speeds, prior 10 %%)",
     )
     parser.add_argument(
         "--max-evaluations",

@@ -36,7 +36,8 @@ The minimised objective is the negative log posterior::
     Φ(u) = Σ_d J_d(u) / (2 τ_d²) + ½ Σ_i (u_i / s_i)²
 
 with the criterion as a pseudo log-likelihood and the prior as a Gaussian on the
-log-parameters (the prior's weight is thus its stated std against the drives'
+log-parameters, ``s_i`` 30 % by default and :data:`MASS_PRIOR_RELATIVE_STD` for an axle
+mass asked to adapt (the prior's weight is thus its stated std against the drives'
 ``M_d`` residuals, two per Fourier bin of the band, about 1 900 per km: a drive
 outweighs a 30 % prior on every parameter it sees, and leaves the others to it).
 ``u_ref`` is the nominal in the first pass and the first pass's fit in the second,
@@ -138,9 +139,16 @@ that axle's tyre (``ktf`` 7-12 % high) and ``Iz`` (−0.7 … −1.5 %): an adap
 parameter is the best value given the held ones, not necessarily the true one. At 70-130
 km/h that compensation costs the cross-relation more than the difference (largest gap of
 the IRI error to the true model's, road seeds 1-2: +2.53 / +3.12 / +2.90 points against
-+1.32 / +1.95 / +1.92); with ``mf, mr`` adapted too, 70 km/h came within 1 point (the
-masses within 3.5 % of the truth) but 100 and 130 km/h did not (``mf`` not identifiable
-there, held at Table 6's).
++1.32 / +1.95 / +1.92). Asked to adapt ``mf, mr`` (prior 10 %), the identifiability
+leaves one axle mass to its prior on every single drive: the Fisher information gives
+``mf`` a posterior std of 6.0 / 2.6 / 3.1 / 6.4 / 7.8 % at 30 / 50 / 70 / 100 / 130 km/h
+and the weakest direction 0.9 / 7.1 / 5.9 / 0.6 / 0.3 of the 8 needed (the compared band
+misses the axle hop at 30 km/h and the body's modes at 100-130 km/h); the other mass,
+freed, compensates the held one and single drives got worse (30/50 km/h worst 2.57 /
+2.50 / 2.27 %), so :data:`DEFAULT_ADAPT` keeps them out. Two drives at different speeds
+determine both (50 + 100 km/h: ``mf`` 2.1 %): with the masses and the cross-relation,
+50 + 70 and 50 + 130 km/h came within 1.1 and 1.5 points of the true model (docs/method.md
+§16).
 """
 
 from __future__ import annotations
@@ -213,9 +221,11 @@ REAR_SHIFT_STD_FRACTION = 0.02
 
 #: Relative std of an axle mass the self-calibration holds (not adapted) where the
 #: nominal's meta gives no ``<mass>_std``: a spec sheet's axle masses are rarely better
-#: than ±10 % (Table 6's front axle is 7.5 % off Table 3's). Only the reported stds use
-#: it. The body mass ``mH`` sets the scale the criterion cannot see: the stds are given
-#: it, unless the meta gives ``mH_std``.
+#: than ±10 % (Table 6's front axle is 7.5 % off Table 3's). The reported stds use it for
+#: a held mass, and the search as the prior of a mass asked to adapt (``adapt`` with
+#: ``mf``, ``mr``; with the 30 % of the other parameters one drive moved ``mf`` by up to
+#: −5.6 % and the 70-130 km/h gap grew: docs/method.md §16). The body mass ``mH`` sets the
+#: scale the criterion cannot see: the stds are given it, unless the meta gives ``mH_std``.
 MASS_PRIOR_RELATIVE_STD = 0.1
 
 #: The mass that sets the scale (considered only with a std in the nominal's meta).
@@ -787,7 +797,8 @@ def _adapted_names(adapt, nominal: VehicleModel) -> tuple[str, ...]:
 
 def _prior_relative_std(prior, names: tuple[str, ...], nominal: VehicleModel) -> np.ndarray:
     """Each adapted parameter's prior relative std: ``prior`` (a number or a mapping), else
-    the nominal's meta ``<name>_std`` (own unit), else :data:`DEFAULT_PRIOR_RELATIVE_STD`."""
+    the nominal's meta ``<name>_std`` (own unit), else :data:`MASS_PRIOR_RELATIVE_STD` for
+    a mass and :data:`DEFAULT_PRIOR_RELATIVE_STD` for the others."""
     given = prior if isinstance(prior, Mapping) else {}
     if prior is not None and not isinstance(prior, Mapping):
         given = dict.fromkeys(names, prior)
@@ -803,7 +814,10 @@ def _prior_relative_std(prior, names: tuple[str, ...], nominal: VehicleModel) ->
         meta_std = nominal.meta.get(name + STD_META_SUFFIX)
         if value is None and isinstance(meta_std, (int, float)) and not isinstance(meta_std, bool):
             value = float(meta_std) / float(getattr(nominal, name))
-        value = DEFAULT_PRIOR_RELATIVE_STD if value is None else value
+        if value is None:
+            # an axle mass is a spec sheet's (±10 %), the rest a similar car's (±30 %)
+            masses = nominal.mass_parameters
+            value = MASS_PRIOR_RELATIVE_STD if name in masses else DEFAULT_PRIOR_RELATIVE_STD
         try:
             value = float(value)
         except (TypeError, ValueError):
@@ -1245,7 +1259,8 @@ def self_calibrate(
     prior : float or mapping of str to float, optional
         Relative standard deviation of the nominal's parameters (one for all, or per
         name); default each parameter's ``<name>_std`` in ``nominal.meta``, else
-        :data:`DEFAULT_PRIOR_RELATIVE_STD`.
+        :data:`MASS_PRIOR_RELATIVE_STD` for a mass and :data:`DEFAULT_PRIOR_RELATIVE_STD`
+        for the others.
     names : sequence of str, optional
         A name per drive (default ``drive 1``, ...).
     progress : callable, optional
