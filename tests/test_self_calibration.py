@@ -312,6 +312,19 @@ def test_a_mass_is_identifiable_against_its_own_prior():
     assert wide.tolist() == [True, True] and narrow.tolist() == [True, False]
 
 
+def test_axle_masses_are_held_together():
+    # closed form (diagonal information): I s^2 = 900 for kf and mf, 0 for mr. mr is held;
+    # mf, determined alone, is held with it (freed beside a held axle mass it takes up
+    # that mass's error); the body mass that sets the scale is held on its own
+    prior, masses = np.full(3, 0.3), ("mH", "mf", "mr")
+    axles = identifiable_parameters(np.diag([1e4, 1e4, 0.0]), prior, ("kf", "mf", "mr"), masses)
+    assert axles.tolist() == [True, False, False]
+    scale = identifiable_parameters(np.diag([1e4, 0.0, 1e4]), prior, ("kf", "mH", "mf"), masses)
+    assert scale.tolist() == [True, False, True]
+    both = identifiable_parameters(np.diag([1e4, 1e4, 1e4]), prior, ("kf", "mf", "mr"), masses)
+    assert both.all()
+
+
 def test_identifiability_holds_the_scale_the_criterion_cannot_see(prepared):
     names = ("mH", "mf", "mr", "cf", "cr", "kf", "kr", "ktf", "ktr", "Iz")
     information = criterion_information(prepared, preset("table3"), names)

@@ -73,7 +73,9 @@ posterior standard deviation is below :data:`IDENTIFIABLE_STD_RATIO` of the prio
 (the drives' information at least 8 times the prior's); otherwise the parameter
 that weighs most in the weakest direction is held, and the rest tested again
 (:func:`identifiable_parameters`). Held parameters are set back to the nominal and
-the identifiable ones refitted without them; a held parameter's std is None. A
+the identifiable ones refitted without them; a held parameter's std is None. The axle
+masses, where asked to adapt, are held together (one freed beside a held one took up
+the held one's error: single drives got worse). A
 scale of all masses, stiffnesses and dampings together leaves every transfer
 function, so the criterion, unchanged; the masses (:data:`DEFAULT_ADAPT` leaves
 them out) stay at their (spec-sheet) values.
@@ -144,8 +146,12 @@ leaves one axle mass to its prior on every single drive: the Fisher information 
 ``mf`` a posterior std of 6.0 / 2.6 / 3.1 / 6.4 / 7.8 % at 30 / 50 / 70 / 100 / 130 km/h
 and the weakest direction 0.9 / 7.1 / 5.9 / 0.6 / 0.3 of the 8 needed (the compared band
 misses the axle hop at 30 km/h and the body's modes at 100-130 km/h); the other mass,
-freed, compensates the held one and single drives got worse (30/50 km/h worst 2.57 /
-2.50 / 2.27 %), so :data:`DEFAULT_ADAPT` keeps them out. Two drives at different speeds
+freed, compensated the held one and single drives got worse (30/50 km/h worst 2.57 /
+2.50 / 2.27 %), so the axle masses are held together (then within 0.02 points of the
+default set on every single class C drive at a constant speed; a class D drive
+determines both and gained). A 30-50 km/h speed profile
+determines both, but the difference moved them by -7.8 / -5.3 % (rear 3.09 % against
+2.17), so :data:`DEFAULT_ADAPT` keeps them out. Two drives at different speeds
 determine both (50 + 100 km/h: ``mf`` 2.1 %): with the masses and the cross-relation,
 50 + 70 and 50 + 130 km/h came within 1.1 and 1.5 points of the true model (docs/method.md
 §16).
@@ -1162,7 +1168,10 @@ def identifiable_parameters(
     whose weight in it is at least :data:`MASS_PREFERENCE` of the largest (the scale
     the criterion cannot see is anchored at the spec-sheet mass: holding a stiffness
     instead makes the mass and the others follow that stiffness's error), else the
-    parameter of the largest weight. A direction spread over many parameters (a scale
+    parameter of the largest weight. An axle mass (a mass other than
+    :data:`SCALE_MASS`) is held with the other axle masses: freed beside a held one, a
+    mass compensates the held one's error (measured: single drives from Table 6 got worse,
+    docs/method.md §16). A direction spread over many parameters (a scale
     of all masses, stiffnesses and dampings) is caught although each parameter's
     marginal std may shrink by ``1/sqrt(p)``.
 
@@ -1184,7 +1193,9 @@ def identifiable_parameters(
     s = np.asarray(prior_std, dtype=float)
     scaled = np.asarray(fisher, dtype=float) * np.outer(s, s)
     bar = 1.0 / IDENTIFIABLE_STD_RATIO**2 - 1.0
-    is_mass = np.array([n in masses for n in (names or [""] * s.size)])
+    labels = list(names or [""] * s.size)
+    is_mass = np.array([n in masses for n in labels])
+    is_axle = is_mass & np.array([n != SCALE_MASS for n in labels])
     free = list(range(s.size))
     while free:
         eigenvalues, vectors = np.linalg.eigh(scaled[np.ix_(free, free)])
@@ -1192,7 +1203,10 @@ def identifiable_parameters(
             break
         weight = np.abs(vectors[:, 0])
         anchors = np.where(is_mass[free] & (weight >= MASS_PREFERENCE * weight.max()), weight, 0)
-        free.pop(int(np.argmax(anchors if anchors.any() else weight)))
+        held = free[int(np.argmax(anchors if anchors.any() else weight))]
+        # the axle masses are held together: one freed beside a held one takes up the
+        # held one's error (docs/method.md §16, "The axle masses, drive by drive")
+        free = [i for i in free if i != held and not (is_axle[held] and is_axle[i])]
     flags = np.zeros(s.size, dtype=bool)
     flags[free] = True
     return flags
