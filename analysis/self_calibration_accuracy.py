@@ -293,6 +293,14 @@ def _identifiability(result) -> dict[str, dict[str, float]]:
     return out
 
 
+def _weakest_direction(result) -> float:
+    """The drives' information along the weakest direction in prior units (the smallest
+    eigenvalue of ``S I S``, ``S`` the prior's std): the asked set is identifiable at 8 and
+    above (:func:`hcobs.pipeline.self_calibration.identifiable_parameters`)."""
+    prior = np.asarray(result.prior_std, dtype=float)
+    return round(float(np.linalg.eigvalsh(result.fisher * np.outer(prior, prior))[0]), 3)
+
+
 def _errors_on(drive: Drive, cars: dict[str, VehicleModel], length_m: float) -> dict:
     row: dict = {"drive": drive.label, **asdict(drive)}
     row.update({label: iri_errors(drive, car, length_m) for label, car in cars.items()})
@@ -342,6 +350,7 @@ def run_case(
         "bands_cycle_per_m": [list(d.band_cycle_per_m) for d in result.drives],
         "fisher_eigenvalues": [float(e) for e in np.linalg.eigvalsh(result.fisher)],
         "identifiability": _identifiability(result),
+        "weakest_direction_information": _weakest_direction(result),
         "evaluations": int(result.evaluations),
         "seconds": round(seconds, 2),
         "cpu_seconds": round(cpu_seconds, 2),
@@ -698,7 +707,9 @@ def print_rows(part: str, rows: Sequence[dict]) -> None:
                 f"{ident[n]['posterior_std_percent']:5.2f} ({ident[n]['ratio_to_prior']:.2f})"
                 for n in names
             ]
-            print(f"{row['case']:<38}" + "".join(f"{c:>15}" for c in cells))
+            weakest = row.get("weakest_direction_information")
+            tail = "" if weakest is None else f"   weakest direction {weakest:.2f} (8 needed)"
+            print(f"{row['case']:<38}" + "".join(f"{c:>15}" for c in cells) + tail)
 
 
 def print_acceptance(lines: Sequence[dict]) -> None:

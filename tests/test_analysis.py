@@ -118,7 +118,7 @@ def test_self_calibration_accuracy_pairs_the_truths_own_error_with_after():
 def test_self_calibration_accuracy_identifiability_is_the_posterior_of_the_fisher():
     from types import SimpleNamespace
 
-    from analysis.self_calibration_accuracy import _identifiability
+    from analysis.self_calibration_accuracy import _identifiability, _weakest_direction
 
     # closed form for a diagonal information I and prior std s: posterior std
     # (I + 1/s^2)^-1/2, the drives' alone I^-1/2
@@ -132,3 +132,5 @@ def test_self_calibration_accuracy_identifiability_is_the_posterior_of_the_fishe
     assert out["mf"]["drives_std_percent"] == pytest.approx(10.0, abs=0.005)
     assert out["mf"]["ratio_to_prior"] == pytest.approx(1 / np.sqrt(2.0), abs=5e-4)
     assert out["cf"]["drives_std_percent"] == pytest.approx(5.0, abs=0.005)
+    # in prior units: 400 * 0.09 = 36 and 100 * 0.01 = 1, the weakest 1
+    assert _weakest_direction(result) == pytest.approx(1.0)
