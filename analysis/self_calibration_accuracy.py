@@ -282,8 +282,9 @@ def _identifiability(result) -> dict[str, dict[str, float]]:
     covariance = np.linalg.inv(result.fisher + np.diag(1.0 / prior**2))
     out = {}
     for i, name in enumerate(result.parameters):
-        others = np.diag(1.0 / np.delete(prior, i) ** 2)
-        without = np.linalg.inv(result.fisher + np.diag(np.insert(np.diag(others), i, 0.0)))
+        inverse_prior = 1.0 / prior**2
+        inverse_prior[i] = 0.0  # this parameter's own prior left out
+        without = np.linalg.inv(result.fisher + np.diag(inverse_prior))
         posterior = math.sqrt(covariance[i, i])
         out[name] = {
             "posterior_std_percent": round(100 * posterior, 2),
