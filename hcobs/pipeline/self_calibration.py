@@ -142,18 +142,19 @@ parameter is the best value given the held ones, not necessarily the true one. A
 km/h that compensation costs the cross-relation more than the difference (largest gap of
 the IRI error to the true model's, road seeds 1-2: +2.53 / +3.12 / +2.90 points against
 +1.32 / +1.95 / +1.92). Asked to adapt ``mf, mr`` (prior 10 %), the identifiability
-leaves one axle mass to its prior on every single drive: the Fisher information at the
-true car gives ``mf`` a posterior std of 6.0 / 2.6 / 3.1 / 6.4 / 7.8 % at 30 / 50 / 70 /
-100 / 130 km/h and the weakest direction 0.9 / 7.1 / 5.9 / 0.6 / 0.3 of the 8 needed
-(the compared band misses the axle hop at 30 km/h and the body's modes at 100-130 km/h);
-the other mass, freed, compensated the held one and single drives got worse (30/50 km/h
-worst 2.57 / 2.50 / 2.27 %), so the axle masses are held together (then within 0.02
-points of the default set on every single class C drive at a constant speed; a class D
-drive determines both and gained). A 30-50 km/h speed profile determines both, but the
-difference moved them by -7.8 / -5.3 % (rear 3.09 % against 2.17), so
-:data:`DEFAULT_ADAPT` keeps them out. Two drives at different speeds determine both (50
-+ 100 km/h: ``mf`` 2.1 %): with the masses and the cross-relation, 50 + 70 and 50 + 130
-km/h came within 1.1 and 1.5 points of the true model (docs/method.md §16).
+leaves one axle mass to its prior on every single class C drive: the Fisher information
+at the true car gives ``mf`` a posterior std of 6.0 / 2.6 / 3.1 / 6.4 / 7.8 % at 30 / 50
+/ 70 / 100 / 130 km/h and the weakest direction 0.9 / 7.1 / 5.9 / 0.6 / 0.3 of the 8
+needed (the compared band misses the axle hop at 30 km/h and the body's modes at 100-130
+km/h); the other mass, freed, compensated the held one and single drives got worse
+(30/50 km/h worst 2.57 / 2.50 / 2.27 %), so the axle masses are held together (then
+within 0.02 points of the default set on every single class C drive at a constant speed;
+a class D drive determines both and gained). A 30-50 km/h speed profile determines both,
+but the difference moved them by -7.8 / -5.3 % (rear 3.09 % against 2.17), so
+:data:`DEFAULT_ADAPT` keeps them out. Two drives at different speeds determine both
+(``mf`` to 2.1 % with 50 and 100 km/h): with the masses and the cross-relation, the
+pairs 50/70 and 50/130 km/h came within 1.1 and 1.5 points of the true model
+(docs/method.md §16).
 """
 
 from __future__ import annotations
