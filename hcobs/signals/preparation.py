@@ -187,10 +187,8 @@ def preparation_response(
     fs, _, sos = _sos(sample_rate_hz, cutoff_hz, order)
     p = _check_integrations(n_integrations)
     f = np.abs(np.asarray(frequency_hz, dtype=float))
-    gain = _sos_gain_squared(sos, np.atleast_1d(f), fs) ** (p + 1)
-    if check_choice("method", method, ("spectral", "trapezoid")) == "trapezoid":
-        gain = gain * _trapezoid_gain(np.atleast_1d(f), fs) ** p
-    return gain.reshape(f.shape)
+    gain = _sos_gain_squared(sos, np.atleast_1d(f), fs).reshape(f.shape) ** (p + 1)
+    return gain * integrator_response(f, sample_rate_hz=fs, n_integrations=p, method=method)
 
 
 def integrator_response(
