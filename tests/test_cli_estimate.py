@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from hcobs._validation import InputError
 from hcobs.cli import main
 
 
@@ -345,32 +344,3 @@ def test_a_long_estimate_shows_its_stages_unless_quiet(files, capsys, monkeypatc
     assert main(["estimate", str(drive), "-o", str(out), "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "stage " not in err and "wrote" not in err
-
-
-def test_the_checks_beside_the_iri_give_the_sequential_report(files, capsys, monkeypatch):
-    # reference: the report built step by step in one thread (estimate_report computing
-    # its own IRI entries after quality_checks), as before the two ran side by side
-    from hcobs.cli import estimate as cli_estimate
-    from hcobs.pipeline.estimate import estimate_profile
-    from hcobs.recordings.recording import read_recording
-    from hcobs.report.estimate import estimate_report
-    from hcobs.vehicles import load_vehicle
-
-    _, _, drive = files
-    capsys.readouterr()
-    assert main(["estimate", str(drive), "--format", "json"]) == 0
-    report = json.loads(capsys.readouterr().out)
-    recording, vehicle = read_recording(drive), load_vehicle("table3")
-    estimate = estimate_profile(recording, vehicle)
-    warnings, checks = cli_estimate.quality_checks(estimate, recording, vehicle)
-    alone = estimate_report(estimate, recording, recording_name=str(drive), segment_m=200.0,
-                            step_m=10.0, extra_warnings=warnings, checks=checks)  # fmt: skip
-    assert report["iri"] == json.loads(json.dumps(alone["iri"]))
-    assert report["quality"] == json.loads(json.dumps(alone["quality"]))
-
-    def failing(*args):
-        raise InputError("a check failed")
-
-    monkeypatch.setattr(cli_estimate, "quality_checks", failing)
-    assert main(["estimate", str(drive)]) == 2  # the worker's error, one line, exit 2
-    assert "a check failed" in capsys.readouterr().err

@@ -143,26 +143,6 @@ def quality_checks(estimate, recording, vehicle) -> tuple[tuple, dict]:
     return tuple(warnings), numbers
 
 
-def _checks_and_iri(estimate, recording, vehicle, args) -> tuple[tuple, dict, dict]:
-    """``(warnings, numbers)`` of :func:`quality_checks` and the report's IRI entries
-    (:func:`hcobs.report.estimate.iri_entries`), side by side in two threads.
-
-    Both only read the estimate, and most of their time is spent in NumPy and SciPy,
-    which release the GIL, so a second core takes the checks while the IRI runs: on the
-    13 km drive of ``analysis/bench_cli.py`` 0.10-0.11 s instead of 0.16 s on a quiet
-    2-core machine (about the same on a loaded one). An error of either is raised here.
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    from hcobs.report.estimate import iri_entries
-
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        checking = pool.submit(quality_checks, estimate, recording, vehicle)
-        iri = iri_entries(estimate, args.segment_m, args.step_m)
-        warnings, numbers = checking.result()
-    return warnings, numbers, iri
-
-
 def _check_outputs(args) -> None:
     from hcobs._validation import InputError
     from hcobs.cli._common import band_option, check_output_path, window_options
@@ -240,7 +220,7 @@ def _estimate(args) -> int:
         vehicle = calibration.vehicle
     estimate, tuned = _run_estimate(args, recording, vehicle, stages, options)
     stages.start("IRI and report")
-    check_warnings, checks, iri = _checks_and_iri(estimate, recording, vehicle, args)
+    check_warnings, checks = quality_checks(estimate, recording, vehicle)
     report = estimate_report(
         estimate,
         recording,
@@ -252,7 +232,6 @@ def _estimate(args) -> int:
         band=args.band,
         extra_warnings=(*(() if conversion is None else conversion.quality), *check_warnings),
         checks=checks,
-        iri=iri,
     )
     report["noise"] = _noise_block(args, tuned)
     if calibration is not None:

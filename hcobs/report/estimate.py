@@ -41,7 +41,6 @@ __all__ = [
     "IRI_INTERVAL_Z",
     "estimate_report",
     "estimate_text",
-    "iri_entries",
     "iri_geojson",
     "profile_csv",
     "profile_label",
@@ -117,10 +116,9 @@ def _window_entries(estimate: ProfileEstimate, table: np.ndarray) -> list[dict]:
     ]
 
 
-def iri_entries(estimate: ProfileEstimate, segment_m: float, step_m: float) -> dict:
-    """The report's ``iri``: per profile its IRI, m/km, and its windows of ``segment_m``
-    every ``step_m`` (m); the stretches of all profiles (one grid) through one filter
-    pass (:func:`hcobs.roads.roughness.iri_many`)."""
+def _iri_entries(estimate: ProfileEstimate, segment_m: float, step_m: float) -> dict:
+    """:func:`_iri_entry` of every profile: the stretches of all of them (one grid) through
+    one filter pass (:func:`hcobs.roads.roughness.iri_many`)."""
     from hcobs.roads.roughness import iri_many
 
     pieces = {name: estimate.profile_pieces(name) for name in estimate.profile_names}
@@ -232,7 +230,6 @@ def estimate_report(
     band=None,
     extra_warnings=(),
     checks=None,
-    iri=None,
 ) -> dict:
     """The report of one estimate (docs/json.md, ``hcobs estimate --format json``).
 
@@ -241,9 +238,7 @@ def estimate_report(
     ``track`` for a one-tyre model); ``band`` is the RMS error band (cycle/m, default
     the preparation's own). ``segments`` lists the moving segments, ``quality`` the
     warnings (:func:`quality_block`; ``extra_warnings`` e.g. those of the import,
-    ``checks`` measured numbers of other checks, by key). ``iri``: the entries of
-    :func:`iri_entries` for these ``segment_m`` and ``step_m`` where the caller has
-    computed them already (default: computed here).
+    ``checks`` measured numbers of other checks, by key).
     """
     options = estimate.options
     out: dict = {
@@ -259,7 +254,7 @@ def estimate_report(
         "length_m": float(estimate.travel_m[-1]),
         "mean_speed_kmh": float(np.mean(recording.speed_at_samples()) * 3.6),
         "log_likelihood": estimate.log_likelihood,
-        "iri": iri_entries(estimate, segment_m, step_m) if iri is None else iri,
+        "iri": _iri_entries(estimate, segment_m, step_m),
         "segments": [segment.as_dict() for segment in estimate.segments],
         "quality": quality_block(estimate, extra_warnings, checks),
     }
