@@ -337,15 +337,12 @@ def _integrals(y: np.ndarray, powers, fs: float, fc: float, sos, method: str) ->
     with np.errstate(divide="ignore", invalid="ignore"):  # the DC bin, set below
         magnitude = _sos_gain_squared(sos, f, fs) / (2.0 * np.pi * f)
     magnitude[0] = 0.0
-    # one row per column, its samples contiguous: pocketfft then takes a third less time
-    # than along a strided axis (the 13 km drive's two columns: 22 against 34 ms), and
-    # gives the same numbers bit for bit
-    Y = scipy.fft.rfft(np.atleast_2d(y.T), n=n_fft, axis=1)
+    Y = scipy.fft.rfft(y, n=n_fft, axis=0)
+    columns = Y[:, None] if y.ndim == 1 else Y
     for j, p in enumerate(powers):
-        Y[j] *= magnitude**p
-        Y[j] *= (1.0, -1j, -1.0, 1j)[p % 4]
-    rows = scipy.fft.irfft(Y, n=n_fft, axis=1)[:, :n]
-    return np.ascontiguousarray(rows.T).reshape(y.shape)
+        columns[:, j] *= magnitude**p
+        columns[:, j] *= (1.0, -1j, -1.0, 1j)[p % 4]
+    return scipy.fft.irfft(Y, n=n_fft, axis=0)[:n]
 
 
 def _sos_gain_squared(sos: np.ndarray, frequency_hz: np.ndarray, fs: float) -> np.ndarray:
