@@ -4,9 +4,10 @@ A command such as ``hcobs estimate`` allocates and frees arrays of a drive's len
 (1–30 MB each) many times over. With its defaults glibc hands such a block back to the
 kernel when it is freed (it is ``mmap``-ed, or it trims the top of the heap), so the
 next array of that size page-faults every page in again. On this project's 2-core test
-machine (a virtual machine, where a fault costs ~3 µs) that was ~12 000 of the 13 km
-estimate's ~29 000 faults and about 10 % of its work after start-up
-(``python -m analysis.bench_cli``). Three ``mallopt`` settings keep the blocks for reuse:
+machine (a virtual machine, where a fault costs ~3 µs) the 13 km estimate of
+``python -m analysis.bench_cli`` took 63 000 page faults (``hcobs design`` 27 000); with
+the settings 49 500, and 0.165 s less (median of 16 interleaved pairs, wall and CPU
+alike). Three ``mallopt`` settings keep the blocks for reuse:
 
 - ``M_MMAP_THRESHOLD`` 32 MiB (glibc's largest on 64-bit): smaller blocks come from
   the heap, so they can be reused;
