@@ -511,14 +511,6 @@ def predictor_innovations(A, C, L, y, x0=None) -> np.ndarray:
     return y - predicted
 
 
-# ``RECURSION_MAX_STATES`` (32) and ``INNOVATION_BLOCK`` (128), retired: the predictor of a
-# large model with ill-conditioned modes ran here in blocks of dense products, because
-# the Schur form of LinearRecursion cost n² filters (26 s at 325 states and 30 000
-# samples; the blocks 0.3 s). That dense-block run is now LinearRecursion's own "dense"
-# form, chosen above hcobs.lti.iir.DENSE_MIN_STATES (the same 32) with its block length
-# up to hcobs.lti.iir.DENSE_MAX_BLOCK_STEPS (the same 128).
-
-
 def innovation_autocovariance(innovations, lags: int) -> np.ndarray:
     """Sample autocovariances ``Ĉ_j = Σ_k e[k+j] e[k]ᵀ / (n - j)``, ``j = 0 .. lags-1``.
 

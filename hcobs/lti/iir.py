@@ -111,12 +111,12 @@ MAX_MODAL_CONDITION = 1e6
 
 #: Above this many states an ill-conditioned ``A`` runs in the dense form, up to it in
 #: the Schur form, whose ``n²`` first-order filters over the record grow with ``n²``
-#: (14 s at 325 states and 30 000 samples; the dense form 0.03 s). The threshold the
-#: ALS used for its own dense blocks before they moved here (``hcobs.estimation.als``).
+#: (14 s at 325 states and 30 000 samples, the ALS's road predictor; the dense form
+#: 0.03 s), while below it the Schur form's filters cost little.
 DENSE_MIN_STATES = 32
 
-#: Longest block of the dense form (steps): its Toeplitz product is ``b m × b q``. The
-#: ALS's former fixed block (``INNOVATION_BLOCK``).
+#: Longest block of the dense form (steps): its Toeplitz matrix is ``b m × b q``, which
+#: this bounds (512 × 512 for 4 inputs and outputs) where the cost rule would ask more.
 DENSE_MAX_BLOCK_STEPS = 128
 
 #: Accepted ``method`` values of :class:`LinearRecursion`.
