@@ -29,10 +29,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
+from hcobs.constants import DEFAULT_DT_S as DT_S
+from hcobs.constants import HIGHPASS_CUTOFF_HZ as HIGHPASS_HZ
+
 TRUE_ACC_MPS2 = 0.06
 TRUE_GYRO_RADPS = 0.003
-DT_S = 0.01
-HIGHPASS_HZ = 0.15
 
 
 def raw_model(speed_mps: float):
@@ -71,7 +72,7 @@ def rates(speed_kmh: float, records: int, duration_s: float, seed: int) -> list[
         nis_test,
         portmanteau_test,
     )
-    from hcobs.pipeline.road_noise import WHITENESS_LAGS, _predict
+    from hcobs.pipeline.road_noise import WHITENESS_LAGS, _predict, _settling_samples
     from hcobs.roads.iso8608 import iso8608_gd_n0
     from hcobs.signals.preparation import highpass
 
@@ -83,7 +84,7 @@ def rates(speed_kmh: float, records: int, duration_s: float, seed: int) -> list[
     white = np.diag([TRUE_ACC_MPS2**2, TRUE_GYRO_RADPS**2])
     assert model.channels == ("acc", "gyro")
     R = model.measurement_covariance({"acc": TRUE_ACC_MPS2, "gyro": TRUE_GYRO_RADPS})
-    ends = int(np.ceil(1.0 / (HIGHPASS_HZ * DT_S)))
+    ends = _settling_samples(HIGHPASS_HZ, DT_S)
     n = round(duration_s / DT_S)
     null = highpass_autocorrelation(
         WHITENESS_LAGS, sample_rate_hz=1 / DT_S, highpass_hz=HIGHPASS_HZ
@@ -105,7 +106,7 @@ def rates(speed_kmh: float, records: int, duration_s: float, seed: int) -> list[
                     not nis_test(e, S).passed,
                     not portmanteau_test(e, WHITENESS_LAGS, null_autocorrelation=null).passed,
                 ]
-                worst.append(float(np.abs(_autocorrelation(e, WHITENESS_LAGS)).max()))
+                worst.append(float(np.abs(autocorrelation(e, WHITENESS_LAGS)).max()))
     out = [
         f"{speed_kmh:g} km/h, {model.n_states} states, {records} records of {e.shape[0]} "
         f"innovation samples (p = 2, {WHITENESS_LAGS} lags); rejection rate at alpha = 0.05:"
@@ -117,7 +118,7 @@ def rates(speed_kmh: float, records: int, duration_s: float, seed: int) -> list[
     return out
 
 
-def _autocorrelation(e: np.ndarray, lags: int) -> np.ndarray:
+def autocorrelation(e: np.ndarray, lags: int) -> np.ndarray:
     """Each channel's lag ``1..lags`` sample autocorrelation, shape ``(lags, p)``."""
     c = e - e.mean(axis=0)
     var = np.einsum("kp,kp->p", c, c)

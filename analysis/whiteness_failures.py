@@ -34,9 +34,11 @@ import numpy as np
 def _correlations(e: np.ndarray, lags: int) -> tuple[np.ndarray, np.ndarray]:
     """``(r, x)``: each channel's lag 1..lags autocorrelation (lags, p) and the
     cross-correlation of channels 0 and 1 at lags −lags..lags."""
+    from whiteness_calibration import autocorrelation
+
     c = e - e.mean(axis=0)
     s = np.sqrt(np.einsum("kp,kp->p", c, c))
-    auto = np.array([np.einsum("kp,kp->p", c[j:], c[:-j]) for j in range(1, lags + 1)]) / s**2
+    auto = autocorrelation(e, lags)
     cross = [c[j:, 0] @ c[: c.shape[0] - j, 1] if j > 0 else
              c[: c.shape[0] + j, 0] @ c[-j:, 1] for j in range(-lags, lags + 1) if j]  # fmt: skip
     return auto, np.array(cross) / (s[0] * s[1])
@@ -55,6 +57,7 @@ def main(argv=None) -> None:
     import als_road_accuracy as bench
 
     import hcobs.pipeline.road_noise as rn
+    from hcobs.constants import DEFAULT_DT_S
     from hcobs.estimation.whiteness import highpass_autocorrelation, portmanteau_test
     from hcobs.pipeline.options import EstimateOptions
     from hcobs.roads.iso8608 import iso8608_gd_n0
@@ -71,7 +74,7 @@ def main(argv=None) -> None:
 
     rn._model_check = spy
     lags = rn.WHITENESS_LAGS
-    null = highpass_autocorrelation(lags, sample_rate_hz=100.0, highpass_hz=0.15)
+    null = highpass_autocorrelation(lags, sample_rate_hz=1.0 / DEFAULT_DT_S)  # the drives' rate
     print(
         "speed  seed factor  n      p(white)  p(null)   reported  | acc: p(w) p(null) "
         "mean r  max|r-rho|@lag | gyro: p(w) p(null) mean r  max|r-rho|@lag | max|x| p(true)  "

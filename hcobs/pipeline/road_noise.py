@@ -1092,6 +1092,12 @@ def _doubling_predictor(model: RoadNoiseModel, Q: np.ndarray, R: np.ndarray):
     return model.A @ np.linalg.solve(S, model.C @ P).T, S
 
 
+def _settling_samples(highpass_hz: float, dt_s: float) -> int:
+    """Samples cut at each end of the innovations: ``1 / highpass_hz`` seconds, where the
+    high-pass and the predictor settle."""
+    return int(np.ceil(1.0 / (highpass_hz * dt_s)))
+
+
 def _predict(model: RoadNoiseModel, Y, gd_n0_m3: float, R: np.ndarray, ends: int):
     """Gain, innovations (ends cut) and prior innovation covariance of the Kalman predictor."""
     from hcobs.estimation.als import predictor_innovations
@@ -1207,7 +1213,7 @@ def _prepare(
     _observable_model(vehicle, sensor_set, dt)
     kinds = sensor_set.kinds
     Y = prepare_channels(piece, kinds, highpass_hz=highpass_hz, integration=options.integration)
-    ends = int(np.ceil(1.0 / (highpass_hz * dt)))
+    ends = _settling_samples(highpass_hz, dt)
     timing: dict[str, Any] = {
         "speed_mps": _mean_speed_mps(piece),
         "dt_s": dt,
